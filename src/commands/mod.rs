@@ -1,0 +1,58 @@
+//! One module per subcommand, plus the options they share.
+
+pub mod bench;
+pub mod model;
+pub mod stand;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use tinker_sim::{RobotModel, SimConfig};
+
+/// Options naming the robot description and simulator configuration.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SimOptions {
+    /// Robot description. Default: assets/tinker.urdf of the working directory, else of the
+    /// source tree this binary was built from.
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// Simulator configuration (TOML, see assets/sim.toml). Default: built-in defaults.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+impl SimOptions {
+    pub fn load_model(&self) -> anyhow::Result<RobotModel> {
+        let path = match &self.urdf {
+            Some(p) => p.clone(),
+            None => default_asset(tinker_sim::DEFAULT_URDF),
+        };
+        Ok(RobotModel::load(&path)?)
+    }
+
+    pub fn load_config(&self) -> anyhow::Result<SimConfig> {
+        match &self.config {
+            Some(p) => Ok(SimConfig::load(p)?),
+            None => Ok(SimConfig::default()),
+        }
+    }
+}
+
+/// `relative` under the working directory if it exists there, else under the source tree.
+pub fn default_asset(relative: &str) -> PathBuf {
+    let local = Path::new(relative);
+    if local.exists() {
+        local.to_path_buf()
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(relative)
+    }
+}
+
+/// Prints `value` as one line of JSON.
+pub fn print_json<T: serde::Serialize>(value: &T) -> anyhow::Result<()> {
+    println!(
+        "{}",
+        serde_json::to_string(value).context("serialising the report")?
+    );
+    Ok(())
+}
