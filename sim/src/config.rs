@@ -11,7 +11,7 @@ use tinker_shared::JOINTS_PER_LEG;
 use crate::error::ConfigError;
 
 /// Everything that shapes a simulation run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimConfig {
     pub physics: PhysicsConfig,
@@ -121,17 +121,6 @@ impl Default for SensorConfig {
             accel_noise: 0.0,
             joint_position_noise: 0.0,
             joint_velocity_noise: 0.0,
-        }
-    }
-}
-
-impl Default for SimConfig {
-    fn default() -> Self {
-        Self {
-            physics: PhysicsConfig::default(),
-            contact: ContactConfig::default(),
-            servo: ServoConfig::default(),
-            sensors: SensorConfig::default(),
         }
     }
 }

@@ -208,7 +208,7 @@ fn validate(robot: &Robot, path: &Path) -> Result<[usize; NUM_JOINTS], ModelErro
             ("velocity", joint.limit.velocity, spec.velocity),
         ];
         for (field, found, expected) in checks {
-            if !((found - expected).abs() <= TABLE_TOLERANCE) {
+            if (found - expected).abs().is_nan() || (found - expected).abs() > TABLE_TOLERANCE {
                 return Err(ModelError::JointMismatch {
                     path,
                     joint: spec.name.to_string(),

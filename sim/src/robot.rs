@@ -200,7 +200,7 @@ pub fn place_robot(
         .get_mut(robot.joints[0])
         .expect("robot handles come from insert_robot");
     // Joint coordinates: displacements are relative, so subtract the current value.
-    let mut disp = vec![0.0 as Real; mb.ndofs()];
+    let mut disp = vec![0.0; mb.ndofs()];
     for i in 0..NUM_JOINTS {
         let link = mb.link(robot.link_ids[i]).expect("link ids are valid");
         let current = link.joint.coords()[3];
@@ -242,6 +242,31 @@ pub fn place_robot(
         b.reset_forces(true);
         b.reset_torques(true);
     }
+}
+
+/// How far inside the current position a speculative stop is placed, rad: just enough for rapier
+/// to see the position as "beyond" the stop, small enough that the push-back bias is negligible.
+const SPECULATIVE_STOP_GAP: f64 = 1e-5;
+
+/// The joint limits to hand rapier for the next step.
+///
+/// rapier activates a multibody joint limit only once the joint is already past it, so a joint
+/// moving at dq sails up to dq·dt beyond its stop before being pushed back (measured: up to
+/// 0.12 rad with random targets at dt = 10 ms). When the joint's velocity would carry it across a
+/// limit during this step, the stop is placed at the current position instead: the constraint
+/// removes the velocity toward the limit — an inelastic hard stop, as a mechanical end stop is.
+/// What remains is the motion gained *within* the step (effort-limited acceleration of light
+/// links, ground impacts): measured up to 0.04 rad at 2 substeps, 0.007 rad at 8.
+pub fn speculative_limits(spec: &tinker_shared::JointSpec, q: f64, dq: f64, dt: f64) -> [f64; 2] {
+    let mut limits = [spec.lower, spec.upper];
+    let predicted = q + dq * dt;
+    if dq > 0.0 && predicted > spec.upper && q <= spec.upper {
+        limits[1] = (q - SPECULATIVE_STOP_GAP).max(spec.lower);
+    }
+    if dq < 0.0 && predicted < spec.lower && q >= spec.lower {
+        limits[0] = (q + SPECULATIVE_STOP_GAP).min(spec.upper);
+    }
+    limits
 }
 
 /// Joint positions and velocities, joint-table order.

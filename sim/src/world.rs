@@ -185,10 +185,16 @@ impl SimWorld {
             .multibody_joints
             .get_mut(self.robot.joints[0])
             .expect("robot handles are valid");
+        let dt = self.config.physics.dt;
         for i in 0..NUM_JOINTS {
             let setting = servo::motor_setting(&JOINTS[i], self.mode, &self.commands[i]);
+            let link = mb.link(self.robot.link_ids[i]).expect("valid link");
+            let q = link.joint.coords()[3] as f64;
+            let dq = mb.joint_velocity(link)[0] as f64;
+            let limits = robot::speculative_limits(&JOINTS[i], q, dq, dt);
             let link = mb.link_mut(self.robot.link_ids[i]).expect("valid link");
             let data = &mut link.joint.data;
+            data.set_limits(JointAxis::AngX, [limits[0] as Real, limits[1] as Real]);
             data.set_motor(
                 JointAxis::AngX,
                 setting.target_pos as Real,

@@ -1,0 +1,100 @@
+//! The `tinker` command line as a user runs it: JSON shapes, and clear errors with exit codes.
+
+use std::process::{Command, Output};
+
+fn tinker(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tinker"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the tinker binary runs")
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout.clone()).unwrap();
+    assert_eq!(
+        text.lines().count(),
+        1,
+        "one JSON object on one line: {text}"
+    );
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn model_json_has_the_documented_shape() {
+    let v = json(&tinker(&["model", "--json"]));
+    assert_eq!(v["links"], 11);
+    assert!(v["robot"].is_string());
+    let mass = v["total_mass_kg"].as_f64().unwrap();
+    assert!((mass - 9.877).abs() < 0.01, "{mass}");
+    let joints = v["joints"].as_array().unwrap();
+    assert_eq!(joints.len(), 10);
+    for j in joints {
+        for key in ["name", "lower", "upper", "effort", "velocity"] {
+            assert!(!j[key].is_null(), "joint lacks {key}: {j}");
+        }
+    }
+    assert_eq!(joints[3]["name"], "J_L3");
+    assert_eq!(joints[3]["lower"], -2.35);
+}
+
+#[test]
+fn stand_json_reports_a_stable_stand() {
+    let v = json(&tinker(&["stand", "--seconds", "3", "--json"]));
+    assert_eq!(v["seconds"], 3.0);
+    assert_eq!(v["fell"], false);
+    assert!(v["max_tilt_deg"].as_f64().unwrap() < 5.0, "{v}");
+    assert!(v["drift_m"].as_f64().unwrap() < 0.05, "{v}");
+    for key in [
+        "min_base_height_m",
+        "max_base_height_m",
+        "physics_steps_per_s",
+        "real_time_factor",
+    ] {
+        assert!(v[key].as_f64().unwrap() > 0.0, "{key}: {v}");
+    }
+}
+
+fn assert_clean_failure(out: &Output, must_mention: &[&str]) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    for m in must_mention {
+        assert!(
+            stderr.contains(m),
+            "stderr does not mention {m:?}: {stderr}"
+        );
+    }
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn missing_urdf_is_a_clear_error() {
+    let out = tinker(&["model", "--urdf", "/nonexistent/robot.urdf", "--json"]);
+    assert_clean_failure(&out, &["/nonexistent/robot.urdf", "No such file"]);
+}
+
+#[test]
+fn malformed_urdf_is_a_clear_error() {
+    let path = std::env::temp_dir().join(format!("tinker-cli-bad-{}.urdf", std::process::id()));
+    std::fs::write(&path, "<robot name=\"x\"><link name=\"a\"></robot>").unwrap();
+    let out = tinker(&["stand", "--urdf", path.to_str().unwrap(), "--seconds", "1"]);
+    assert_clean_failure(&out, &[path.to_str().unwrap(), "not valid URDF"]);
+}
+
+#[test]
+fn bad_config_and_bad_arguments_are_clear_errors() {
+    let path = std::env::temp_dir().join(format!("tinker-cli-cfg-{}.toml", std::process::id()));
+    std::fs::write(&path, "[physics]\ndt = -0.01\n").unwrap();
+    let out = tinker(&["stand", "--config", path.to_str().unwrap()]);
+    assert_clean_failure(&out, &["physics.dt", "-0.01"]);
+    let out = tinker(&["stand", "--seconds", "nan"]);
+    assert_clean_failure(&out, &["--seconds"]);
+    let out = tinker(&["stand", "--no-such-flag"]);
+    assert_eq!(out.status.code(), Some(2), "clap's usage error");
+}
