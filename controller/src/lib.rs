@@ -1,8 +1,15 @@
 //! `tinker-controller`: the onboard computer's software, the hard 100 Hz tick.
 //!
 //! It must run unchanged on the real Tinker, so it depends on `tinker-shared` only and never on
-//! the simulator. The tick, the posture state machine, the oscillator and the `RobotIo` boundary
-//! arrive with the runtime issue; today the crate holds the posture measurement the simulator's
-//! own checks share with it, so "fallen" means one thing everywhere.
+//! the simulator or the trainer. The tick ([`tick::Controller`]) is a pure step over
+//! (state, clock, internal state) → command; the clock and the transport sit outside it.
 
+pub mod observation;
+pub mod oscillator;
+pub mod policy;
 pub mod posture;
+pub mod safety;
+pub mod tick;
+
+pub use policy::{Policy, ZeroPolicy};
+pub use tick::{Controller, TickConfig, TickInput, TickStats};

@@ -40,9 +40,86 @@ pub fn is_fallen_raw(q_wxyz: [f64; 4], base_height_m: f64) -> bool {
         || base_height_m < FALL_HEIGHT_M
 }
 
+/// Debounced posture.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Posture {
+    Standing,
+    Fallen,
+}
+
+/// Consecutive agreeing ticks needed before the posture switches (the paper's 3).
+pub const DEBOUNCE_TICKS: u32 = 3;
+
+/// The posture state machine: the state follows the raw test only after
+/// [`DEBOUNCE_TICKS`] consecutive ticks agree with the change, so one noisy sample never
+/// swaps the policy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PostureFsm {
+    state: Posture,
+    streak: u32,
+}
+
+impl PostureFsm {
+    pub fn new(initial: Posture) -> Self {
+        Self {
+            state: initial,
+            streak: 0,
+        }
+    }
+
+    /// The current debounced posture.
+    pub fn state(&self) -> Posture {
+        self.state
+    }
+
+    /// Feeds one raw sample; returns `true` when the state switched on this tick.
+    pub fn update(&mut self, raw_fallen: bool) -> bool {
+        let raw = if raw_fallen {
+            Posture::Fallen
+        } else {
+            Posture::Standing
+        };
+        if raw == self.state {
+            self.streak = 0;
+            return false;
+        }
+        self.streak += 1;
+        if self.streak >= DEBOUNCE_TICKS {
+            self.state = raw;
+            self.streak = 0;
+            return true;
+        }
+        false
+    }
+
+    /// Restarts from a measured posture (after a data outage), with no pending streak.
+    pub fn reset(&mut self, state: Posture) {
+        self.state = state;
+        self.streak = 0;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn switches_exactly_on_the_third_agreeing_tick() {
+        let mut fsm = PostureFsm::new(Posture::Standing);
+        assert!(!fsm.update(true));
+        assert!(!fsm.update(true));
+        assert!(fsm.update(true));
+        assert_eq!(fsm.state(), Posture::Fallen);
+        // Two standing ticks then a fallen one: the streak restarts.
+        assert!(!fsm.update(false));
+        assert!(!fsm.update(false));
+        assert!(!fsm.update(true));
+        assert_eq!(fsm.state(), Posture::Fallen);
+        assert!(!fsm.update(false));
+        assert!(!fsm.update(false));
+        assert!(fsm.update(false));
+        assert_eq!(fsm.state(), Posture::Standing);
+    }
 
     #[test]
     fn upright_is_zero_tilt() {

@@ -1,0 +1,414 @@
+//! The controller tick: one pure step over (state, clock, internal state) → command.
+//!
+//! Order, as in DESIGN.md: check the newest state; posture (debounced); oscillator phase from the
+//! tick index; observation; policy (both during a switch, blended); low-pass the action;
+//! targets θ = d_h·u_f + d_0 + k·u, clamped to the limits and rate-limited; the command.
+//! No I/O, no clock reads, no allocation after construction, no panics on any input: the same
+//! code runs against the simulator, the real robot and unit tests.
+
+use tinker_shared::messages::{WirePolicy, WirePosture, WireServoMode};
+use tinker_shared::{JOINTS, JointCommand, LAYOUT_VERSION, NUM_JOINTS, RobotState};
+
+use crate::observation::{self, OBS_DIM};
+use crate::oscillator::{self, OscillatorMode};
+use crate::policy::Policy;
+use crate::posture::{self, Posture, PostureFsm};
+use crate::safety::{self, Rejection, RejectionCounts};
+
+/// Tunable figures of the tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickConfig {
+    /// Control period, ns (10 ms = 100 Hz).
+    pub period_ns: u64,
+    /// Oscillator half-cycle T1, ticks.
+    pub t1: u32,
+    /// Oscillator mode while standing (`oscillator::STAND` or `oscillator::WALK`).
+    pub standing_mode: OscillatorMode,
+    /// Oscillator mode while fallen.
+    pub fallen_mode: OscillatorMode,
+    /// Policy switch interpolation window, ticks.
+    pub blend_ticks: u32,
+    /// Stiffness per joint kind, N·m/rad.
+    pub kp: [f64; 5],
+    /// Damping per joint kind, N·m·s/rad.
+    pub kd: [f64; 5],
+    /// Largest target change per tick, as a speed, rad/s.
+    pub max_target_rate: f64,
+    /// States older than this are stale, ns (2 periods).
+    pub max_state_age_ns: u64,
+    /// Consecutive bad ticks before commanding `Damping`.
+    pub bad_ticks_to_damping: u32,
+    /// Action low-pass: u ← α·u + (1 − α)·a.
+    pub action_filter: f64,
+}
+
+impl Default for TickConfig {
+    fn default() -> Self {
+        Self {
+            period_ns: 10_000_000,
+            t1: 30,
+            standing_mode: oscillator::STAND,
+            fallen_mode: oscillator::RECOVERY,
+            blend_ticks: 20,
+            kp: [100.0; 5],
+            kd: [3.0; 5],
+            max_target_rate: 20.0,
+            max_state_age_ns: 20_000_000,
+            bad_ticks_to_damping: 3,
+            action_filter: 0.9,
+        }
+    }
+}
+
+/// What the tick sees of the outside world.
+#[derive(Debug, Clone, Copy)]
+pub struct TickInput<'a> {
+    /// The newest state available, if any (may be the same sample as last tick).
+    pub state: Option<&'a RobotState>,
+    /// CLOCK_MONOTONIC now, ns (injected: the real clock, or a lockstep clock).
+    pub now_ns: u64,
+    /// Tick index k (deadline t0 + k·period); the gait phase comes from it.
+    pub tick: u64,
+    /// Ticks skipped so far by the clock (for telemetry).
+    pub missed_ticks: u64,
+}
+
+/// Counters the tick keeps; nothing is dropped silently.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TickStats {
+    pub ticks: u64,
+    pub rejected: RejectionCounts,
+    /// Ticks that reused the previous (still fresh) sample because no new one had arrived.
+    pub reused_states: u64,
+    /// Ticks that commanded `Damping` because of bad input.
+    pub damping_ticks: u64,
+    pub posture_switches: u64,
+    /// Non-finite policy outputs replaced by 0.
+    pub nonfinite_actions: u64,
+    /// Targets the rate limiter had to slow.
+    pub rate_limited: u64,
+}
+
+/// A policy switch in progress.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Switch {
+    from: WirePolicy,
+    elapsed: u32,
+}
+
+/// The controller's internal state.
+pub struct Controller {
+    config: TickConfig,
+    bskn: Box<dyn Policy>,
+    frn: Box<dyn Policy>,
+    nominal: [f64; NUM_JOINTS],
+    kp: [f64; NUM_JOINTS],
+    kd: [f64; NUM_JOINTS],
+    fsm: PostureFsm,
+    switch: Option<Switch>,
+    u: [f64; NUM_JOINTS],
+    last_targets: Option<[f64; NUM_JOINTS]>,
+    last_state: Option<RobotState>,
+    last_seq: u64,
+    bad_streak: u32,
+    degraded: bool,
+    command_seq: u64,
+    stats: TickStats,
+    obs_full: [f32; OBS_DIM],
+    obs_proprio: [f32; OBS_DIM],
+    act_a: [f32; NUM_JOINTS],
+    act_b: [f32; NUM_JOINTS],
+}
+
+impl Controller {
+    /// A controller with the two policy slots filled. Starts degraded (no data yet): it commands
+    /// `Damping` until the first good state.
+    pub fn new(config: TickConfig, bskn: Box<dyn Policy>, frn: Box<dyn Policy>) -> Self {
+        let kp = tinker_shared::joints::per_joint(config.kp);
+        let kd = tinker_shared::joints::per_joint(config.kd);
+        Self {
+            config,
+            bskn,
+            frn,
+            nominal: tinker_shared::joints::nominal_pose(),
+            kp,
+            kd,
+            fsm: PostureFsm::new(Posture::Standing),
+            switch: None,
+            u: [0.0; NUM_JOINTS],
+            last_targets: None,
+            last_state: None,
+            last_seq: 0,
+            bad_streak: 0,
+            degraded: true,
+            command_seq: 0,
+            stats: TickStats::default(),
+            obs_full: [0.0; OBS_DIM],
+            obs_proprio: [0.0; OBS_DIM],
+            act_a: [0.0; NUM_JOINTS],
+            act_b: [0.0; NUM_JOINTS],
+        }
+    }
+
+    pub fn stats(&self) -> &TickStats {
+        &self.stats
+    }
+
+    pub fn posture(&self) -> Posture {
+        self.fsm.state()
+    }
+
+    pub fn config(&self) -> &TickConfig {
+        &self.config
+    }
+
+    fn policy_for(posture: Posture) -> WirePolicy {
+        match posture {
+            Posture::Standing => WirePolicy::Bskn,
+            Posture::Fallen => WirePolicy::Frn,
+        }
+    }
+
+    /// Runs one tick.
+    pub fn tick(&mut self, input: &TickInput) -> JointCommand {
+        self.stats.ticks += 1;
+        let state = match self.accept(input) {
+            Ok(s) => s,
+            Err(r) => {
+                self.stats.rejected.count(r);
+                self.bad_streak = self.bad_streak.saturating_add(1);
+                if self.bad_streak >= self.config.bad_ticks_to_damping {
+                    self.degraded = true;
+                }
+                return self.fallback_command(input);
+            }
+        };
+        self.bad_streak = 0;
+        if self.degraded {
+            self.resume_from(&state);
+        }
+
+        // Posture.
+        let raw_fallen = posture::is_fallen_raw(state.imu_orientation, state.base_height);
+        let before = Self::policy_for(self.fsm.state());
+        if self.fsm.update(raw_fallen) {
+            self.stats.posture_switches += 1;
+            self.switch = Some(Switch {
+                from: before,
+                elapsed: 0,
+            });
+            match Self::policy_for(self.fsm.state()) {
+                WirePolicy::Bskn => self.bskn.reset(),
+                WirePolicy::Frn => self.frn.reset(),
+            }
+        }
+        let active = Self::policy_for(self.fsm.state());
+
+        // Phase, observation, policies.
+        let phase = oscillator::phase(input.tick, self.config.t1);
+        let beta = match &mut self.switch {
+            Some(sw) => {
+                sw.elapsed += 1;
+                let w = self.config.blend_ticks.max(1);
+                let b = (sw.elapsed as f64 / w as f64).min(1.0);
+                if sw.elapsed >= w {
+                    self.switch = None;
+                }
+                b
+            }
+            None => 1.0,
+        };
+        let blending = beta < 1.0;
+        let need_bskn = active == WirePolicy::Bskn || blending;
+        let need_frn = active == WirePolicy::Frn || blending;
+        if need_bskn {
+            observation::build(
+                &state,
+                &self.nominal,
+                &self.u,
+                phase.encoding,
+                false,
+                &mut self.obs_full,
+            );
+        }
+        if need_frn {
+            observation::build(
+                &state,
+                &self.nominal,
+                &self.u,
+                phase.encoding,
+                true,
+                &mut self.obs_proprio,
+            );
+        }
+        // act_a = incoming (active) policy, act_b = outgoing while blending.
+        let (incoming, outgoing) = match active {
+            WirePolicy::Bskn => (&mut self.bskn, &mut self.frn),
+            WirePolicy::Frn => (&mut self.frn, &mut self.bskn),
+        };
+        let (obs_in, obs_out) = match active {
+            WirePolicy::Bskn => (&self.obs_full, &self.obs_proprio),
+            WirePolicy::Frn => (&self.obs_proprio, &self.obs_full),
+        };
+        incoming.act(obs_in, &mut self.act_a);
+        if blending {
+            outgoing.act(obs_out, &mut self.act_b);
+        }
+        let alpha = self.config.action_filter;
+        for i in 0..NUM_JOINTS {
+            let mut a = sanitize(self.act_a[i], &mut self.stats.nonfinite_actions);
+            if blending {
+                let b = sanitize(self.act_b[i], &mut self.stats.nonfinite_actions);
+                a = (1.0 - beta) * b + beta * a;
+            }
+            self.u[i] = alpha * self.u[i] + (1.0 - alpha) * a;
+        }
+
+        // Targets.
+        let (mode_in, mode_out) = match active {
+            WirePolicy::Bskn => (self.config.standing_mode, self.config.fallen_mode),
+            WirePolicy::Frn => (self.config.fallen_mode, self.config.standing_mode),
+        };
+        let mode = if blending {
+            oscillator::blend_modes(&mode_out, &mode_in, beta)
+        } else {
+            mode_in
+        };
+        let raw = oscillator::targets(&mode, &phase, &self.u);
+        let targets = self.limit_targets(&raw, &state.joint_q);
+
+        let mut cmd = self.base_command(input, &state, WireServoMode::Active);
+        cmd.q_target = targets;
+        cmd.kp = self.kp;
+        cmd.kd = self.kd;
+        cmd.posture = match self.fsm.state() {
+            Posture::Standing => WirePosture::Standing as u32,
+            Posture::Fallen => WirePosture::Fallen as u32,
+        };
+        cmd.active_policy = active as u32;
+        cmd.blend = beta;
+        cmd
+    }
+
+    /// The newest usable state, or why there is none.
+    fn accept(&mut self, input: &TickInput) -> Result<RobotState, Rejection> {
+        let max_age = self.config.max_state_age_ns;
+        match input.state {
+            Some(s) if s.seq != self.last_seq || self.last_state.is_none() => {
+                safety::check_state(s, input.now_ns, max_age)?;
+                self.last_seq = s.seq;
+                self.last_state = Some(*s);
+                Ok(*s)
+            }
+            _ => match &self.last_state {
+                // No new sample: the previous one is fine while it is fresh.
+                Some(prev) => {
+                    safety::check_state(prev, input.now_ns, max_age)?;
+                    self.stats.reused_states += 1;
+                    Ok(*prev)
+                }
+                None => Err(Rejection::Missing),
+            },
+        }
+    }
+
+    /// After an outage: filters and the posture restart from the measured state.
+    fn resume_from(&mut self, state: &RobotState) {
+        let raw = posture::is_fallen_raw(state.imu_orientation, state.base_height);
+        self.fsm.reset(if raw {
+            Posture::Fallen
+        } else {
+            Posture::Standing
+        });
+        self.switch = None;
+        self.u = [0.0; NUM_JOINTS];
+        let mut q = state.joint_q;
+        for (qi, j) in q.iter_mut().zip(JOINTS.iter()) {
+            *qi = j.clamp(*qi);
+        }
+        self.last_targets = Some(q);
+        self.degraded = false;
+    }
+
+    /// Clamp to the limits, then to the per-tick rate limit from the previous targets.
+    fn limit_targets(
+        &mut self,
+        raw: &[f64; NUM_JOINTS],
+        measured: &[f64; NUM_JOINTS],
+    ) -> [f64; NUM_JOINTS] {
+        let step = self.config.max_target_rate * self.config.period_ns as f64 * 1e-9;
+        let previous = self.last_targets.unwrap_or(*measured);
+        let mut out = [0.0; NUM_JOINTS];
+        for (i, j) in JOINTS.iter().enumerate() {
+            let t = j.clamp(raw[i]);
+            let p = j.clamp(previous[i]);
+            let limited = t.clamp(p - step, p + step);
+            if limited != t {
+                self.stats.rate_limited += 1;
+            }
+            out[i] = j.clamp(limited);
+        }
+        self.last_targets = Some(out);
+        out
+    }
+
+    /// Bad input: hold the last targets for a few ticks, then `Damping`.
+    fn fallback_command(&mut self, input: &TickInput) -> JointCommand {
+        let damping = self.degraded;
+        let mode = if damping {
+            self.stats.damping_ticks += 1;
+            WireServoMode::Damping
+        } else {
+            WireServoMode::Active
+        };
+        let last = self.last_state;
+        let mut cmd = match &last {
+            Some(s) => self.base_command(input, s, mode),
+            None => self.base_command(input, &RobotState::zeroed(), mode),
+        };
+        if last.is_none() {
+            cmd.state_seq = 0;
+            cmd.state_publish_time_ns = 0;
+        }
+        cmd.q_target = self.last_targets.unwrap_or(self.nominal);
+        cmd.kp = if damping { [0.0; NUM_JOINTS] } else { self.kp };
+        cmd.kd = self.kd;
+        cmd.posture = match self.fsm.state() {
+            Posture::Standing => WirePosture::Standing as u32,
+            Posture::Fallen => WirePosture::Fallen as u32,
+        };
+        cmd.active_policy = Self::policy_for(self.fsm.state()) as u32;
+        cmd.blend = 1.0;
+        cmd
+    }
+
+    fn base_command(
+        &mut self,
+        input: &TickInput,
+        state: &RobotState,
+        mode: WireServoMode,
+    ) -> JointCommand {
+        self.command_seq += 1;
+        let mut cmd = JointCommand::zeroed();
+        cmd.layout_version = LAYOUT_VERSION;
+        cmd.mode = mode as u32;
+        cmd.seq = self.command_seq;
+        cmd.state_seq = state.seq;
+        cmd.state_publish_time_ns = state.publish_time_ns;
+        cmd.state_read_time_ns = input.now_ns;
+        cmd.tick = input.tick;
+        cmd.missed_ticks = input.missed_ticks;
+        cmd.rejected_states = self.stats.rejected.total();
+        cmd
+    }
+}
+
+/// Clips an action to [−1, 1]; a non-finite one becomes 0 and is counted.
+fn sanitize(a: f32, nonfinite: &mut u64) -> f64 {
+    if a.is_finite() {
+        (a as f64).clamp(-1.0, 1.0)
+    } else {
+        *nonfinite += 1;
+        0.0
+    }
+}

@@ -1,0 +1,229 @@
+//! The tick on synthetic states: posture debounce, blending, input safety, limits.
+
+mod common;
+
+use common::{PERIOD, controller, standing, tick, tilted};
+use proptest::prelude::*;
+use tinker_controller::TickInput;
+use tinker_shared::messages::{WirePolicy, WirePosture, WireServoMode};
+use tinker_shared::{JOINTS, NUM_JOINTS, RobotState};
+
+#[test]
+fn standing_robot_gets_the_nominal_pose_with_the_zero_policy() {
+    let mut c = controller();
+    for k in 1..=50 {
+        let cmd = tick(&mut c, &standing(k));
+        assert_eq!(cmd.mode, WireServoMode::Active as u32);
+        assert_eq!(cmd.posture, WirePosture::Standing as u32);
+        assert_eq!(cmd.state_seq, k);
+        assert_eq!(cmd.q_target, tinker_shared::joints::nominal_pose());
+        assert!(cmd.kp.iter().all(|&kp| kp == 100.0));
+    }
+}
+
+#[test]
+fn fallen_on_the_third_tick_blend_monotone_back_after_three() {
+    let mut c = controller();
+    let mut k = 1;
+    for _ in 0..10 {
+        tick(&mut c, &standing(k));
+        k += 1;
+    }
+    // Raw fallen (40° tilt): the posture switches exactly on the 3rd consecutive tick.
+    let mut postures = Vec::new();
+    for _ in 0..3 {
+        postures.push(tick(&mut c, &tilted(k, 40.0)).posture);
+        k += 1;
+    }
+    let s = WirePosture::Standing as u32;
+    let f = WirePosture::Fallen as u32;
+    assert_eq!(postures, vec![s, s, f]);
+    // Blend from BSKN to FRN over the 20-tick window: monotone, reaching 1 at the end.
+    let mut blends = vec![];
+    let mut policies = vec![];
+    // The switching tick already carried the first blend step.
+    for _ in 0..25 {
+        let cmd = tick(&mut c, &tilted(k, 40.0));
+        blends.push(cmd.blend);
+        policies.push(cmd.active_policy);
+        k += 1;
+    }
+    assert!(blends.windows(2).all(|w| w[1] >= w[0]), "{blends:?}");
+    assert_eq!(*blends.last().unwrap(), 1.0);
+    assert!(blends[0] < 1.0 && blends[0] > 0.0, "{blends:?}");
+    assert!(policies.iter().all(|&p| p == WirePolicy::Frn as u32));
+    // One standing tick among fallen ones changes nothing; three in a row switch back.
+    tick(&mut c, &standing(k));
+    k += 1;
+    assert_eq!(tick(&mut c, &tilted(k, 40.0)).posture, f);
+    k += 1;
+    let back: Vec<u32> = (0..3)
+        .map(|i| tick(&mut c, &standing(k + i)).posture)
+        .collect();
+    assert_eq!(back, vec![f, f, s]);
+    assert_eq!(c.stats().posture_switches, 2);
+}
+
+#[test]
+fn low_torso_counts_as_fallen() {
+    let mut c = controller();
+    let mut last = 0;
+    for k in 1..=5 {
+        let mut s = standing(k);
+        s.base_height = 0.15;
+        last = tick(&mut c, &s).posture;
+    }
+    assert_eq!(last, WirePosture::Fallen as u32);
+}
+
+#[test]
+fn three_bad_ticks_command_damping_and_good_data_resumes() {
+    let mut c = controller();
+    let mut k = 1;
+    for _ in 0..5 {
+        tick(&mut c, &standing(k));
+        k += 1;
+    }
+    let mut modes = vec![];
+    for _ in 0..4 {
+        let mut s = standing(k);
+        s.joint_q[2] = f64::NAN;
+        modes.push(tick(&mut c, &s).mode);
+        k += 1;
+    }
+    let a = WireServoMode::Active as u32;
+    let d = WireServoMode::Damping as u32;
+    assert_eq!(modes, vec![a, a, d, d]);
+    assert_eq!(c.stats().rejected.non_finite, 4);
+    let cmd = tick(&mut c, &standing(k));
+    assert_eq!(cmd.mode, a);
+    assert!(cmd.q_target.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn stale_and_wrong_layout_states_are_rejected_and_counted() {
+    let mut c = controller();
+    let s = standing(1);
+    tick(&mut c, &s);
+    // The same sample 5 periods later is stale.
+    let cmd = c.tick(&TickInput {
+        state: Some(&s),
+        now_ns: s.publish_time_ns + 5 * PERIOD,
+        tick: 6,
+        missed_ticks: 0,
+    });
+    assert_eq!(c.stats().rejected.stale, 1);
+    assert!(cmd.q_target.iter().all(|v| v.is_finite()));
+    let mut bad = standing(7);
+    bad.layout_version = 99;
+    tick(&mut c, &bad);
+    assert_eq!(c.stats().rejected.layout, 1);
+    // No state at all from the start: Missing, then Damping after 3.
+    let mut c = controller();
+    let cmd = c.tick(&TickInput {
+        state: None,
+        now_ns: 0,
+        tick: 0,
+        missed_ticks: 0,
+    });
+    assert_eq!(c.stats().rejected.missing, 1);
+    assert_eq!(
+        cmd.mode,
+        WireServoMode::Damping as u32,
+        "no data yet: damping"
+    );
+}
+
+fn arb_f64() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        4 => -3.0f64..3.0,
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(f64::NEG_INFINITY),
+        1 => Just(1e300),
+        1 => Just(-1e300),
+        1 => any::<f64>(),
+    ]
+}
+
+fn arb_state() -> impl Strategy<Value = RobotState> {
+    (
+        proptest::array::uniform4(arb_f64()),
+        proptest::array::uniform3(arb_f64()),
+        proptest::collection::vec(arb_f64(), 30),
+        arb_f64(),
+        any::<u32>(),
+        any::<u64>(),
+        prop_oneof![Just(tinker_shared::LAYOUT_VERSION), any::<u32>()],
+    )
+        .prop_map(|(quat, gyro, joints, height, flags, seq, layout)| {
+            let mut s = RobotState::zeroed();
+            s.imu_orientation = quat;
+            s.imu_gyro = gyro;
+            s.joint_q.copy_from_slice(&joints[0..10]);
+            s.joint_dq.copy_from_slice(&joints[10..20]);
+            s.joint_tau.copy_from_slice(&joints[20..30]);
+            s.base_height = height;
+            s.flags = flags;
+            s.seq = seq;
+            s.layout_version = layout;
+            s.publish_time_ns = seq.min(u64::MAX / 2);
+            s
+        })
+}
+
+fn assert_safe(cmd: &tinker_shared::JointCommand) {
+    assert!(cmd.joint_floats().all(f64::is_finite), "{cmd:?}");
+    assert!(cmd.blend.is_finite() && (0.0..=1.0).contains(&cmd.blend));
+    for (i, j) in JOINTS.iter().enumerate() {
+        assert!(
+            cmd.q_target[i] >= j.lower && cmd.q_target[i] <= j.upper,
+            "{}: {}",
+            j.name,
+            cmd.q_target[i]
+        );
+        assert!(cmd.kp[i] >= 0.0 && cmd.kd[i] >= 0.0);
+    }
+    assert!(tinker_shared::messages::WireServoMode::from_code(cmd.mode).is_some());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+    #[test]
+    fn any_state_sequence_gives_finite_commands_within_limits(
+        states in proptest::collection::vec(arb_state(), 1..40),
+    ) {
+        let mut c = controller();
+        // Start from a good state so the tick has a pose to hold, then feed anything.
+        tick(&mut c, &standing(1));
+        for (k, s) in states.iter().enumerate() {
+            let cmd = c.tick(&TickInput {
+                state: Some(s),
+                now_ns: s.publish_time_ns.saturating_add(1_000_000),
+                tick: k as u64 + 2,
+                missed_ticks: 0,
+            });
+            assert_safe(&cmd);
+        }
+    }
+}
+
+#[test]
+fn rate_limit_bounds_the_change_per_tick() {
+    let mut c = controller();
+    // Start with the measured pose far from the nominal: targets approach it at <= 0.2 rad/tick.
+    let mut s = standing(1);
+    s.joint_q = [0.0; NUM_JOINTS];
+    let mut prev = tick(&mut c, &s).q_target;
+    for k in 2..30 {
+        let mut s = standing(k);
+        s.joint_q = [0.0; NUM_JOINTS];
+        let cmd = tick(&mut c, &s);
+        for i in 0..NUM_JOINTS {
+            assert!((cmd.q_target[i] - prev[i]).abs() <= 0.2 + 1e-12);
+        }
+        prev = cmd.q_target;
+    }
+    assert_eq!(prev, tinker_shared::joints::nominal_pose());
+    assert!(c.stats().rate_limited > 0);
+}
