@@ -17,6 +17,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod bridge;
 pub mod config;
 pub mod error;
 pub mod model;
@@ -24,6 +25,7 @@ pub mod robot;
 pub mod sensors;
 pub mod servo;
 pub mod stand;
+pub mod watchdog;
 pub mod world;
 
 pub use config::SimConfig;
