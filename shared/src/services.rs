@@ -1,20 +1,31 @@
 //! Service names and QoS figures both sides must agree on.
 
-use crate::messages::LAYOUT_VERSION;
-
 /// Longest robot id accepted (it becomes part of a shared-memory file name).
 pub const MAX_ROBOT_ID_LEN: usize = 32;
 
-/// The state service of robot `id`: `tinker/v<layout>/<id>/state`. The layout version is in the
-/// name so that a stale service of an older build is never opened by mistake.
+/// The state service of robot `id`: `tinker/<id>/state`. The layout version is *not* in the name
+/// but in the payload type name (`tinker::RobotState/v1`): a process built with another layout
+/// opens the same service and is refused by iceoryx2's type check, with a clear error, instead of
+/// silently waiting on a service nobody serves.
 pub fn state_service(id: &str) -> String {
-    format!("tinker/v{LAYOUT_VERSION}/{id}/state")
+    format!("tinker/{id}/state")
 }
 
-/// The command service of robot `id`: `tinker/v<layout>/<id>/command`.
+/// The command service of robot `id`: `tinker/<id>/command`.
 pub fn command_service(id: &str) -> String {
-    format!("tinker/v{LAYOUT_VERSION}/{id}/command")
+    format!("tinker/{id}/command")
 }
+
+/// Default robot id.
+pub const DEFAULT_ROBOT_ID: &str = "tinker";
+
+/// Capacity of each subscriber's queue. With safe overflow the newest sample displaces the oldest
+/// (newest wins); readers detect the displaced ones from seq gaps and count them.
+pub const SUBSCRIBER_BUFFER: usize = 4;
+/// Subscribers allowed on the state service (controller, recorder, monitor, benchmark).
+pub const MAX_STATE_SUBSCRIBERS: usize = 8;
+/// Subscribers allowed on the command service (robot, recorder, monitor).
+pub const MAX_COMMAND_SUBSCRIBERS: usize = 4;
 
 /// Checks a robot id: 1–32 characters of `[A-Za-z0-9_-]`.
 pub fn validate_robot_id(id: &str) -> Result<(), String> {

@@ -1,0 +1,326 @@
+//! The iceoryx2 services joining robot and controller, opened the same way by both sides.
+//!
+//! QoS, stated once here: publish-subscribe over `ipc` shared memory; **one publisher per
+//! service** (a second controller cannot inject commands, a second simulator cannot inject
+//! states); subscriber queues of [`SUBSCRIBER_BUFFER`] with safe overflow (newest wins, and the
+//! reader counts what was displaced from seq gaps); no history (late joiners handshake instead).
+//! At start-up every process removes the stale resources of dead nodes (a SIGKILLed peer leaves
+//! them behind) before opening anything.
+
+use iceoryx2::node::{Node, NodeBuilder};
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use tinker_shared::services::{
+    MAX_COMMAND_SUBSCRIBERS, MAX_STATE_SUBSCRIBERS, SUBSCRIBER_BUFFER, command_service,
+    state_service, validate_robot_id,
+};
+use tinker_shared::{JointCommand, LAYOUT_VERSION, RobotState};
+
+/// The iceoryx2 service flavour: inter-process shared memory.
+pub type Ipc = ipc::Service;
+
+/// Transport failures, with what was being opened.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TransportError {
+    #[error("invalid robot id: {0}")]
+    RobotId(String),
+    #[error("cannot create the iceoryx2 node {name}: {message}")]
+    Node { name: String, message: String },
+    #[error(
+        "service {service} was created by a process with a different message layout \
+         (this build speaks layout v{LAYOUT_VERSION}); stop the other process or rebuild it"
+    )]
+    LayoutMismatch { service: String },
+    #[error("cannot open service {service}: {message}")]
+    Service { service: String, message: String },
+    #[error(
+        "another process already publishes on {service}: only one publisher is allowed \
+         (is a second {role} running?)"
+    )]
+    SecondPublisher { service: String, role: &'static str },
+    #[error("cannot create a {port} port on {service}: {message}")]
+    Port {
+        service: String,
+        port: &'static str,
+        message: String,
+    },
+    #[error("sending on {service} failed: {message}")]
+    Send { service: String, message: String },
+    #[error("receiving on {service} failed: {message}")]
+    Receive { service: String, message: String },
+}
+
+/// Creates a node named `name` and removes the resources of dead nodes. Signal handling is left
+/// to the process (it decides how to stop cleanly).
+pub fn open_node(name: &str) -> Result<(Node<Ipc>, u64), TransportError> {
+    let node_name: NodeName = name.try_into().map_err(|e| TransportError::Node {
+        name: name.to_string(),
+        message: format!("{e:?}"),
+    })?;
+    let node = NodeBuilder::new()
+        .name(&node_name)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<Ipc>()
+        .map_err(|e| TransportError::Node {
+            name: name.to_string(),
+            message: format!("{e:?}"),
+        })?;
+    let cleaned = node.try_cleanup_dead_nodes();
+    Ok((node, cleaned.cleanups))
+}
+
+fn open_service<T>(
+    node: &Node<Ipc>,
+    name: &str,
+    max_subscribers: usize,
+) -> Result<PortFactory<Ipc, T, ()>, TransportError>
+where
+    T: std::fmt::Debug + ZeroCopySend + 'static,
+{
+    let service_name: ServiceName = name.try_into().map_err(|e| TransportError::Service {
+        service: name.to_string(),
+        message: format!("{e:?}"),
+    })?;
+    node.service_builder(&service_name)
+        .publish_subscribe::<T>()
+        .max_publishers(1)
+        .max_subscribers(max_subscribers)
+        .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+        .history_size(0)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| {
+            let text = format!("{e:?}");
+            if text.contains("IncompatibleTypes") {
+                TransportError::LayoutMismatch {
+                    service: name.to_string(),
+                }
+            } else {
+                TransportError::Service {
+                    service: name.to_string(),
+                    message: text,
+                }
+            }
+        })
+}
+
+fn publisher<T: std::fmt::Debug + ZeroCopySend + 'static>(
+    factory: &PortFactory<Ipc, T, ()>,
+    service: &str,
+    role: &'static str,
+) -> Result<Publisher<Ipc, T, ()>, TransportError> {
+    factory.publisher_builder().create().map_err(|e| {
+        let text = format!("{e:?}");
+        if text.contains("ExceedsMaxSupportedPublishers") {
+            TransportError::SecondPublisher {
+                service: service.to_string(),
+                role,
+            }
+        } else {
+            TransportError::Port {
+                service: service.to_string(),
+                port: "publisher",
+                message: text,
+            }
+        }
+    })
+}
+
+fn subscriber<T: std::fmt::Debug + ZeroCopySend + 'static>(
+    factory: &PortFactory<Ipc, T, ()>,
+    service: &str,
+) -> Result<Subscriber<Ipc, T, ()>, TransportError> {
+    factory
+        .subscriber_builder()
+        .create()
+        .map_err(|e| TransportError::Port {
+            service: service.to_string(),
+            port: "subscriber",
+            message: format!("{e:?}"),
+        })
+}
+
+/// Seq bookkeeping of a subscriber: how many samples were displaced (newest-wins) or arrived out
+/// of order, so nothing disappears uncounted.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SeqTracker {
+    last: u64,
+    pub received: u64,
+    /// Samples skipped between two received ones (overwritten in the queue or never sent).
+    pub gaps: u64,
+    /// Samples whose seq was not above the previous one.
+    pub repeats: u64,
+}
+
+impl SeqTracker {
+    pub fn observe(&mut self, seq: u64) {
+        self.received += 1;
+        if seq > self.last {
+            if self.last != 0 {
+                self.gaps += seq - self.last - 1;
+            }
+            self.last = seq;
+        } else {
+            self.repeats += 1;
+        }
+    }
+}
+
+/// Drains a subscriber, keeping only the newest sample (copied out: 0.5 KB).
+fn newest<T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
+    sub: &Subscriber<Ipc, T, ()>,
+    service: &str,
+    seq_of: impl Fn(&T) -> u64,
+    tracker: &mut SeqTracker,
+) -> Result<Option<T>, TransportError> {
+    let mut out = None;
+    loop {
+        match sub.receive() {
+            Ok(Some(sample)) => {
+                let value: T = *sample;
+                tracker.observe(seq_of(&value));
+                out = Some(value);
+            }
+            Ok(None) => return Ok(out),
+            Err(e) => {
+                return Err(TransportError::Receive {
+                    service: service.to_string(),
+                    message: format!("{e:?}"),
+                });
+            }
+        }
+    }
+}
+
+fn send<T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
+    publisher: &Publisher<Ipc, T, ()>,
+    service: &str,
+    value: T,
+) -> Result<(), TransportError> {
+    let err = |e: String| TransportError::Send {
+        service: service.to_string(),
+        message: e,
+    };
+    let sample = publisher.loan_uninit().map_err(|e| err(format!("{e:?}")))?;
+    sample
+        .write_payload(value)
+        .send()
+        .map_err(|e| err(format!("{e:?}")))?;
+    Ok(())
+}
+
+/// The controller's end: reads states, publishes commands.
+pub struct ControllerPorts {
+    _node: Node<Ipc>,
+    state_name: String,
+    command_name: String,
+    states: Subscriber<Ipc, RobotState, ()>,
+    commands: Publisher<Ipc, JointCommand, ()>,
+    pub state_seq: SeqTracker,
+    /// Dead nodes cleaned up at start.
+    pub cleaned_dead_nodes: u64,
+}
+
+impl ControllerPorts {
+    pub fn open(robot_id: &str, node_name: &str) -> Result<Self, TransportError> {
+        validate_robot_id(robot_id).map_err(TransportError::RobotId)?;
+        let (node, cleaned) = open_node(node_name)?;
+        let state_name = state_service(robot_id);
+        let command_name = command_service(robot_id);
+        let state_factory = open_service::<RobotState>(&node, &state_name, MAX_STATE_SUBSCRIBERS)?;
+        let command_factory =
+            open_service::<JointCommand>(&node, &command_name, MAX_COMMAND_SUBSCRIBERS)?;
+        let states = subscriber(&state_factory, &state_name)?;
+        let commands = publisher(&command_factory, &command_name, "controller")?;
+        Ok(Self {
+            _node: node,
+            state_name,
+            command_name,
+            states,
+            commands,
+            state_seq: SeqTracker::default(),
+            cleaned_dead_nodes: cleaned,
+        })
+    }
+
+    /// The newest state that arrived since the last call, if any.
+    pub fn newest_state(&mut self) -> Result<Option<RobotState>, TransportError> {
+        newest(
+            &self.states,
+            &self.state_name,
+            |s| s.seq,
+            &mut self.state_seq,
+        )
+    }
+
+    pub fn send_command(&mut self, cmd: &JointCommand) -> Result<(), TransportError> {
+        send(&self.commands, &self.command_name, *cmd)
+    }
+}
+
+/// The robot's end (simulator or hardware bridge): publishes states, reads commands.
+pub struct RobotPorts {
+    _node: Node<Ipc>,
+    state_name: String,
+    command_name: String,
+    states: Publisher<Ipc, RobotState, ()>,
+    commands: Subscriber<Ipc, JointCommand, ()>,
+    pub command_seq: SeqTracker,
+    pub cleaned_dead_nodes: u64,
+}
+
+impl RobotPorts {
+    pub fn open(robot_id: &str, node_name: &str) -> Result<Self, TransportError> {
+        validate_robot_id(robot_id).map_err(TransportError::RobotId)?;
+        let (node, cleaned) = open_node(node_name)?;
+        let state_name = state_service(robot_id);
+        let command_name = command_service(robot_id);
+        let state_factory = open_service::<RobotState>(&node, &state_name, MAX_STATE_SUBSCRIBERS)?;
+        let command_factory =
+            open_service::<JointCommand>(&node, &command_name, MAX_COMMAND_SUBSCRIBERS)?;
+        let states = publisher(&state_factory, &state_name, "simulator or robot bridge")?;
+        let commands = subscriber(&command_factory, &command_name)?;
+        Ok(Self {
+            _node: node,
+            state_name,
+            command_name,
+            states,
+            commands,
+            command_seq: SeqTracker::default(),
+            cleaned_dead_nodes: cleaned,
+        })
+    }
+
+    pub fn send_state(&mut self, state: &RobotState) -> Result<(), TransportError> {
+        send(&self.states, &self.state_name, *state)
+    }
+
+    /// The newest command that arrived since the last call, if any.
+    pub fn newest_command(&mut self) -> Result<Option<JointCommand>, TransportError> {
+        newest(
+            &self.commands,
+            &self.command_name,
+            |c| c.seq,
+            &mut self.command_seq,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seq_tracker_counts_gaps_and_repeats() {
+        let mut t = SeqTracker::default();
+        for s in [1, 2, 5, 5, 6] {
+            t.observe(s);
+        }
+        assert_eq!(t.received, 5);
+        assert_eq!(t.gaps, 2);
+        assert_eq!(t.repeats, 1);
+    }
+}
