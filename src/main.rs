@@ -16,8 +16,9 @@ mod commands;
     about = "Tinker bipedal soccer: simulator, controller, tools"
 )]
 struct Cli {
+    /// Without a subcommand: `tinker run` with its defaults (10 s, real time).
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
@@ -26,6 +27,12 @@ enum Command {
     Model(commands::model::Args),
     /// Simulate the robot standing in the nominal crouch, servos only, and report how well it held.
     Stand(commands::stand::Args),
+    /// Run the simulator and the controller as two processes joined by iceoryx2, supervised.
+    Run(commands::run::Args),
+    /// The simulator process alone: plays the robot hardware on iceoryx2.
+    Sim(commands::sim::Args),
+    /// The controller process alone (the same entry point as the `tinker-controller` binary).
+    Controller(tinker_controller::app::ControllerArgs),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(commands::bench::Bench),
@@ -41,9 +48,13 @@ fn main() -> ExitCode {
         .init();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Model(args) => commands::model::run(args),
-        Command::Stand(args) => commands::stand::run(args),
-        Command::Bench(bench) => commands::bench::run(bench),
+        None => commands::run::run(commands::run::Args::default_run()),
+        Some(Command::Run(args)) => commands::run::run(args),
+        Some(Command::Sim(args)) => commands::sim::run(args),
+        Some(Command::Controller(args)) => commands::controller::run(args),
+        Some(Command::Model(args)) => commands::model::run(args),
+        Some(Command::Stand(args)) => commands::stand::run(args),
+        Some(Command::Bench(bench)) => commands::bench::run(bench),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -13,6 +13,11 @@ pub trait RobotIo {
     fn read_state(&mut self) -> Result<Option<RobotState>, TransportError>;
     /// Sends a command.
     fn write_command(&mut self, command: &JointCommand) -> Result<(), TransportError>;
+    /// States that arrived but were displaced by newer ones before being read (counted, not lost
+    /// silently).
+    fn skipped_states(&self) -> u64 {
+        0
+    }
 }
 
 impl RobotIo for ControllerPorts {
@@ -22,5 +27,9 @@ impl RobotIo for ControllerPorts {
 
     fn write_command(&mut self, command: &JointCommand) -> Result<(), TransportError> {
         self.send_command(command)
+    }
+
+    fn skipped_states(&self) -> u64 {
+        self.state_seq.gaps
     }
 }

@@ -4,12 +4,14 @@
 //! the simulator or the trainer. The tick ([`tick::Controller`]) is a pure step over
 //! (state, clock, internal state) → command; the clock and the transport sit outside it.
 
+pub mod app;
 pub mod clock;
 pub mod io;
 pub mod observation;
 pub mod oscillator;
 pub mod policy;
 pub mod posture;
+pub mod runner;
 pub mod safety;
 pub mod tick;
 pub mod transport;

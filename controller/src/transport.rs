@@ -56,6 +56,8 @@ pub enum TransportError {
 /// Creates a node named `name` and removes the resources of dead nodes. Signal handling is left
 /// to the process (it decides how to stop cleanly).
 pub fn open_node(name: &str) -> Result<(Node<Ipc>, u64), TransportError> {
+    // iceoryx2 warns on stderr that it runs without a config file; the defaults are what we want.
+    set_log_level(LogLevel::Error);
     let node_name: NodeName = name.try_into().map_err(|e| TransportError::Node {
         name: name.to_string(),
         message: format!("{e:?}"),
@@ -307,6 +309,101 @@ impl RobotPorts {
             &mut self.command_seq,
         )
     }
+}
+
+/// A passive observer of both services (status lines, recorders): never publishes.
+pub struct MonitorPorts {
+    _node: Node<Ipc>,
+    state_name: String,
+    command_name: String,
+    states: Subscriber<Ipc, RobotState, ()>,
+    commands: Subscriber<Ipc, JointCommand, ()>,
+    pub state_seq: SeqTracker,
+    pub command_seq: SeqTracker,
+}
+
+impl MonitorPorts {
+    pub fn open(robot_id: &str, node_name: &str) -> Result<Self, TransportError> {
+        validate_robot_id(robot_id).map_err(TransportError::RobotId)?;
+        let (node, _) = open_node(node_name)?;
+        let state_name = state_service(robot_id);
+        let command_name = command_service(robot_id);
+        let state_factory = open_service::<RobotState>(&node, &state_name, MAX_STATE_SUBSCRIBERS)?;
+        let command_factory =
+            open_service::<JointCommand>(&node, &command_name, MAX_COMMAND_SUBSCRIBERS)?;
+        let states = subscriber(&state_factory, &state_name)?;
+        let commands = subscriber(&command_factory, &command_name)?;
+        Ok(Self {
+            _node: node,
+            state_name,
+            command_name,
+            states,
+            commands,
+            state_seq: SeqTracker::default(),
+            command_seq: SeqTracker::default(),
+        })
+    }
+
+    /// Calls `f` for every state received since the last call.
+    pub fn drain_states(&mut self, mut f: impl FnMut(&RobotState)) -> Result<(), TransportError> {
+        loop {
+            match self.states.receive() {
+                Ok(Some(s)) => {
+                    self.state_seq.observe(s.seq);
+                    f(&s);
+                }
+                Ok(None) => return Ok(()),
+                Err(e) => {
+                    return Err(TransportError::Receive {
+                        service: self.state_name.clone(),
+                        message: format!("{e:?}"),
+                    });
+                }
+            }
+        }
+    }
+
+    /// Calls `f` for every command received since the last call.
+    pub fn drain_commands(
+        &mut self,
+        mut f: impl FnMut(&JointCommand),
+    ) -> Result<(), TransportError> {
+        loop {
+            match self.commands.receive() {
+                Ok(Some(c)) => {
+                    self.command_seq.observe(c.seq);
+                    f(&c);
+                }
+                Ok(None) => return Ok(()),
+                Err(e) => {
+                    return Err(TransportError::Receive {
+                        service: self.command_name.clone(),
+                        message: format!("{e:?}"),
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// Names of the iceoryx2 services of robot `robot_id` that exist on this machine now.
+pub fn services_of(robot_id: &str) -> Vec<String> {
+    let prefix = format!("tinker/{robot_id}/");
+    let mut found = Vec::new();
+    let _ = <Ipc as iceoryx2::service::Service>::list(Config::global_config(), |details| {
+        let name = details.static_details.name().to_string();
+        if name.starts_with(&prefix) {
+            found.push(name);
+        }
+        CallbackProgression::Continue
+    });
+    found
+}
+
+/// Removes resources left by dead nodes (e.g. a SIGKILLed process). Returns how many were cleaned.
+pub fn cleanup_dead_nodes(node_name: &str) -> Result<u64, TransportError> {
+    let (_node, cleaned) = open_node(node_name)?;
+    Ok(cleaned)
 }
 
 #[cfg(test)]

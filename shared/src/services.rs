@@ -51,10 +51,8 @@ mod tests {
 
     #[test]
     fn names_and_ids() {
-        assert_eq!(
-            state_service("t1"),
-            format!("tinker/v{LAYOUT_VERSION}/t1/state")
-        );
+        assert_eq!(state_service("t1"), "tinker/t1/state");
+        assert_eq!(command_service("t1"), "tinker/t1/command");
         assert!(validate_robot_id("tinker-1").is_ok());
         assert!(validate_robot_id("").is_err());
         assert!(validate_robot_id("a/b").is_err());

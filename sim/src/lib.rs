@@ -21,6 +21,7 @@ pub mod bridge;
 pub mod config;
 pub mod error;
 pub mod model;
+pub mod process;
 pub mod robot;
 pub mod sensors;
 pub mod servo;

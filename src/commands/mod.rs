@@ -1,7 +1,10 @@
 //! One module per subcommand, plus the options they share.
 
 pub mod bench;
+pub mod controller;
 pub mod model;
+pub mod run;
+pub mod sim;
 pub mod stand;
 
 use std::path::{Path, PathBuf};

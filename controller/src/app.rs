@@ -1,0 +1,183 @@
+//! The controller process: command-line options, set-up, the loop, the report.
+//!
+//! `tinker-controller` (this crate's own binary, the one that goes on the robot) and
+//! `tinker controller` (the workspace CLI) both call [`run_app`].
+
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+use serde::Serialize;
+use tinker_shared::services::DEFAULT_ROBOT_ID;
+
+use crate::ZeroPolicy;
+use crate::clock;
+use crate::oscillator;
+use crate::runner::{self, Pacing, RunLimits, RunReport};
+use crate::tick::{Controller, TickConfig};
+use crate::transport::{ControllerPorts, TransportError};
+
+/// Options of the controller process.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ControllerArgs {
+    /// Robot id: the services are tinker/<id>/state and tinker/<id>/command.
+    #[arg(long, default_value = DEFAULT_ROBOT_ID)]
+    pub robot: String,
+    /// Tick when a new state arrives instead of on the wall clock (deterministic runs).
+    #[arg(long)]
+    pub lockstep: bool,
+    /// Stop after this many seconds of ticks (100 ticks per second). Default: until SIGINT/SIGTERM.
+    #[arg(long)]
+    pub seconds: Option<f64>,
+    /// Run the walking oscillator (d_h = 40°) while standing. With the zero-residual policy it
+    /// falls within a second; the default stand mode has d_h = 0.
+    #[arg(long)]
+    pub walk: bool,
+    /// Request SCHED_FIFO, mlockall and CPU affinity (warns and continues if refused).
+    #[arg(long)]
+    pub rt: bool,
+    /// CPU to pin the loop to with --rt.
+    #[arg(long, default_value_t = 1)]
+    pub cpu: usize,
+    /// Sleep to 0.5 ms before each deadline, then spin (realtime pacing only).
+    #[arg(long)]
+    pub spin: bool,
+    /// Realtime: tick this many µs after each multiple of the period (where the simulator
+    /// publishes), so the state read is fresh.
+    #[arg(long, default_value_t = 500)]
+    pub phase_us: u64,
+    /// Policy switch interpolation window, ticks.
+    #[arg(long, default_value_t = 20)]
+    pub blend_ticks: u32,
+    /// Lockstep: exit after this long without a new state, s.
+    #[arg(long, default_value_t = 2.0)]
+    pub idle_timeout: f64,
+    /// Print the final report as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Why the controller could not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum AppError {
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    #[error("invalid option {option}: {reason}")]
+    Option {
+        option: &'static str,
+        reason: String,
+    },
+    #[error("cannot install the signal handler: {0}")]
+    Signal(std::io::Error),
+}
+
+/// The final report of a controller run.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControllerReport {
+    pub ticks: u64,
+    pub missed_ticks: u64,
+    pub commands_sent: u64,
+    pub states_received: u64,
+    pub states_skipped: u64,
+    pub rejected_states: u64,
+    pub damping_ticks: u64,
+    pub posture_switches: u64,
+    pub nonfinite_actions: u64,
+    pub rate_limited_targets: u64,
+    pub max_lateness_us: f64,
+    pub realtime: Vec<String>,
+    pub stopped_by_signal: bool,
+}
+
+impl ControllerReport {
+    fn new(r: &RunReport, realtime: Vec<String>) -> Self {
+        Self {
+            ticks: r.ticks,
+            missed_ticks: r.missed_ticks,
+            commands_sent: r.commands_sent,
+            states_received: r.states_received,
+            states_skipped: r.states_skipped,
+            rejected_states: r.tick.rejected.total(),
+            damping_ticks: r.tick.damping_ticks,
+            posture_switches: r.tick.posture_switches,
+            nonfinite_actions: r.tick.nonfinite_actions,
+            rate_limited_targets: r.tick.rate_limited,
+            max_lateness_us: r.max_lateness_ns as f64 / 1e3,
+            realtime,
+            stopped_by_signal: r.stopped_by_signal,
+        }
+    }
+}
+
+/// Installs SIGINT/SIGTERM handlers that set the returned flag.
+pub fn stop_flag() -> Result<Arc<AtomicBool>, std::io::Error> {
+    let stop = Arc::new(AtomicBool::new(false));
+    signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&stop))?;
+    signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&stop))?;
+    Ok(stop)
+}
+
+/// Runs the controller process to completion.
+pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
+    let max_ticks = match args.seconds {
+        None => None,
+        Some(s) if s.is_finite() && s > 0.0 => Some((s * 100.0).round() as u64),
+        Some(s) => {
+            return Err(AppError::Option {
+                option: "--seconds",
+                reason: format!("must be a positive number, got {s}"),
+            });
+        }
+    };
+    if !(args.idle_timeout.is_finite() && args.idle_timeout > 0.0) {
+        return Err(AppError::Option {
+            option: "--idle-timeout",
+            reason: format!("must be a positive number, got {}", args.idle_timeout),
+        });
+    }
+    let stop = stop_flag().map_err(AppError::Signal)?;
+    let mut realtime = Vec::new();
+    if args.rt {
+        let setup = clock::setup_realtime(80, Some(args.cpu));
+        for (what, r) in [
+            ("SCHED_FIFO 80", setup.sched_fifo.map(|_| ())),
+            ("mlockall", setup.mlockall),
+            ("CPU affinity", setup.affinity.map(|_| ())),
+        ] {
+            match r {
+                Ok(()) => realtime.push(format!("{what}: on")),
+                Err(e) => {
+                    eprintln!("warning: {what} refused ({e}); running without it");
+                    realtime.push(format!("{what}: refused ({e})"));
+                }
+            }
+        }
+    }
+    let mut config = TickConfig {
+        blend_ticks: args.blend_ticks,
+        ..TickConfig::default()
+    };
+    if args.walk {
+        config.standing_mode = oscillator::WALK;
+    }
+    let mut controller = Controller::new(config, Box::new(ZeroPolicy), Box::new(ZeroPolicy));
+    let node_name = format!("tinker-controller-{}", std::process::id());
+    let mut ports = ControllerPorts::open(&args.robot, &node_name)?;
+    let pacing = if args.lockstep {
+        Pacing::Lockstep {
+            idle_timeout: Duration::from_secs_f64(args.idle_timeout),
+        }
+    } else {
+        Pacing::Realtime {
+            spin_ns: if args.spin { 500_000 } else { 0 },
+            phase_ns: args.phase_us * 1000,
+        }
+    };
+    let limits = RunLimits {
+        max_ticks,
+        first_state_timeout: Duration::from_secs_f64(args.idle_timeout.max(5.0)),
+    };
+    let report = runner::run(&mut controller, &mut ports, pacing, limits, &stop, |_| {})?;
+    Ok(ControllerReport::new(&report, realtime))
+}
