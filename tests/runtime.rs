@@ -1,0 +1,135 @@
+//! The two-process runtime as users run it: real `tinker sim` and `tinker controller` processes
+//! joined by iceoryx2, supervised by `tinker run`. Each test uses its own robot id, so the tests
+//! can run in parallel without sharing services.
+
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+fn robot_id(test: &str) -> String {
+    format!("t{}-{test}", std::process::id())
+}
+
+fn tinker(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tinker"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the tinker binary runs")
+}
+
+fn run_json(args: &[&str]) -> Value {
+    let out = tinker(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "tinker {args:?} failed: {stderr}");
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.lines().count(), 1, "one JSON line: {text}");
+    serde_json::from_str(&text).unwrap()
+}
+
+fn n(v: &Value, key: &str) -> u64 {
+    v[key].as_u64().unwrap_or_else(|| panic!("{key} missing in {v}"))
+}
+
+#[test]
+fn lockstep_answers_every_state_exactly_once() {
+    let id = robot_id("lockstep");
+    let v = run_json(&["run", "--lockstep", "--seconds", "20", "--json", "--quiet", "--robot", &id]);
+    assert_eq!(n(&v, "ticks"), 2000, "{v}");
+    assert_eq!(n(&v, "states_published"), 2000);
+    assert_eq!(n(&v, "commands_applied"), 2000);
+    assert_eq!(n(&v, "lost"), 0);
+    assert_eq!(n(&v, "nonfinite_commands"), 0);
+    assert_eq!(n(&v, "limit_violations"), 0);
+    let sim = &v["sim"];
+    assert_eq!(n(sim, "commands_stale"), 0, "no state answered twice: {sim}");
+    assert_eq!(n(sim, "unanswered_states"), 0);
+    assert_eq!(n(sim, "commands_rejected"), 0);
+    assert_eq!(n(&v["controller"], "rejected_states"), 0);
+    assert_eq!(v["fell"], false, "the zero-residual stand holds 20 s");
+    assert_eq!(v["leftover_services"].as_array().unwrap().len(), 0, "{v}");
+    for key in ["p50", "p99", "p999", "max"] {
+        assert!(v["round_trip_us"][key].as_f64().unwrap() > 0.0, "{key}: {v}");
+    }
+}
+
+#[test]
+fn lockstep_runs_are_identical() {
+    // Same command, twice: the simulated outcome (not the wall-clock timings) is the same.
+    let id = robot_id("determinism");
+    let a = run_json(&["run", "--lockstep", "--seconds", "3", "--json", "--quiet", "--robot", &id, "--push", "1.0:0,3,0"]);
+    let b = run_json(&["run", "--lockstep", "--seconds", "3", "--json", "--quiet", "--robot", &id, "--push", "1.0:0,3,0"]);
+    for key in ["ticks", "commands_applied", "posture_switches"] {
+        assert_eq!(a[key], b[key], "{key}");
+    }
+    assert_eq!(a["fell"], b["fell"]);
+}
+
+#[test]
+fn push_knocks_it_over_and_the_controller_switches_posture() {
+    let id = robot_id("push");
+    let v = run_json(&["run", "--lockstep", "--seconds", "4", "--json", "--quiet", "--robot", &id, "--push", "1.0:0,10,0"]);
+    assert_eq!(v["fell"], true, "{v}");
+    assert!(n(&v, "posture_switches") >= 1, "{v}");
+    assert_eq!(n(&v, "lost"), 0);
+    assert_eq!(n(&v, "limit_violations"), 0);
+}
+
+#[test]
+fn realtime_run_keeps_pace() {
+    let id = robot_id("realtime");
+    let v = run_json(&["run", "--realtime", "--seconds", "3", "--json", "--quiet", "--robot", &id]);
+    let wall = v["wall_s"].as_f64().unwrap();
+    assert!(wall >= 2.9, "real time: 3 s of simulation took {wall} s of wall time");
+    assert_eq!(n(&v, "states_published"), 300);
+    // Commands answer states: all but the last in-flight ones are applied.
+    assert!(n(&v, "commands_applied") >= 290, "{v}");
+    assert_eq!(n(&v, "nonfinite_commands"), 0);
+    assert_eq!(v["leftover_services"].as_array().unwrap().len(), 0, "{v}");
+}
+
+#[test]
+fn killed_controller_sends_the_sim_to_damping_and_is_reported() {
+    let id = robot_id("kill");
+    let v = run_json(&[
+        "run", "--realtime", "--seconds", "3", "--json", "--quiet", "--robot", &id,
+        "--kill-controller-after", "1.0",
+    ]);
+    assert_eq!(v["controller_exit"], "killed by signal 9", "{v}");
+    assert_eq!(n(&v, "watchdog_trips"), 1, "{v}");
+    assert_eq!(v["final_servo_mode"], "Damping", "{v}");
+    // About 2 s of the 3 s ran without a controller: the servos were degraded from within
+    // 3 control periods of the last command on.
+    let degraded = n(&v["sim"], "degraded_steps");
+    assert!((170..=205).contains(&degraded), "degraded steps {degraded}: {v}");
+    assert_eq!(v["leftover_services"].as_array().unwrap().len(), 0, "dead node cleaned: {v}");
+}
+
+#[test]
+fn a_second_controller_is_refused() {
+    let id = robot_id("second");
+    let mut first = Command::new(env!("CARGO_BIN_EXE_tinker"))
+        .args(["controller", "--robot", &id, "--seconds", "30"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until the first one's publisher exists (its services appear).
+    let start = Instant::now();
+    let mut out;
+    loop {
+        std::thread::sleep(Duration::from_millis(100));
+        out = tinker(&["controller", "--robot", &id, "--seconds", "1"]);
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        if stderr.contains("only one publisher") || start.elapsed() > Duration::from_secs(10) {
+            break;
+        }
+    }
+    let _ = first.kill();
+    let _ = first.wait();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("only one publisher"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
