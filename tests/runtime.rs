@@ -29,13 +29,24 @@ fn run_json(args: &[&str]) -> Value {
 }
 
 fn n(v: &Value, key: &str) -> u64 {
-    v[key].as_u64().unwrap_or_else(|| panic!("{key} missing in {v}"))
+    v[key]
+        .as_u64()
+        .unwrap_or_else(|| panic!("{key} missing in {v}"))
 }
 
 #[test]
 fn lockstep_answers_every_state_exactly_once() {
     let id = robot_id("lockstep");
-    let v = run_json(&["run", "--lockstep", "--seconds", "20", "--json", "--quiet", "--robot", &id]);
+    let v = run_json(&[
+        "run",
+        "--lockstep",
+        "--seconds",
+        "20",
+        "--json",
+        "--quiet",
+        "--robot",
+        &id,
+    ]);
     assert_eq!(n(&v, "ticks"), 2000, "{v}");
     assert_eq!(n(&v, "states_published"), 2000);
     assert_eq!(n(&v, "commands_applied"), 2000);
@@ -43,14 +54,21 @@ fn lockstep_answers_every_state_exactly_once() {
     assert_eq!(n(&v, "nonfinite_commands"), 0);
     assert_eq!(n(&v, "limit_violations"), 0);
     let sim = &v["sim"];
-    assert_eq!(n(sim, "commands_stale"), 0, "no state answered twice: {sim}");
+    assert_eq!(
+        n(sim, "commands_stale"),
+        0,
+        "no state answered twice: {sim}"
+    );
     assert_eq!(n(sim, "unanswered_states"), 0);
     assert_eq!(n(sim, "commands_rejected"), 0);
     assert_eq!(n(&v["controller"], "rejected_states"), 0);
     assert_eq!(v["fell"], false, "the zero-residual stand holds 20 s");
     assert_eq!(v["leftover_services"].as_array().unwrap().len(), 0, "{v}");
     for key in ["p50", "p99", "p999", "max"] {
-        assert!(v["round_trip_us"][key].as_f64().unwrap() > 0.0, "{key}: {v}");
+        assert!(
+            v["round_trip_us"][key].as_f64().unwrap() > 0.0,
+            "{key}: {v}"
+        );
     }
 }
 
@@ -58,8 +76,30 @@ fn lockstep_answers_every_state_exactly_once() {
 fn lockstep_runs_are_identical() {
     // Same command, twice: the simulated outcome (not the wall-clock timings) is the same.
     let id = robot_id("determinism");
-    let a = run_json(&["run", "--lockstep", "--seconds", "3", "--json", "--quiet", "--robot", &id, "--push", "1.0:0,3,0"]);
-    let b = run_json(&["run", "--lockstep", "--seconds", "3", "--json", "--quiet", "--robot", &id, "--push", "1.0:0,3,0"]);
+    let a = run_json(&[
+        "run",
+        "--lockstep",
+        "--seconds",
+        "3",
+        "--json",
+        "--quiet",
+        "--robot",
+        &id,
+        "--push",
+        "1.0:0,3,0",
+    ]);
+    let b = run_json(&[
+        "run",
+        "--lockstep",
+        "--seconds",
+        "3",
+        "--json",
+        "--quiet",
+        "--robot",
+        &id,
+        "--push",
+        "1.0:0,3,0",
+    ]);
     for key in ["ticks", "commands_applied", "posture_switches"] {
         assert_eq!(a[key], b[key], "{key}");
     }
@@ -69,7 +109,18 @@ fn lockstep_runs_are_identical() {
 #[test]
 fn push_knocks_it_over_and_the_controller_switches_posture() {
     let id = robot_id("push");
-    let v = run_json(&["run", "--lockstep", "--seconds", "4", "--json", "--quiet", "--robot", &id, "--push", "1.0:0,10,0"]);
+    let v = run_json(&[
+        "run",
+        "--lockstep",
+        "--seconds",
+        "4",
+        "--json",
+        "--quiet",
+        "--robot",
+        &id,
+        "--push",
+        "1.0:0,10,0",
+    ]);
     assert_eq!(v["fell"], true, "{v}");
     assert!(n(&v, "posture_switches") >= 1, "{v}");
     assert_eq!(n(&v, "lost"), 0);
@@ -79,9 +130,21 @@ fn push_knocks_it_over_and_the_controller_switches_posture() {
 #[test]
 fn realtime_run_keeps_pace() {
     let id = robot_id("realtime");
-    let v = run_json(&["run", "--realtime", "--seconds", "3", "--json", "--quiet", "--robot", &id]);
+    let v = run_json(&[
+        "run",
+        "--realtime",
+        "--seconds",
+        "3",
+        "--json",
+        "--quiet",
+        "--robot",
+        &id,
+    ]);
     let wall = v["wall_s"].as_f64().unwrap();
-    assert!(wall >= 2.9, "real time: 3 s of simulation took {wall} s of wall time");
+    assert!(
+        wall >= 2.9,
+        "real time: 3 s of simulation took {wall} s of wall time"
+    );
     assert_eq!(n(&v, "states_published"), 300);
     // Commands answer states: all but the last in-flight ones are applied.
     assert!(n(&v, "commands_applied") >= 290, "{v}");
@@ -93,8 +156,16 @@ fn realtime_run_keeps_pace() {
 fn killed_controller_sends_the_sim_to_damping_and_is_reported() {
     let id = robot_id("kill");
     let v = run_json(&[
-        "run", "--realtime", "--seconds", "3", "--json", "--quiet", "--robot", &id,
-        "--kill-controller-after", "1.0",
+        "run",
+        "--realtime",
+        "--seconds",
+        "3",
+        "--json",
+        "--quiet",
+        "--robot",
+        &id,
+        "--kill-controller-after",
+        "1.0",
     ]);
     assert_eq!(v["controller_exit"], "killed by signal 9", "{v}");
     assert_eq!(n(&v, "watchdog_trips"), 1, "{v}");
@@ -102,8 +173,15 @@ fn killed_controller_sends_the_sim_to_damping_and_is_reported() {
     // About 2 s of the 3 s ran without a controller: the servos were degraded from within
     // 3 control periods of the last command on.
     let degraded = n(&v["sim"], "degraded_steps");
-    assert!((170..=205).contains(&degraded), "degraded steps {degraded}: {v}");
-    assert_eq!(v["leftover_services"].as_array().unwrap().len(), 0, "dead node cleaned: {v}");
+    assert!(
+        (170..=205).contains(&degraded),
+        "degraded steps {degraded}: {v}"
+    );
+    assert_eq!(
+        v["leftover_services"].as_array().unwrap().len(),
+        0,
+        "dead node cleaned: {v}"
+    );
 }
 
 #[test]

@@ -49,6 +49,31 @@ pub struct RunReport {
     pub stopped_by_signal: bool,
 }
 
+/// One tick on `state`, woken at `woke_ns`, and its command sent with its timings.
+fn answer<Io: RobotIo>(
+    controller: &mut Controller,
+    io: &mut Io,
+    state: Option<&RobotState>,
+    woke_ns: u64,
+    k: u64,
+    missed_ticks: u64,
+    report: &mut RunReport,
+) -> Result<(), TransportError> {
+    let mut cmd = controller.tick(&TickInput {
+        state,
+        now_ns: clock::monotonic_ns(),
+        tick: k,
+        missed_ticks,
+    });
+    cmd.publish_time_ns = clock::monotonic_ns();
+    cmd.compute_ns = cmd.publish_time_ns.saturating_sub(woke_ns);
+    io.write_command(&cmd)?;
+    report.commands_sent += 1;
+    report.ticks += 1;
+    report.tick = *controller.stats();
+    Ok(())
+}
+
 /// Runs the loop until `stop` is set, the limits are reached, or (lockstep) the robot goes quiet.
 pub fn run<Io: RobotIo>(
     controller: &mut Controller,
@@ -90,20 +115,9 @@ pub fn run<Io: RobotIo>(
                 if !seen_state && now - t0 > limits.first_state_timeout.as_nanos() as u64 {
                     break;
                 }
-                let cmd = controller.tick(&TickInput {
-                    state: newest.as_ref(),
-                    now_ns: clock::monotonic_ns(),
-                    tick: k,
-                    missed_ticks: report.missed_ticks,
-                });
-                let mut cmd = cmd;
-                cmd.publish_time_ns = clock::monotonic_ns();
-                cmd.compute_ns = cmd.publish_time_ns.saturating_sub(now);
-                io.write_command(&cmd)?;
-                report.commands_sent += 1;
-                report.ticks += 1;
+                let missed = report.missed_ticks;
+                answer(controller, io, newest.as_ref(), now, k, missed, &mut report)?;
                 k += 1;
-                report.tick = *controller.stats();
                 on_tick(&report);
             }
         }
@@ -139,19 +153,8 @@ pub fn run<Io: RobotIo>(
                 let read_at = clock::monotonic_ns();
                 last_answered = state.seq;
                 newest = Some(state);
-                let mut cmd = controller.tick(&TickInput {
-                    state: newest.as_ref(),
-                    now_ns: read_at,
-                    tick: k,
-                    missed_ticks: 0,
-                });
-                cmd.publish_time_ns = clock::monotonic_ns();
-                cmd.compute_ns = cmd.publish_time_ns.saturating_sub(read_at);
-                io.write_command(&cmd)?;
-                report.commands_sent += 1;
-                report.ticks += 1;
+                answer(controller, io, newest.as_ref(), read_at, k, 0, &mut report)?;
                 k += 1;
-                report.tick = *controller.stats();
                 on_tick(&report);
             }
         }

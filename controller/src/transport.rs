@@ -214,6 +214,35 @@ fn send<T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
     Ok(())
 }
 
+/// A node with both services of one robot opened, the common first step of every end.
+struct RobotServices {
+    node: Node<Ipc>,
+    state_name: String,
+    command_name: String,
+    states: PortFactory<Ipc, RobotState, ()>,
+    commands: PortFactory<Ipc, JointCommand, ()>,
+    cleaned: u64,
+}
+
+impl RobotServices {
+    fn open(robot_id: &str, node_name: &str) -> Result<Self, TransportError> {
+        validate_robot_id(robot_id).map_err(TransportError::RobotId)?;
+        let (node, cleaned) = open_node(node_name)?;
+        let state_name = state_service(robot_id);
+        let command_name = command_service(robot_id);
+        let states = open_service::<RobotState>(&node, &state_name, MAX_STATE_SUBSCRIBERS)?;
+        let commands = open_service::<JointCommand>(&node, &command_name, MAX_COMMAND_SUBSCRIBERS)?;
+        Ok(Self {
+            node,
+            state_name,
+            command_name,
+            states,
+            commands,
+            cleaned,
+        })
+    }
+}
+
 /// The controller's end: reads states, publishes commands.
 pub struct ControllerPorts {
     _node: Node<Ipc>,
@@ -228,23 +257,17 @@ pub struct ControllerPorts {
 
 impl ControllerPorts {
     pub fn open(robot_id: &str, node_name: &str) -> Result<Self, TransportError> {
-        validate_robot_id(robot_id).map_err(TransportError::RobotId)?;
-        let (node, cleaned) = open_node(node_name)?;
-        let state_name = state_service(robot_id);
-        let command_name = command_service(robot_id);
-        let state_factory = open_service::<RobotState>(&node, &state_name, MAX_STATE_SUBSCRIBERS)?;
-        let command_factory =
-            open_service::<JointCommand>(&node, &command_name, MAX_COMMAND_SUBSCRIBERS)?;
-        let states = subscriber(&state_factory, &state_name)?;
-        let commands = publisher(&command_factory, &command_name, "controller")?;
+        let s = RobotServices::open(robot_id, node_name)?;
+        let states = subscriber(&s.states, &s.state_name)?;
+        let commands = publisher(&s.commands, &s.command_name, "controller")?;
         Ok(Self {
-            _node: node,
-            state_name,
-            command_name,
+            _node: s.node,
+            state_name: s.state_name,
+            command_name: s.command_name,
             states,
             commands,
             state_seq: SeqTracker::default(),
-            cleaned_dead_nodes: cleaned,
+            cleaned_dead_nodes: s.cleaned,
         })
     }
 
@@ -276,23 +299,17 @@ pub struct RobotPorts {
 
 impl RobotPorts {
     pub fn open(robot_id: &str, node_name: &str) -> Result<Self, TransportError> {
-        validate_robot_id(robot_id).map_err(TransportError::RobotId)?;
-        let (node, cleaned) = open_node(node_name)?;
-        let state_name = state_service(robot_id);
-        let command_name = command_service(robot_id);
-        let state_factory = open_service::<RobotState>(&node, &state_name, MAX_STATE_SUBSCRIBERS)?;
-        let command_factory =
-            open_service::<JointCommand>(&node, &command_name, MAX_COMMAND_SUBSCRIBERS)?;
-        let states = publisher(&state_factory, &state_name, "simulator or robot bridge")?;
-        let commands = subscriber(&command_factory, &command_name)?;
+        let s = RobotServices::open(robot_id, node_name)?;
+        let states = publisher(&s.states, &s.state_name, "simulator or robot bridge")?;
+        let commands = subscriber(&s.commands, &s.command_name)?;
         Ok(Self {
-            _node: node,
-            state_name,
-            command_name,
+            _node: s.node,
+            state_name: s.state_name,
+            command_name: s.command_name,
             states,
             commands,
             command_seq: SeqTracker::default(),
-            cleaned_dead_nodes: cleaned,
+            cleaned_dead_nodes: s.cleaned,
         })
     }
 
@@ -324,19 +341,13 @@ pub struct MonitorPorts {
 
 impl MonitorPorts {
     pub fn open(robot_id: &str, node_name: &str) -> Result<Self, TransportError> {
-        validate_robot_id(robot_id).map_err(TransportError::RobotId)?;
-        let (node, _) = open_node(node_name)?;
-        let state_name = state_service(robot_id);
-        let command_name = command_service(robot_id);
-        let state_factory = open_service::<RobotState>(&node, &state_name, MAX_STATE_SUBSCRIBERS)?;
-        let command_factory =
-            open_service::<JointCommand>(&node, &command_name, MAX_COMMAND_SUBSCRIBERS)?;
-        let states = subscriber(&state_factory, &state_name)?;
-        let commands = subscriber(&command_factory, &command_name)?;
+        let s = RobotServices::open(robot_id, node_name)?;
+        let states = subscriber(&s.states, &s.state_name)?;
+        let commands = subscriber(&s.commands, &s.command_name)?;
         Ok(Self {
-            _node: node,
-            state_name,
-            command_name,
+            _node: s.node,
+            state_name: s.state_name,
+            command_name: s.command_name,
             states,
             commands,
             state_seq: SeqTracker::default(),

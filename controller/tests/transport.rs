@@ -2,8 +2,8 @@
 
 use iceoryx2::prelude::*;
 use tinker_controller::transport::{ControllerPorts, RobotPorts, TransportError};
-use tinker_shared::services::state_service;
 use tinker_shared::RobotState;
+use tinker_shared::services::state_service;
 
 /// A different message layout, as an older or newer build would have.
 #[repr(C)]
@@ -28,9 +28,15 @@ fn a_peer_with_another_layout_is_refused_clearly() {
         Err(e) => e,
         Ok(_) => panic!("a controller must not connect to a service of another layout"),
     };
-    assert!(matches!(err, TransportError::LayoutMismatch { .. }), "{err}");
+    assert!(
+        matches!(err, TransportError::LayoutMismatch { .. }),
+        "{err}"
+    );
     let msg = err.to_string();
-    assert!(msg.contains(&state_service(&id)) && msg.contains("different message layout"), "{msg}");
+    assert!(
+        msg.contains(&state_service(&id)) && msg.contains("different message layout"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -46,6 +52,9 @@ fn robot_and_controller_ports_exchange_a_state() {
     let newest = controller.newest_state().unwrap().expect("a state arrived");
     assert_eq!(newest.seq, 7);
     assert_eq!(controller.state_seq.received, 4);
-    assert_eq!(controller.state_seq.gaps, 3, "seq 4..6 never arrived and are counted");
+    assert_eq!(
+        controller.state_seq.gaps, 3,
+        "seq 4..6 never arrived and are counted"
+    );
     assert!(controller.newest_state().unwrap().is_none());
 }
