@@ -49,24 +49,32 @@ pub struct RunReport {
     pub stopped_by_signal: bool,
 }
 
-/// One tick on `state`, woken at `woke_ns`, and its command sent with its timings.
+/// When and how a tick woke.
+#[derive(Debug, Clone, Copy)]
+struct Wake {
+    at_ns: u64,
+    tick: u64,
+    missed_ticks: u64,
+    lateness_ns: u64,
+}
+
+/// One tick on `state` and its command sent with its timings.
 fn answer<Io: RobotIo>(
     controller: &mut Controller,
     io: &mut Io,
     state: Option<&RobotState>,
-    woke_ns: u64,
-    k: u64,
-    missed_ticks: u64,
+    wake: Wake,
     report: &mut RunReport,
 ) -> Result<(), TransportError> {
     let mut cmd = controller.tick(&TickInput {
         state,
         now_ns: clock::monotonic_ns(),
-        tick: k,
-        missed_ticks,
+        tick: wake.tick,
+        missed_ticks: wake.missed_ticks,
     });
     cmd.publish_time_ns = clock::monotonic_ns();
-    cmd.compute_ns = cmd.publish_time_ns.saturating_sub(woke_ns);
+    cmd.compute_ns = cmd.publish_time_ns.saturating_sub(wake.at_ns);
+    cmd.wake_lateness_ns = wake.lateness_ns;
     io.write_command(&cmd)?;
     report.commands_sent += 1;
     report.ticks += 1;
@@ -115,8 +123,13 @@ pub fn run<Io: RobotIo>(
                 if !seen_state && now - t0 > limits.first_state_timeout.as_nanos() as u64 {
                     break;
                 }
-                let missed = report.missed_ticks;
-                answer(controller, io, newest.as_ref(), now, k, missed, &mut report)?;
+                let wake = Wake {
+                    at_ns: now,
+                    tick: k,
+                    missed_ticks: report.missed_ticks,
+                    lateness_ns: late,
+                };
+                answer(controller, io, newest.as_ref(), wake, &mut report)?;
                 k += 1;
                 on_tick(&report);
             }
@@ -153,7 +166,13 @@ pub fn run<Io: RobotIo>(
                 let read_at = clock::monotonic_ns();
                 last_answered = state.seq;
                 newest = Some(state);
-                answer(controller, io, newest.as_ref(), read_at, k, 0, &mut report)?;
+                let wake = Wake {
+                    at_ns: read_at,
+                    tick: k,
+                    missed_ticks: 0,
+                    lateness_ns: 0,
+                };
+                answer(controller, io, newest.as_ref(), wake, &mut report)?;
                 k += 1;
                 on_tick(&report);
             }

@@ -14,7 +14,7 @@ use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 use crate::joints::NUM_JOINTS;
 
 /// Bumped whenever either message changes shape or meaning.
-pub const LAYOUT_VERSION: u32 = 1;
+pub const LAYOUT_VERSION: u32 = 2;
 
 /// `RobotState::flags` bits.
 pub mod state_flags {
@@ -70,7 +70,7 @@ pub enum WirePolicy {
 /// What the robot (simulator or hardware bridge) reports every physics step or control period.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("tinker::RobotState/v1")]
+#[type_name("tinker::RobotState/v2")]
 pub struct RobotState {
     pub layout_version: u32,
     /// `state_flags` bits.
@@ -126,7 +126,7 @@ pub struct RobotState {
 /// What the controller sends back: one MIT-mode command per joint plus telemetry.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("tinker::JointCommand/v1")]
+#[type_name("tinker::JointCommand/v2")]
 pub struct JointCommand {
     pub layout_version: u32,
     /// `WireServoMode` code.
@@ -164,6 +164,8 @@ pub struct JointCommand {
     pub compute_ns: u64,
     /// Ticks skipped because the loop woke late, so far.
     pub missed_ticks: u64,
+    /// How late this tick's wake-up was against its deadline, ns (0 in lockstep).
+    pub wake_lateness_ns: u64,
     /// States rejected by input checks, so far.
     pub rejected_states: u64,
 }
@@ -243,6 +245,7 @@ impl JointCommand {
             tick: 0,
             compute_ns: 0,
             missed_ticks: 0,
+            wake_lateness_ns: 0,
             rejected_states: 0,
         }
     }
@@ -272,7 +275,7 @@ mod tests {
     fn sizes_are_fixed_and_aligned() {
         // The layouts are part of the wire contract: a change must bump LAYOUT_VERSION.
         assert_eq!(std::mem::size_of::<RobotState>(), 520);
-        assert_eq!(std::mem::size_of::<JointCommand>(), 496);
+        assert_eq!(std::mem::size_of::<JointCommand>(), 504);
         assert_eq!(std::mem::align_of::<RobotState>(), 8);
         assert_eq!(std::mem::align_of::<JointCommand>(), 8);
     }

@@ -47,6 +47,7 @@ pub struct SimRun {
 #[derive(Debug, Clone, Copy, Serialize, PartialEq, Default)]
 pub struct Percentiles {
     pub p50: f64,
+    pub p90: f64,
     pub p99: f64,
     pub p999: f64,
     pub max: f64,
@@ -61,12 +62,65 @@ impl Percentiles {
         }
         Self {
             p50: us(h.value_at_quantile(0.5)),
+            p90: us(h.value_at_quantile(0.9)),
             p99: us(h.value_at_quantile(0.99)),
             p999: us(h.value_at_quantile(0.999)),
             max: us(h.max()),
             count: h.len(),
         }
     }
+}
+
+/// Latency of every hop of the loop, one sample per applied command, ns histograms.
+pub struct HopHistograms {
+    pub state_age: Histogram<u64>,
+    pub compute: Histogram<u64>,
+    pub command: Histogram<u64>,
+    pub sensor_to_actuation: Histogram<u64>,
+    pub wake_late: Histogram<u64>,
+}
+
+impl HopHistograms {
+    fn new() -> Self {
+        let h = || Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds");
+        Self {
+            state_age: h(),
+            compute: h(),
+            command: h(),
+            sensor_to_actuation: h(),
+            wake_late: h(),
+        }
+    }
+
+    fn record(h: &mut Histogram<u64>, ns: u64) {
+        // Values are clamped into the histogram's range (1 ns .. 60 s), never dropped.
+        let _ = h.record(ns.clamp(1, 60_000_000_000));
+    }
+
+    pub fn summary(&self) -> HopSummary {
+        HopSummary {
+            state_age_us: Percentiles::of(&self.state_age),
+            compute_us: Percentiles::of(&self.compute),
+            command_us: Percentiles::of(&self.command),
+            sensor_to_actuation_us: Percentiles::of(&self.sensor_to_actuation),
+            wake_late_us: Percentiles::of(&self.wake_late),
+        }
+    }
+}
+
+/// The hops in µs.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq, Default)]
+pub struct HopSummary {
+    /// Controller read time − state publish time.
+    pub state_age_us: Percentiles,
+    /// Command publish − controller read.
+    pub compute_us: Percentiles,
+    /// Simulator receive − command publish.
+    pub command_us: Percentiles,
+    /// Command applied (physics step starts) − state sampled.
+    pub sensor_to_actuation_us: Percentiles,
+    /// Controller wake-up − its deadline.
+    pub wake_late_us: Percentiles,
 }
 
 /// What the simulator process reports at the end.
@@ -97,8 +151,39 @@ pub struct SimReport {
     pub final_servo_mode: String,
     /// State publish → answering command received, µs.
     pub round_trip_us: Percentiles,
+    /// Every hop, from the messages' timestamps.
+    pub hops: HopSummary,
     pub fell: bool,
     pub stopped_by_signal: bool,
+}
+
+/// Records the hops a received command carries; returns its state's sample time if known.
+fn record_hops(
+    hops: &mut HopHistograms,
+    cmd: &JointCommand,
+    received_ns: u64,
+    sampled_at: &[(u64, u64)],
+) -> Option<u64> {
+    if cmd.state_seq == 0 || cmd.state_publish_time_ns == 0 {
+        return None;
+    }
+    let r = &mut *hops;
+    HopHistograms::record(
+        &mut r.state_age,
+        cmd.state_read_time_ns
+            .saturating_sub(cmd.state_publish_time_ns),
+    );
+    HopHistograms::record(
+        &mut r.compute,
+        cmd.publish_time_ns.saturating_sub(cmd.state_read_time_ns),
+    );
+    HopHistograms::record(
+        &mut r.command,
+        received_ns.saturating_sub(cmd.publish_time_ns),
+    );
+    HopHistograms::record(&mut r.wake_late, cmd.wake_lateness_ns);
+    let (seq, t) = sampled_at[(cmd.state_seq as usize) % sampled_at.len()];
+    (seq == cmd.state_seq).then_some(t)
 }
 
 fn apply_wire_command(
@@ -132,6 +217,52 @@ fn apply_wire_command(
     }
 }
 
+/// Where received commands go: timing, checks, and the command in force.
+struct Intake {
+    last_command_seq: u64,
+    active: Option<(ServoMode, [ServoCommand; NUM_JOINTS])>,
+    rtt: Histogram<u64>,
+    hops: HopHistograms,
+    /// Sample time of the state the newest applied command answers, until its step starts.
+    pending_actuation: Option<u64>,
+}
+
+impl Intake {
+    fn new() -> Self {
+        Self {
+            last_command_seq: 0,
+            active: None,
+            rtt: Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds"),
+            hops: HopHistograms::new(),
+            pending_actuation: None,
+        }
+    }
+
+    /// Takes a new command received at `now`; true if it was applied.
+    fn accept(
+        &mut self,
+        cmd: &JointCommand,
+        now: u64,
+        sampled_at: &[(u64, u64)],
+        report: &mut SimReport,
+    ) -> bool {
+        self.last_command_seq = cmd.seq;
+        if cmd.state_seq > 0 && cmd.state_publish_time_ns > 0 {
+            HopHistograms::record(&mut self.rtt, now.saturating_sub(cmd.state_publish_time_ns));
+        }
+        let sampled = record_hops(&mut self.hops, cmd, now, sampled_at);
+        match apply_wire_command(cmd, report) {
+            Some(c) => {
+                self.active = Some(c);
+                report.commands_applied += 1;
+                self.pending_actuation = sampled;
+                true
+            }
+            None => false,
+        }
+    }
+}
+
 /// Runs the simulator process loop.
 pub fn run(
     world: &mut SimWorld,
@@ -141,10 +272,8 @@ pub fn run(
 ) -> Result<SimReport, TransportError> {
     let dt_ns = (world.config().physics.dt * 1e9).round() as u64;
     let mut report = SimReport::default();
-    let mut rtt = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds");
+    let mut intake = Intake::new();
     let mut watchdog = ServoWatchdog::new(WatchdogConfig::default());
-    let mut last_command_seq = 0u64;
-    let mut active: Option<(ServoMode, [ServoCommand; NUM_JOINTS])> = None;
     let mut pushes = run.pushes.clone();
     pushes.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut next_push = 0;
@@ -153,6 +282,9 @@ pub fn run(
     let t0 = start - start % dt_ns;
     let mut seq = 0u64;
     let mut ever_answered = false;
+    // Sample time of recent states by seq, to time sensor-to-actuation when a command is applied.
+    const RING: usize = 256;
+    let mut sampled_at = [(0u64, 0u64); RING];
     let mut fell = false;
 
     while !stop.load(Ordering::Relaxed) && run.max_steps.is_none_or(|m| report.steps < m) {
@@ -164,11 +296,12 @@ pub fn run(
             state.flags |= state_flags::SERVOS_DEGRADED;
         }
         state.servo_mode = bridge::wire_mode(world.mode()) as u32;
-        state.last_command_seq = last_command_seq;
+        state.last_command_seq = intake.last_command_seq;
         state.commands_applied = report.commands_applied;
         state.commands_rejected = report.commands_rejected;
         state.publish_time_ns = clock::monotonic_ns();
         ports.send_state(&state)?;
+        sampled_at[(seq as usize) % RING] = (seq, sample_time);
         report.states_published += 1;
         fell |= tinker_controller::posture::is_fallen_raw(state.imu_orientation, state.base_height);
 
@@ -184,17 +317,8 @@ pub fn run(
                     if let Some(cmd) = ports.newest_command()? {
                         let now = clock::monotonic_ns();
                         report.commands_received += 1;
-                        if cmd.seq > last_command_seq {
-                            if cmd.state_seq > 0 && cmd.state_publish_time_ns > 0 {
-                                let _ = rtt
-                                    .record(now.saturating_sub(cmd.state_publish_time_ns).max(1));
-                            }
-                            last_command_seq = cmd.seq;
-                            if let Some(c) = apply_wire_command(&cmd, &mut report) {
-                                active = Some(c);
-                                report.commands_applied += 1;
-                                fresh = true;
-                            }
+                        if cmd.seq > intake.last_command_seq {
+                            fresh |= intake.accept(&cmd, now, &sampled_at, &mut report);
                         } else {
                             report.commands_stale += 1;
                         }
@@ -213,15 +337,9 @@ pub fn run(
                     if let Some(cmd) = ports.newest_command()? {
                         let now = clock::monotonic_ns();
                         report.commands_received += 1;
-                        if cmd.state_seq == seq && cmd.seq > last_command_seq {
-                            let _ = rtt.record(now.saturating_sub(state.publish_time_ns).max(1));
-                            last_command_seq = cmd.seq;
+                        if cmd.state_seq == seq && cmd.seq > intake.last_command_seq {
                             ever_answered = true;
-                            if let Some(c) = apply_wire_command(&cmd, &mut report) {
-                                active = Some(c);
-                                report.commands_applied += 1;
-                                fresh = true;
-                            }
+                            fresh |= intake.accept(&cmd, now, &sampled_at, &mut report);
                             break;
                         }
                         report.commands_stale += 1;
@@ -272,7 +390,7 @@ pub fn run(
         if watchdog.degraded() {
             report.degraded_steps += 1;
         }
-        if let Some((mode, cmds)) = &active {
+        if let Some((mode, cmds)) = &intake.active {
             let (mode, cmds) = watchdog.apply(*mode, cmds);
             // Values were checked in apply_wire_command; a failure here is counted, not fatal.
             if world.set_commands(mode, &cmds).is_err() {
@@ -283,6 +401,14 @@ pub fn run(
             world.push(pushes[next_push].1);
             next_push += 1;
         }
+        if let Some(sampled) = intake.pending_actuation.take() {
+            // The command takes effect as this physics step starts.
+            let applied = clock::monotonic_ns();
+            HopHistograms::record(
+                &mut intake.hops.sensor_to_actuation,
+                applied.saturating_sub(sampled),
+            );
+        }
         world.step();
         report.steps += 1;
     }
@@ -290,7 +416,8 @@ pub fn run(
     report.commands_skipped = ports.command_seq.gaps;
     report.sim_time_s = world.time();
     report.final_servo_mode = format!("{:?}", world.mode());
-    report.round_trip_us = Percentiles::of(&rtt);
+    report.round_trip_us = Percentiles::of(&intake.rtt);
+    report.hops = intake.hops.summary();
     report.fell = fell;
     report.stopped_by_signal = stop.load(Ordering::Relaxed);
     Ok(report)

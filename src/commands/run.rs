@@ -156,7 +156,23 @@ struct Status {
     missed: u64,
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
+/// What a supervised run produced.
+pub struct Supervised {
+    pub sim_report: Value,
+    pub controller_report: Value,
+    pub sim_status: ExitStatus,
+    pub controller_status: ExitStatus,
+    pub leftover_services: Vec<String>,
+    pub wall_s: f64,
+}
+
+/// Starts, watches and stops the two processes; `extra_sim` / `extra_controller` are appended
+/// to their command lines.
+pub fn supervise(
+    args: &Args,
+    extra_sim: &[String],
+    extra_controller: &[String],
+) -> anyhow::Result<Supervised> {
     ensure!(
         args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 86_400.0,
         "--seconds must be in (0, 86400], got {}",
@@ -193,6 +209,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for p in &args.push {
         sim_args.extend(["--push".into(), p.clone()]);
     }
+    sim_args.extend(extra_sim.iter().cloned());
     let mut ctl_args: Vec<String> = vec![
         "controller".into(),
         "--robot".into(),
@@ -211,6 +228,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             ctl_args.push(flag.into());
         }
     }
+    ctl_args.extend(extra_controller.iter().cloned());
 
     let started = Instant::now();
     let mut sim = spawn(&sim_args)?;
@@ -309,6 +327,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     transport::cleanup_dead_nodes(&supervisor_node)?;
     let leftover = transport::services_of(&args.robot);
 
+    Ok(Supervised {
+        sim_report,
+        controller_report: ctl_report,
+        sim_status,
+        controller_status,
+        leftover_services: leftover,
+        wall_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let Supervised {
+        sim_report,
+        controller_report: ctl_report,
+        sim_status,
+        controller_status,
+        leftover_services: leftover,
+        wall_s,
+    } = supervise(&args, &[], &[])?;
     if sim_report.is_null() {
         bail!(
             "the simulator ended ({}) without a report",
@@ -342,7 +379,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         sim_exit: describe(&sim_status),
         controller_exit: describe(&controller_status),
         leftover_services: leftover,
-        wall_s: started.elapsed().as_secs_f64(),
+        wall_s,
         sim: sim_report,
         controller: ctl_report,
     };

@@ -33,6 +33,12 @@ pub struct Args {
     /// Lockstep: how long to wait for the controller's first answer, s.
     #[arg(long, default_value_t = 10.0)]
     pub startup_timeout: f64,
+    /// Request SCHED_FIFO, mlockall and CPU affinity for the simulator (warns if refused).
+    #[arg(long)]
+    pub rt: bool,
+    /// CPU to pin to with --rt.
+    #[arg(long, default_value_t = 0)]
+    pub cpu: usize,
     /// Print the final report as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -82,6 +88,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let dt = config.physics.dt;
     let mut world = SimWorld::new(&model, &config)?;
     let stop = stop_flag().context("installing the signal handler")?;
+    if args.rt {
+        let setup = tinker_controller::clock::setup_realtime(80, Some(args.cpu));
+        for (what, r) in [
+            ("SCHED_FIFO 80", setup.sched_fifo.map(|_| ())),
+            ("mlockall", setup.mlockall),
+            ("CPU affinity", setup.affinity.map(|_| ())),
+        ] {
+            if let Err(e) = r {
+                eprintln!("warning: simulator {what} refused ({e}); running without it");
+            }
+        }
+    }
     let node = format!("tinker-sim-{}", std::process::id());
     let mut ports = RobotPorts::open(&args.robot, &node)?;
     let run = SimRun {
