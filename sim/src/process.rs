@@ -41,6 +41,11 @@ pub struct SimRun {
     pub answer_timeout: Duration,
     /// Pushes: (sim time s, impulse N·s world frame).
     pub pushes: Vec<(f64, [f64; 3])>,
+    /// Realtime: how often to look for commands between steps, ns (0 = busy-poll, which times
+    /// command arrival to the µs but occupies a core).
+    pub poll_ns: u64,
+    /// Include the raw hop histograms (value ns, count) in the report, for plots.
+    pub hop_samples: bool,
 }
 
 /// Percentiles in µs.
@@ -95,6 +100,25 @@ impl HopHistograms {
     fn record(h: &mut Histogram<u64>, ns: u64) {
         // Values are clamped into the histogram's range (1 ns .. 60 s), never dropped.
         let _ = h.record(ns.clamp(1, 60_000_000_000));
+    }
+
+    /// Each histogram as (value ns, count) pairs of its recorded buckets.
+    pub fn samples(&self) -> std::collections::BTreeMap<String, Vec<[u64; 2]>> {
+        let pairs = |h: &Histogram<u64>| {
+            h.iter_recorded()
+                .map(|v| [v.value_iterated_to(), v.count_at_value()])
+                .collect::<Vec<_>>()
+        };
+        [
+            ("state_age_us", &self.state_age),
+            ("compute_us", &self.compute),
+            ("command_us", &self.command),
+            ("sensor_to_actuation_us", &self.sensor_to_actuation),
+            ("wake_late_us", &self.wake_late),
+        ]
+        .into_iter()
+        .map(|(k, h)| (k.to_string(), pairs(h)))
+        .collect()
     }
 
     pub fn summary(&self) -> HopSummary {
@@ -153,6 +177,9 @@ pub struct SimReport {
     pub round_trip_us: Percentiles,
     /// Every hop, from the messages' timestamps.
     pub hops: HopSummary,
+    /// With `hop_samples`: each hop's histogram as (value ns, count) pairs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hop_samples: Option<std::collections::BTreeMap<String, Vec<[u64; 2]>>>,
     pub fell: bool,
     pub stopped_by_signal: bool,
 }
@@ -327,7 +354,11 @@ pub fn run(
                     if now >= deadline || stop.load(Ordering::Relaxed) {
                         break;
                     }
-                    clock::sleep_until_ns(deadline.min(now + 100_000));
+                    if run.poll_ns == 0 {
+                        std::hint::spin_loop();
+                    } else {
+                        clock::sleep_until_ns(deadline.min(now + run.poll_ns));
+                    }
                 }
             }
             SimPacing::Lockstep => {
@@ -418,6 +449,9 @@ pub fn run(
     report.final_servo_mode = format!("{:?}", world.mode());
     report.round_trip_us = Percentiles::of(&intake.rtt);
     report.hops = intake.hops.summary();
+    if run.hop_samples {
+        report.hop_samples = Some(intake.hops.samples());
+    }
     report.fell = fell;
     report.stopped_by_signal = stop.load(Ordering::Relaxed);
     Ok(report)

@@ -12,6 +12,21 @@ use super::{SimOptions, print_json};
 pub enum Bench {
     /// Physics speed: steps per second and real-time factor for one robot standing.
     Physics(PhysicsArgs),
+    /// Control-loop latency: every hop of the real two-process loop, plus same-run baselines.
+    Latency(super::latency::Args),
+    /// The far end of a baseline ping-pong (started by `bench latency`).
+    #[command(hide = true)]
+    Peer(PeerArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct PeerArgs {
+    #[arg(long, value_enum)]
+    transport: super::pingpong::Transport,
+    #[arg(long)]
+    tag: String,
+    #[arg(long)]
+    port: Option<u16>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -51,6 +66,8 @@ struct PhysicsReport {
 pub fn run(bench: Bench) -> anyhow::Result<()> {
     match bench {
         Bench::Physics(args) => physics(args),
+        Bench::Latency(args) => super::latency::run(args),
+        Bench::Peer(args) => super::pingpong::peer(args.transport, &args.tag, args.port),
     }
 }
 

@@ -2,7 +2,9 @@
 
 pub mod bench;
 pub mod controller;
+pub mod latency;
 pub mod model;
+pub mod pingpong;
 pub mod run;
 pub mod sim;
 pub mod stand;

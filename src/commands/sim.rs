@@ -39,6 +39,12 @@ pub struct Args {
     /// CPU to pin to with --rt.
     #[arg(long, default_value_t = 0)]
     pub cpu: usize,
+    /// Realtime: look for commands every this many µs between steps (0 = busy-poll).
+    #[arg(long, default_value_t = 100)]
+    pub poll_us: u64,
+    /// Include raw hop histograms in the report (for plots).
+    #[arg(long)]
+    pub hop_samples: bool,
     /// Print the final report as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -112,6 +118,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         startup_timeout: Duration::from_secs_f64(args.startup_timeout),
         answer_timeout: Duration::from_secs_f64(3.0 * dt),
         pushes,
+        poll_ns: args.poll_us * 1000,
+        hop_samples: args.hop_samples,
     };
     let report = process::run(&mut world, &mut ports, &run, &stop)?;
     if args.json {
