@@ -1,0 +1,64 @@
+//! One controller tick (observation + policy + FSM + targets) and one loan/send/receive of each
+//! message over iceoryx2, in one process.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use tinker_controller::transport::{ControllerPorts, RobotPorts};
+use tinker_controller::{Controller, TickConfig, TickInput, ZeroPolicy};
+use tinker_shared::{JointCommand, RobotState};
+
+fn standing(seq: u64) -> RobotState {
+    let mut s = RobotState::zeroed();
+    s.seq = seq;
+    s.publish_time_ns = seq * 10_000_000;
+    s.joint_q = tinker_shared::joints::nominal_pose();
+    s.base_height = 0.31;
+    s
+}
+
+fn tick(c: &mut Criterion) {
+    let mut controller = Controller::new(
+        TickConfig::default(),
+        Box::new(ZeroPolicy),
+        Box::new(ZeroPolicy),
+    );
+    let mut seq = 0u64;
+    c.bench_function("controller tick (zero policy, standing)", |b| {
+        b.iter(|| {
+            seq += 1;
+            let s = standing(seq);
+            black_box(controller.tick(&TickInput {
+                state: Some(&s),
+                now_ns: s.publish_time_ns + 1_000,
+                tick: seq,
+                missed_ticks: 0,
+            }))
+        })
+    });
+}
+
+fn transport(c: &mut Criterion) {
+    let id = format!("crit{}", std::process::id());
+    let mut robot = RobotPorts::open(&id, "crit-robot").expect("robot ports");
+    let mut controller = ControllerPorts::open(&id, "crit-controller").expect("controller ports");
+    let mut state = RobotState::zeroed();
+    c.bench_function("RobotState loan+send+receive (520 B)", |b| {
+        b.iter(|| {
+            state.seq += 1;
+            robot.send_state(&state).unwrap();
+            black_box(controller.newest_state().unwrap())
+        })
+    });
+    let mut cmd = JointCommand::zeroed();
+    c.bench_function("JointCommand loan+send+receive (504 B)", |b| {
+        b.iter(|| {
+            cmd.seq += 1;
+            controller.send_command(&cmd).unwrap();
+            black_box(robot.newest_command().unwrap())
+        })
+    });
+}
+
+criterion_group!(benches, tick, transport);
+criterion_main!(benches);
