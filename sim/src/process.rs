@@ -41,9 +41,11 @@ pub struct SimRun {
     pub answer_timeout: Duration,
     /// Pushes: (sim time s, impulse N·s world frame).
     pub pushes: Vec<(f64, [f64; 3])>,
-    /// Realtime: how often to look for commands between steps, ns (0 = busy-poll, which times
-    /// command arrival to the µs but occupies a core).
+    /// Realtime: how often to look for commands between steps, ns.
     pub poll_ns: u64,
+    /// Realtime: busy-poll for this long after each publish, until the answer arrives, ns
+    /// (0 = never: command arrival is then timed to `poll_ns` plus the wake-up cost).
+    pub spin_window_ns: u64,
     /// Include the raw hop histograms (value ns, count) in the report, for plots.
     pub hop_samples: bool,
 }
@@ -354,7 +356,11 @@ pub fn run(
                     if now >= deadline || stop.load(Ordering::Relaxed) {
                         break;
                     }
-                    if run.poll_ns == 0 {
+                    // Busy-poll only while the answer to this state is due (a window after the
+                    // publish), then nap: a busy-polling SCHED_FIFO process would starve its
+                    // core and be throttled by the kernel (50 ms stalls, measured).
+                    let answering = now < state.publish_time_ns + run.spin_window_ns && !fresh;
+                    if answering {
                         std::hint::spin_loop();
                     } else {
                         clock::sleep_until_ns(deadline.min(now + run.poll_ns));

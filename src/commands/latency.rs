@@ -170,7 +170,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     run_args.rt = args.rt;
     run_args.spin = args.spin;
     run_args.quiet = true;
-    let mut extra_sim: Vec<String> = vec!["--poll-us".into(), "0".into(), "--hop-samples".into()];
+    // The sim busy-polls for 2 ms after each publish (the answer is due ~0.5 ms later), so command
+    // arrival is timed to the µs; it naps the rest of the period.
+    let mut extra_sim: Vec<String> = vec![
+        "--spin-window-us".into(),
+        "2000".into(),
+        "--hop-samples".into(),
+    ];
     let mut extra_ctl: Vec<String> = Vec::new();
     if args.rt {
         extra_sim.extend(["--rt".into(), "--cpu".into(), "0".into()]);

@@ -39,9 +39,13 @@ pub struct Args {
     /// CPU to pin to with --rt.
     #[arg(long, default_value_t = 0)]
     pub cpu: usize,
-    /// Realtime: look for commands every this many µs between steps (0 = busy-poll).
+    /// Realtime: look for commands every this many µs between steps.
     #[arg(long, default_value_t = 100)]
     pub poll_us: u64,
+    /// Realtime: busy-poll for up to this many µs after each publish, until the answer arrives
+    /// (times command arrival to the µs; 0 = never).
+    #[arg(long, default_value_t = 0)]
+    pub spin_window_us: u64,
     /// Include raw hop histograms in the report (for plots).
     #[arg(long)]
     pub hop_samples: bool,
@@ -118,7 +122,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         startup_timeout: Duration::from_secs_f64(args.startup_timeout),
         answer_timeout: Duration::from_secs_f64(3.0 * dt),
         pushes,
-        poll_ns: args.poll_us * 1000,
+        poll_ns: args.poll_us.max(1) * 1000,
+        spin_window_ns: args.spin_window_us * 1000,
         hop_samples: args.hop_samples,
     };
     let report = process::run(&mut world, &mut ports, &run, &stop)?;

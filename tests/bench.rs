@@ -1,0 +1,114 @@
+//! Smoke runs of the benchmark commands: the documented JSON shape, the plot and the table.
+//! (The figures themselves are for BENCHMARKS.md, not for assertions: the machines are shared.)
+
+use std::process::Command;
+
+use serde_json::Value;
+
+fn tinker(args: &[&str]) -> Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_tinker"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the tinker binary runs");
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+fn assert_h(h: &Value, what: &str) {
+    for key in ["p50", "p90", "p99", "p999", "max", "count"] {
+        assert!(h[key].is_number(), "{what} lacks {key}: {h}");
+    }
+    assert!(h["count"].as_u64().unwrap() > 0, "{what} is empty: {h}");
+    assert!(
+        h["p50"].as_f64().unwrap() <= h["max"].as_f64().unwrap(),
+        "{what}: {h}"
+    );
+}
+
+#[test]
+fn latency_bench_reports_every_hop_and_baseline() {
+    let dir = std::env::temp_dir().join(format!("tinker-bench-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("cdf.png");
+    let md = dir.join("table.md");
+    let v = tinker(&[
+        "bench",
+        "latency",
+        "--seconds",
+        "1",
+        "--round-trips",
+        "200",
+        "--json",
+        "--plot",
+        png.to_str().unwrap(),
+        "--markdown",
+        md.to_str().unwrap(),
+    ]);
+    assert!(v["ticks"].as_u64().unwrap() >= 90, "{v}");
+    assert!(v["missed_ticks"].is_u64());
+    for hop in [
+        "state_age_us",
+        "compute_us",
+        "command_us",
+        "sensor_to_actuation_us",
+        "wake_late_us",
+    ] {
+        assert_h(&v["hops"][hop], hop);
+    }
+    for b in [
+        "iceoryx2_poll",
+        "iceoryx2_event",
+        "udp_poll",
+        "udp_block",
+        "uds_poll",
+        "uds_block",
+    ] {
+        assert_h(&v["baselines"][b], b);
+    }
+    assert!(v["machine"]["cores"].as_u64().unwrap() >= 1);
+    assert!(v["machine"]["kernel"].is_string());
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "a real PNG");
+    let table = std::fs::read_to_string(&md).unwrap();
+    assert!(
+        table.contains("| hop state_age_us |") && table.contains("| round trip udp_block |"),
+        "{table}"
+    );
+    // The baselines leave no socket files behind.
+    let leftovers: Vec<_> = std::fs::read_dir(std::env::temp_dir())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            let name = e.file_name().to_string_lossy().to_string();
+            name.starts_with("tinker-bench-") && name.ends_with(".sock")
+        })
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+#[test]
+fn physics_bench_prints_its_figures() {
+    let v = tinker(&[
+        "bench",
+        "physics",
+        "--seconds",
+        "1",
+        "--repeat",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(v["steps_per_repeat"], 100);
+    for key in [
+        "step_us_p50",
+        "step_us_p99",
+        "steps_per_s_median",
+        "real_time_factor_median",
+    ] {
+        assert!(v[key].as_f64().unwrap() > 0.0, "{key}: {v}");
+    }
+}
