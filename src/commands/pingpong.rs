@@ -91,63 +91,49 @@ fn seq_of(buf: &[u8]) -> u64 {
 
 // ---- sockets -------------------------------------------------------------------------------
 
-struct Udp {
-    socket: UdpSocket,
+/// The two socket kinds have the same connected-datagram calls.
+trait DatagramSocket {
+    fn send_bytes(&self, buf: &[u8]) -> std::io::Result<usize>;
+    fn recv_bytes(&self, buf: &mut [u8]) -> std::io::Result<usize>;
+}
+
+impl DatagramSocket for UdpSocket {
+    fn send_bytes(&self, buf: &[u8]) -> std::io::Result<usize> {
+        self.send(buf)
+    }
+    fn recv_bytes(&self, buf: &mut [u8]) -> std::io::Result<usize> {
+        self.recv(buf)
+    }
+}
+
+impl DatagramSocket for UnixDatagram {
+    fn send_bytes(&self, buf: &[u8]) -> std::io::Result<usize> {
+        self.send(buf)
+    }
+    fn recv_bytes(&self, buf: &mut [u8]) -> std::io::Result<usize> {
+        self.recv(buf)
+    }
+}
+
+/// A connected datagram socket as a ping-pong end; `poll` = non-blocking reads in a spin.
+struct Datagram<S> {
+    socket: S,
     out: Vec<u8>,
     inp: Vec<u8>,
     poll: bool,
 }
 
-impl Wire for Udp {
+impl<S: DatagramSocket> Wire for Datagram<S> {
     fn send(&mut self, seq: u64) -> anyhow::Result<()> {
         self.out[..8].copy_from_slice(&seq.to_le_bytes());
-        self.socket.send(&self.out)?;
+        self.socket.send_bytes(&self.out)?;
         Ok(())
     }
 
     fn recv(&mut self, timeout: Duration) -> anyhow::Result<Option<u64>> {
         let start = Instant::now();
         loop {
-            match self.socket.recv(&mut self.inp) {
-                Ok(n) if n >= 8 => return Ok(Some(seq_of(&self.inp))),
-                Ok(_) => continue,
-                Err(e)
-                    if matches!(
-                        e.kind(),
-                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-                    ) =>
-                {
-                    if start.elapsed() > timeout {
-                        return Ok(None);
-                    }
-                    if self.poll {
-                        std::hint::spin_loop();
-                    }
-                }
-                Err(e) => return Err(e.into()),
-            }
-        }
-    }
-}
-
-struct Uds {
-    socket: UnixDatagram,
-    out: Vec<u8>,
-    inp: Vec<u8>,
-    poll: bool,
-}
-
-impl Wire for Uds {
-    fn send(&mut self, seq: u64) -> anyhow::Result<()> {
-        self.out[..8].copy_from_slice(&seq.to_le_bytes());
-        self.socket.send(&self.out)?;
-        Ok(())
-    }
-
-    fn recv(&mut self, timeout: Duration) -> anyhow::Result<Option<u64>> {
-        let start = Instant::now();
-        loop {
-            match self.socket.recv(&mut self.inp) {
+            match self.socket.recv_bytes(&mut self.inp) {
                 Ok(n) if n >= 8 => return Ok(Some(seq_of(&self.inp))),
                 Ok(_) => continue,
                 Err(e)
@@ -354,7 +340,7 @@ pub fn peer(transport: Transport, tag: &str, addr: Option<u16>) -> anyhow::Resul
                 addr.context("UDP peer needs the initiator's port")?,
             ))?;
             set_mode_udp(&socket, poll)?;
-            Box::new(Udp {
+            Box::new(Datagram {
                 socket,
                 out: vec![0; PONG],
                 inp: vec![0; PING + 64],
@@ -367,7 +353,7 @@ pub fn peer(transport: Transport, tag: &str, addr: Option<u16>) -> anyhow::Resul
             let socket = UnixDatagram::bind(&b)?;
             socket.connect(&a)?;
             set_mode_uds(&socket, poll)?;
-            Box::new(Uds {
+            Box::new(Datagram {
                 socket,
                 out: vec![0; PONG],
                 inp: vec![0; PING + 64],
@@ -467,7 +453,7 @@ pub fn round_trips(
             socket.connect(from)?;
             set_mode_udp(&socket, poll)?;
             (
-                Box::new(Udp {
+                Box::new(Datagram {
                     socket,
                     out: vec![0; PING],
                     inp: buf,
@@ -492,7 +478,7 @@ pub fn round_trips(
             socket.connect(&b)?;
             set_mode_uds(&socket, poll)?;
             (
-                Box::new(Uds {
+                Box::new(Datagram {
                     socket,
                     out: vec![0; PING],
                     inp: vec![0; PONG + 64],
