@@ -17,6 +17,8 @@ pub enum Rejection {
     Stale,
     /// No sample at all yet.
     Missing,
+    /// `seq` went backwards within one robot session.
+    SeqRewind,
 }
 
 /// Bounds of plausible sensor values.
@@ -77,6 +79,7 @@ pub struct RejectionCounts {
     pub out_of_range: u64,
     pub stale: u64,
     pub missing: u64,
+    pub seq_rewind: u64,
 }
 
 impl RejectionCounts {
@@ -87,10 +90,16 @@ impl RejectionCounts {
             Rejection::OutOfRange => self.out_of_range += 1,
             Rejection::Stale => self.stale += 1,
             Rejection::Missing => self.missing += 1,
+            Rejection::SeqRewind => self.seq_rewind += 1,
         }
     }
 
     pub fn total(&self) -> u64 {
-        self.layout + self.non_finite + self.out_of_range + self.stale + self.missing
+        self.layout
+            + self.non_finite
+            + self.out_of_range
+            + self.stale
+            + self.missing
+            + self.seq_rewind
     }
 }

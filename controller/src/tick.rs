@@ -110,6 +110,7 @@ pub struct Controller {
     last_targets: Option<[f64; NUM_JOINTS]>,
     last_state: Option<RobotState>,
     last_seq: u64,
+    last_session: Option<u32>,
     bad_streak: u32,
     degraded: bool,
     command_seq: u64,
@@ -139,6 +140,7 @@ impl Controller {
             last_targets: None,
             last_state: None,
             last_seq: 0,
+            last_session: None,
             bad_streak: 0,
             degraded: true,
             command_seq: 0,
@@ -295,8 +297,12 @@ impl Controller {
         let max_age = self.config.max_state_age_ns;
         match input.state {
             Some(s) if s.seq != self.last_seq || self.last_state.is_none() => {
+                if self.last_session == Some(s.session) && s.seq < self.last_seq {
+                    return Err(Rejection::SeqRewind);
+                }
                 safety::check_state(s, input.now_ns, max_age)?;
                 self.last_seq = s.seq;
+                self.last_session = Some(s.session);
                 self.last_state = Some(*s);
                 Ok(*s)
             }
@@ -366,9 +372,17 @@ impl Controller {
             Some(s) => self.base_command(input, s, mode),
             None => self.base_command(input, &RobotState::zeroed(), mode),
         };
-        if last.is_none() {
-            cmd.state_seq = 0;
-            cmd.state_publish_time_ns = 0;
+        // This command answers the sample that was just rejected, if there was one.
+        match input.state {
+            Some(s) => {
+                cmd.state_seq = s.seq;
+                cmd.state_publish_time_ns = s.publish_time_ns;
+            }
+            None if last.is_none() => {
+                cmd.state_seq = 0;
+                cmd.state_publish_time_ns = 0;
+            }
+            None => {}
         }
         cmd.q_target = self.last_targets.unwrap_or(self.nominal);
         cmd.kp = if damping { [0.0; NUM_JOINTS] } else { self.kp };

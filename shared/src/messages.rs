@@ -14,7 +14,7 @@ use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 use crate::joints::NUM_JOINTS;
 
 /// Bumped whenever either message changes shape or meaning.
-pub const LAYOUT_VERSION: u32 = 2;
+pub const LAYOUT_VERSION: u32 = 3;
 
 /// `RobotState::flags` bits.
 pub mod state_flags {
@@ -70,7 +70,7 @@ pub enum WirePolicy {
 /// What the robot (simulator or hardware bridge) reports every physics step or control period.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("tinker::RobotState/v2")]
+#[type_name("tinker::RobotState/v3")]
 pub struct RobotState {
     pub layout_version: u32,
     /// `state_flags` bits.
@@ -114,7 +114,9 @@ pub struct RobotState {
     /// The servo mode the robot is actually in (`WireServoMode` code; the watchdog may differ
     /// from what was commanded).
     pub servo_mode: u32,
-    pub reserved: u32,
+    /// Random per start of the robot process: a new session restarts `seq` legitimately, while a
+    /// seq that goes backwards within one session is a fault.
+    pub session: u32,
     /// `seq` of the last command the robot applied (0 = none yet).
     pub last_command_seq: u64,
     /// Commands applied so far.
@@ -126,7 +128,7 @@ pub struct RobotState {
 /// What the controller sends back: one MIT-mode command per joint plus telemetry.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("tinker::JointCommand/v2")]
+#[type_name("tinker::JointCommand/v3")]
 pub struct JointCommand {
     pub layout_version: u32,
     /// `WireServoMode` code.
@@ -195,7 +197,7 @@ impl RobotState {
             opponent_position: [0.0; 2],
             opponent_velocity: [0.0; 2],
             servo_mode: WireServoMode::Active as u32,
-            reserved: 0,
+            session: 0,
             last_command_seq: 0,
             commands_applied: 0,
             commands_rejected: 0,

@@ -20,6 +20,7 @@
 pub mod bridge;
 pub mod config;
 pub mod error;
+pub mod faults;
 pub mod model;
 pub mod process;
 pub mod robot;

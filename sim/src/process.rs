@@ -18,6 +18,7 @@ use tinker_shared::messages::state_flags;
 use tinker_shared::{JOINTS, JointCommand, NUM_JOINTS};
 
 use crate::bridge;
+use crate::faults::{SensorFaults, WireFaultCounts, WireFaultPlan, WireFaults};
 use crate::servo::{ServoCommand, ServoMode};
 use crate::watchdog::{ServoWatchdog, WatchdogConfig};
 use crate::world::SimWorld;
@@ -48,6 +49,14 @@ pub struct SimRun {
     pub spin_window_ns: u64,
     /// Include the raw hop histograms (value ns, count) in the report, for plots.
     pub hop_samples: bool,
+    /// Faults on the published states.
+    pub wire_faults: WireFaultPlan,
+    /// Faults of the sensors.
+    pub sensor_faults: SensorFaults,
+    /// Seed of every injected fault.
+    pub fault_seed: u64,
+    /// This process's session id (sent in every state).
+    pub session: u32,
 }
 
 /// Percentiles in µs.
@@ -154,7 +163,13 @@ pub struct HopSummary {
 pub struct SimReport {
     pub steps: u64,
     pub sim_time_s: f64,
+    /// States produced (one per step).
+    pub states_generated: u64,
+    /// States actually sent (generated − dropped − still held back by a delay).
     pub states_published: u64,
+    /// What the wire fault layer injected.
+    pub injected: WireFaultCounts,
+    pub session: u32,
     /// Extra publications of a state during the start-up handshake.
     pub handshake_resends: u64,
     pub commands_received: u64,
@@ -315,6 +330,8 @@ pub fn run(
     const RING: usize = 256;
     let mut sampled_at = [(0u64, 0u64); RING];
     let mut fell = false;
+    let mut wire_faults = WireFaults::new(run.wire_faults, run.fault_seed);
+    let mut frozen_encoder = None;
 
     while !stop.load(Ordering::Relaxed) && run.max_steps.is_none_or(|m| report.steps < m) {
         // Publish state `seq`.
@@ -328,11 +345,20 @@ pub fn run(
         state.last_command_seq = intake.last_command_seq;
         state.commands_applied = report.commands_applied;
         state.commands_rejected = report.commands_rejected;
-        state.publish_time_ns = clock::monotonic_ns();
-        ports.send_state(&state)?;
-        sampled_at[(seq as usize) % RING] = (seq, sample_time);
-        report.states_published += 1;
+        state.session = run.session;
         fell |= tinker_controller::posture::is_fallen_raw(state.imu_orientation, state.base_height);
+        run.sensor_faults
+            .apply(&mut state, world.time(), &mut frozen_encoder);
+        state.publish_time_ns = clock::monotonic_ns();
+        let published_at = state.publish_time_ns;
+        report.states_generated += 1;
+        // The wire fault layer may drop, delay or corrupt what is sent.
+        let sent = wire_faults.process(state);
+        if let Some(s) = &sent {
+            ports.send_state(s)?;
+            sampled_at[(s.seq as usize) % RING] = (s.seq, s.sample_time_ns);
+            report.states_published += 1;
+        }
 
         // Realtime: wait for this step's deadline, then take whatever command is newest.
         // Lockstep: wait for the answer to this state.
@@ -359,7 +385,7 @@ pub fn run(
                     // Busy-poll only while the answer to this state is due (a window after the
                     // publish), then nap: a busy-polling SCHED_FIFO process would starve its
                     // core and be throttled by the kernel (50 ms stalls, measured).
-                    let answering = now < state.publish_time_ns + run.spin_window_ns && !fresh;
+                    let answering = now < published_at + run.spin_window_ns && !fresh;
                     if answering {
                         std::hint::spin_loop();
                     } else {
@@ -367,14 +393,19 @@ pub fn run(
                     }
                 }
             }
+            // Lockstep with nothing sent this step (dropped or held back by a delay): nothing
+            // to wait for.
+            SimPacing::Lockstep if sent.is_none() => {}
             SimPacing::Lockstep => {
+                let mut state = sent.expect("checked by the arm above");
+                let answer_seq = state.seq;
                 let wait_start = clock::monotonic_ns();
                 let mut last_send = wait_start;
                 loop {
                     if let Some(cmd) = ports.newest_command()? {
                         let now = clock::monotonic_ns();
                         report.commands_received += 1;
-                        if cmd.state_seq == seq && cmd.seq > intake.last_command_seq {
+                        if cmd.state_seq == answer_seq && cmd.seq > intake.last_command_seq {
                             ever_answered = true;
                             fresh |= intake.accept(&cmd, now, &sampled_at, &mut report);
                             break;
@@ -450,6 +481,8 @@ pub fn run(
         report.steps += 1;
     }
     report.watchdog_trips = watchdog.trips;
+    report.injected = wire_faults.counts;
+    report.session = run.session;
     report.commands_skipped = ports.command_seq.gaps;
     report.sim_time_s = world.time();
     report.final_servo_mode = format!("{:?}", world.mode());

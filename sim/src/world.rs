@@ -36,6 +36,8 @@ pub struct SimWorld {
     noise: SensorNoise,
     readings: SensorReadings,
     rejected_commands: u64,
+    /// Share of the rated effort the motors deliver (fault injection: weak motors).
+    effort_scale: f64,
 }
 
 impl SimWorld {
@@ -95,6 +97,7 @@ impl SimWorld {
             noise: SensorNoise::new(&config.sensors),
             readings: SensorReadings::default(),
             rejected_commands: 0,
+            effort_scale: 1.0,
         };
         world.place(placement);
         Ok(world)
@@ -163,6 +166,23 @@ impl SimWorld {
         self.sustained_force = vec3(force);
     }
 
+    /// Weakens (or restores) every motor: they deliver `scale` × their rated effort (clamped to
+    /// 0..=1). Fault injection for tired or under-volted motors.
+    pub fn set_effort_scale(&mut self, scale: f64) {
+        self.effort_scale = if scale.is_finite() {
+            scale.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+    }
+
+    /// Joint `i`'s spec with the effort the motors currently deliver.
+    fn joint(&self, i: usize) -> tinker_shared::JointSpec {
+        let mut spec = JOINTS[i];
+        spec.effort *= self.effort_scale;
+        spec
+    }
+
     /// Advances the physics by one step and samples the sensors.
     pub fn step(&mut self) {
         self.apply_servos();
@@ -175,6 +195,8 @@ impl SimWorld {
     }
 
     fn apply_servos(&mut self) {
+        let dt = self.config.physics.dt;
+        let specs: [tinker_shared::JointSpec; NUM_JOINTS] = std::array::from_fn(|i| self.joint(i));
         let p = &mut self.physics;
         for &h in &self.robot.links {
             let b = &mut p.bodies[h];
@@ -185,9 +207,8 @@ impl SimWorld {
             .multibody_joints
             .get_mut(self.robot.joints[0])
             .expect("robot handles are valid");
-        let dt = self.config.physics.dt;
         for i in 0..NUM_JOINTS {
-            let setting = servo::motor_setting(&JOINTS[i], self.mode, &self.commands[i]);
+            let setting = servo::motor_setting(&specs[i], self.mode, &self.commands[i]);
             let link = mb.link(self.robot.link_ids[i]).expect("valid link");
             let q = link.joint.coords()[3] as f64;
             let dq = mb.joint_velocity(link)[0] as f64;
@@ -251,7 +272,7 @@ impl SimWorld {
         );
         for i in 0..NUM_JOINTS {
             r.joints.tau[i] = servo::applied_torque(
-                &JOINTS[i],
+                &self.joint(i),
                 self.mode,
                 &self.commands[i],
                 r.joints.q[i],

@@ -7,6 +7,7 @@ use tinker_controller::app::stop_flag;
 use tinker_controller::transport::RobotPorts;
 use tinker_shared::services::DEFAULT_ROBOT_ID;
 use tinker_sim::SimWorld;
+use tinker_sim::faults::{SensorFaults, WireFaultPlan};
 use tinker_sim::process::{self, SimPacing, SimRun};
 
 use super::{SimOptions, print_json};
@@ -49,9 +50,138 @@ pub struct Args {
     /// Include raw hop histograms in the report (for plots).
     #[arg(long)]
     pub hop_samples: bool,
+    #[command(flatten)]
+    pub faults: FaultArgs,
     /// Print the final report as one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Fault injection in the simulator (see `tinker faults`). All drawn from `--fault-seed`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct FaultArgs {
+    /// Drop each published state with this probability.
+    #[arg(long, default_value_t = 0.0)]
+    pub drop_states: f64,
+    /// Send every state this many steps late.
+    #[arg(long, default_value_t = 0)]
+    pub delay_states: u32,
+    /// Corrupt each state with this probability (NaN, Inf, huge, wrong layout, seq jump, rewind).
+    #[arg(long, default_value_t = 0.0)]
+    pub corrupt_states: f64,
+    /// Gyro noise std, rad/s.
+    #[arg(long, default_value_t = 0.0)]
+    pub imu_noise: f64,
+    /// Constant gyro bias, rad/s: BX,BY,BZ.
+    #[arg(long, value_name = "BX,BY,BZ")]
+    pub gyro_bias: Option<String>,
+    /// Encoder noise std, rad.
+    #[arg(long, default_value_t = 0.0)]
+    pub encoder_noise: f64,
+    /// Freeze joint J's encoder from sim time T on: J:T.
+    #[arg(long, value_name = "J:T")]
+    pub stuck_encoder: Option<String>,
+    /// Motors deliver this share of their rated effort.
+    #[arg(long, default_value_t = 1.0)]
+    pub effort_scale: f64,
+    /// This many random torso pushes (10 N·s sideways or 5 N·s fore-aft) at random times.
+    #[arg(long, default_value_t = 0)]
+    pub random_pushes: u32,
+    /// Seed of every injected fault (same seed, same faults).
+    #[arg(long, default_value_t = 0)]
+    pub fault_seed: u64,
+}
+
+fn parse_list(text: &str, what: &str) -> anyhow::Result<Vec<f64>> {
+    text.split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<Vec<_>, _>>()
+        .with_context(|| format!("{what} {text:?}"))
+}
+
+impl FaultArgs {
+    fn plans(
+        &self,
+        seconds: Option<f64>,
+    ) -> anyhow::Result<(WireFaultPlan, SensorFaults, Vec<(f64, [f64; 3])>)> {
+        for (name, p) in [
+            ("--drop-states", self.drop_states),
+            ("--corrupt-states", self.corrupt_states),
+        ] {
+            ensure!(
+                (0.0..=1.0).contains(&p),
+                "{name} must be a probability in [0, 1], got {p}"
+            );
+        }
+        ensure!(
+            self.delay_states <= 100,
+            "--delay-states must be at most 100 steps"
+        );
+        for (name, v) in [
+            ("--imu-noise", self.imu_noise),
+            ("--encoder-noise", self.encoder_noise),
+        ] {
+            ensure!(
+                v.is_finite() && (0.0..=10.0).contains(&v),
+                "{name} must be in [0, 10], got {v}"
+            );
+        }
+        ensure!(
+            self.effort_scale.is_finite() && (0.0..=1.0).contains(&self.effort_scale),
+            "--effort-scale must be in [0, 1], got {}",
+            self.effort_scale
+        );
+        let mut sensor = SensorFaults::default();
+        if let Some(b) = &self.gyro_bias {
+            let v = parse_list(b, "--gyro-bias")?;
+            ensure!(
+                v.len() == 3 && v.iter().all(|x| x.is_finite() && x.abs() <= 10.0),
+                "--gyro-bias needs three values within ±10 rad/s"
+            );
+            sensor.gyro_bias = [v[0], v[1], v[2]];
+        }
+        if let Some(st) = &self.stuck_encoder {
+            let (j, t) = st
+                .split_once(':')
+                .with_context(|| format!("--stuck-encoder {st:?} is not J:T"))?;
+            let j: usize = j
+                .trim()
+                .parse()
+                .with_context(|| format!("--stuck-encoder joint {j:?}"))?;
+            let t: f64 = t
+                .trim()
+                .parse()
+                .with_context(|| format!("--stuck-encoder time {t:?}"))?;
+            ensure!(
+                j < tinker_shared::NUM_JOINTS && t.is_finite() && t >= 0.0,
+                "--stuck-encoder: joint 0..9 and a time >= 0"
+            );
+            sensor.stuck_encoder = Some((j, t));
+        }
+        let wire = WireFaultPlan {
+            drop_probability: self.drop_states,
+            delay_steps: self.delay_states,
+            corrupt_probability: self.corrupt_states,
+        };
+        // Random pushes: uniformly in time over the run (after 1 s), direction at random.
+        let mut pushes = Vec::new();
+        if self.random_pushes > 0 {
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(self.fault_seed ^ 0x9054);
+            let span = seconds.unwrap_or(10.0).max(2.0) - 1.0;
+            for _ in 0..self.random_pushes {
+                let t = 1.0 + rng.random_range(0.0..span);
+                let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+                let j = if rng.random_bool(0.5) {
+                    [0.0, 10.0 * sign, 0.0]
+                } else {
+                    [5.0 * sign, 0.0, 0.0]
+                };
+                pushes.push((t, j));
+            }
+        }
+        Ok((wire, sensor, pushes))
+    }
 }
 
 /// Parses `T:JX,JY,JZ`.
@@ -88,15 +218,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.startup_timeout.is_finite() && args.startup_timeout > 0.0,
         "--startup-timeout must be positive"
     );
-    let pushes = args
+    let mut pushes = args
         .push
         .iter()
         .map(|p| parse_push(p))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    let (wire_faults, sensor_faults, random_pushes) = args.faults.plans(max_steps)?;
+    pushes.extend(random_pushes);
     let model = args.sim.load_model()?;
-    let config = args.sim.load_config()?;
+    let mut config = args.sim.load_config()?;
+    config.sensors.gyro_noise += args.faults.imu_noise;
+    config.sensors.joint_position_noise += args.faults.encoder_noise;
+    config.sensors.seed ^= args.faults.fault_seed;
     let dt = config.physics.dt;
     let mut world = SimWorld::new(&model, &config)?;
+    world.set_effort_scale(args.faults.effort_scale);
     let stop = stop_flag().context("installing the signal handler")?;
     if args.rt {
         let setup = tinker_controller::clock::setup_realtime(80, Some(args.cpu));
@@ -125,6 +261,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         poll_ns: args.poll_us.max(1) * 1000,
         spin_window_ns: args.spin_window_us * 1000,
         hop_samples: args.hop_samples,
+        wire_faults,
+        sensor_faults,
+        fault_seed: args.faults.fault_seed,
+        // A new session per process start: the controller accepts its seq restarting at 1.
+        session: (std::process::id() ^ (tinker_controller::clock::monotonic_ns() as u32)) | 1,
     };
     let report = process::run(&mut world, &mut ports, &run, &stop)?;
     if args.json {
