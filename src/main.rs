@@ -33,6 +33,8 @@ enum Command {
     Sim(commands::sim::Args),
     /// The controller process alone (the same entry point as the `tinker-controller` binary).
     Controller(tinker_controller::app::ControllerArgs),
+    /// Fault injection on the real processes: every fault detected, the robot kept safe.
+    Faults(commands::faults::Args),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(commands::bench::Bench),
@@ -54,6 +56,7 @@ fn main() -> ExitCode {
         Some(Command::Controller(args)) => commands::controller::run(args),
         Some(Command::Model(args)) => commands::model::run(args),
         Some(Command::Stand(args)) => commands::stand::run(args),
+        Some(Command::Faults(args)) => commands::faults::run(args),
         Some(Command::Bench(bench)) => commands::bench::run(bench),
     };
     match result {

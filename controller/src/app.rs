@@ -86,12 +86,31 @@ pub struct ControllerReport {
     pub nonfinite_actions: u64,
     pub rate_limited_targets: u64,
     pub max_lateness_us: f64,
+    /// Tick indices of the first posture switches.
+    pub posture_switch_ticks: Vec<u64>,
+    /// Rejections by reason.
+    pub rejected: RejectionReport,
+    /// Resources of dead iceoryx2 nodes removed at start-up.
+    pub cleaned_dead_nodes: u64,
     pub realtime: Vec<String>,
     pub stopped_by_signal: bool,
 }
 
+/// `RejectionCounts` as JSON.
+#[derive(Debug, Clone, Serialize)]
+pub struct RejectionReport {
+    pub layout: u64,
+    pub non_finite: u64,
+    pub out_of_range: u64,
+    pub stale: u64,
+    pub missing: u64,
+    pub seq_rewind: u64,
+}
+
 impl ControllerReport {
-    fn new(r: &RunReport, realtime: Vec<String>) -> Self {
+    fn new(r: &RunReport, realtime: Vec<String>, cleaned_dead_nodes: u64) -> Self {
+        let c = r.tick.rejected;
+        let n = (r.tick.posture_switches as usize).min(r.posture_switch_ticks.len());
         Self {
             ticks: r.ticks,
             missed_ticks: r.missed_ticks,
@@ -104,6 +123,16 @@ impl ControllerReport {
             nonfinite_actions: r.tick.nonfinite_actions,
             rate_limited_targets: r.tick.rate_limited,
             max_lateness_us: r.max_lateness_ns as f64 / 1e3,
+            posture_switch_ticks: r.posture_switch_ticks[..n].to_vec(),
+            rejected: RejectionReport {
+                layout: c.layout,
+                non_finite: c.non_finite,
+                out_of_range: c.out_of_range,
+                stale: c.stale,
+                missing: c.missing,
+                seq_rewind: c.seq_rewind,
+            },
+            cleaned_dead_nodes,
             realtime,
             stopped_by_signal: r.stopped_by_signal,
         }
@@ -162,6 +191,7 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
         config.standing_mode = oscillator::WALK;
     }
     let mut controller = Controller::new(config, Box::new(ZeroPolicy), Box::new(ZeroPolicy));
+    controller.set_session((std::process::id() ^ (clock::monotonic_ns() as u32)) | 1);
     let node_name = format!("tinker-controller-{}", std::process::id());
     let mut ports = ControllerPorts::open(&args.robot, &node_name)?;
     let pacing = if args.lockstep {
@@ -179,5 +209,9 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
         first_state_timeout: Duration::from_secs_f64(args.idle_timeout.max(5.0)),
     };
     let report = runner::run(&mut controller, &mut ports, pacing, limits, &stop, |_| {})?;
-    Ok(ControllerReport::new(&report, realtime))
+    Ok(ControllerReport::new(
+        &report,
+        realtime,
+        ports.cleaned_dead_nodes,
+    ))
 }

@@ -46,6 +46,8 @@ pub struct RunReport {
     /// Worst wake-up lateness, ns (realtime).
     pub max_lateness_ns: u64,
     pub tick: TickStats,
+    /// Tick indices of the first posture switches (up to 16), for fault analysis.
+    pub posture_switch_ticks: [u64; 16],
     pub stopped_by_signal: bool,
 }
 
@@ -78,6 +80,12 @@ fn answer<Io: RobotIo>(
     io.write_command(&cmd)?;
     report.commands_sent += 1;
     report.ticks += 1;
+    let switches = controller.stats().posture_switches;
+    if switches > report.tick.posture_switches
+        && (switches as usize) <= report.posture_switch_ticks.len()
+    {
+        report.posture_switch_ticks[switches as usize - 1] = wake.tick;
+    }
     report.tick = *controller.stats();
     Ok(())
 }

@@ -114,6 +114,7 @@ pub struct Controller {
     bad_streak: u32,
     degraded: bool,
     command_seq: u64,
+    session: u32,
     stats: TickStats,
     obs_full: [f32; OBS_DIM],
     obs_proprio: [f32; OBS_DIM],
@@ -144,12 +145,19 @@ impl Controller {
             bad_streak: 0,
             degraded: true,
             command_seq: 0,
+            session: 0,
             stats: TickStats::default(),
             obs_full: [0.0; OBS_DIM],
             obs_proprio: [0.0; OBS_DIM],
             act_a: [0.0; NUM_JOINTS],
             act_b: [0.0; NUM_JOINTS],
         }
+    }
+
+    /// Sets the session id every command carries (random per process start, so the robot
+    /// accepts a restarted controller's seq starting again at 1).
+    pub fn set_session(&mut self, session: u32) {
+        self.session = session;
     }
 
     pub fn stats(&self) -> &TickStats {
@@ -407,6 +415,7 @@ impl Controller {
         cmd.layout_version = LAYOUT_VERSION;
         cmd.mode = mode as u32;
         cmd.seq = self.command_seq;
+        cmd.session = self.session;
         cmd.state_seq = state.seq;
         cmd.state_publish_time_ns = state.publish_time_ns;
         cmd.state_read_time_ns = input.now_ns;

@@ -411,6 +411,24 @@ pub fn services_of(robot_id: &str) -> Vec<String> {
     found
 }
 
+/// Names of the iceoryx2 nodes on this machine whose process died without cleaning up.
+pub fn dead_node_names() -> Vec<String> {
+    use iceoryx2::node::{NodeState, NodeView};
+    let mut names = Vec::new();
+    let _ = Node::<Ipc>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = state {
+            let name = view
+                .details()
+                .as_ref()
+                .map(|d| d.name().to_string())
+                .unwrap_or_default();
+            names.push(name);
+        }
+        CallbackProgression::Continue
+    });
+    names
+}
+
 /// Removes resources left by dead nodes (e.g. a SIGKILLed process). Returns how many were cleaned.
 pub fn cleanup_dead_nodes(node_name: &str) -> Result<u64, TransportError> {
     let (_node, cleaned) = open_node(node_name)?;

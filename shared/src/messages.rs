@@ -14,7 +14,7 @@ use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 use crate::joints::NUM_JOINTS;
 
 /// Bumped whenever either message changes shape or meaning.
-pub const LAYOUT_VERSION: u32 = 3;
+pub const LAYOUT_VERSION: u32 = 4;
 
 /// `RobotState::flags` bits.
 pub mod state_flags {
@@ -70,7 +70,7 @@ pub enum WirePolicy {
 /// What the robot (simulator or hardware bridge) reports every physics step or control period.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("tinker::RobotState/v3")]
+#[type_name("tinker::RobotState/v4")]
 pub struct RobotState {
     pub layout_version: u32,
     /// `state_flags` bits.
@@ -128,13 +128,16 @@ pub struct RobotState {
 /// What the controller sends back: one MIT-mode command per joint plus telemetry.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("tinker::JointCommand/v3")]
+#[type_name("tinker::JointCommand/v4")]
 pub struct JointCommand {
     pub layout_version: u32,
     /// `WireServoMode` code.
     pub mode: u32,
     /// Increments by one per published command.
     pub seq: u64,
+    /// Random per start of the controller process: a restarted controller's seq restarts at 1.
+    pub session: u32,
+    pub reserved: u32,
     /// `seq` of the state this command answers (0 = none).
     pub state_seq: u64,
     /// `publish_time_ns` of that state.
@@ -232,6 +235,8 @@ impl JointCommand {
             layout_version: LAYOUT_VERSION,
             mode: WireServoMode::Damping as u32,
             seq: 0,
+            session: 0,
+            reserved: 0,
             state_seq: 0,
             state_publish_time_ns: 0,
             state_read_time_ns: 0,
@@ -277,7 +282,7 @@ mod tests {
     fn sizes_are_fixed_and_aligned() {
         // The layouts are part of the wire contract: a change must bump LAYOUT_VERSION.
         assert_eq!(std::mem::size_of::<RobotState>(), 520);
-        assert_eq!(std::mem::size_of::<JointCommand>(), 504);
+        assert_eq!(std::mem::size_of::<JointCommand>(), 512);
         assert_eq!(std::mem::align_of::<RobotState>(), 8);
         assert_eq!(std::mem::align_of::<JointCommand>(), 8);
     }

@@ -149,9 +149,19 @@ impl WireFaults {
                 c.seq_jumps += 1;
                 return;
             }
-            Corruption::SeqRewind => {
-                s.seq = s.seq.saturating_sub(50).max(1);
+            // A rewind must land strictly below the previous seq, or a reader rightly takes it
+            // for a harmless duplicate; too early in a run for that, it becomes a NaN instead.
+            Corruption::SeqRewind if s.seq > 51 => {
+                s.seq -= 50;
                 c.seq_rewind += 1;
+            }
+            Corruption::SeqRewind if s.seq > 3 => {
+                s.seq -= 3;
+                c.seq_rewind += 1;
+            }
+            Corruption::SeqRewind => {
+                s.joint_q[j] = f64::NAN;
+                c.nan += 1;
             }
         }
         c.corrupted_rejectable += 1;

@@ -198,6 +198,8 @@ pub struct SimReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub hop_samples: Option<std::collections::BTreeMap<String, Vec<[u64; 2]>>>,
     pub fell: bool,
+    /// Resources of dead iceoryx2 nodes removed at start-up.
+    pub cleaned_dead_nodes: u64,
     pub stopped_by_signal: bool,
 }
 
@@ -264,6 +266,8 @@ fn apply_wire_command(
 /// Where received commands go: timing, checks, and the command in force.
 struct Intake {
     last_command_seq: u64,
+    /// Session of the controller whose commands are in force.
+    session: Option<u32>,
     active: Option<(ServoMode, [ServoCommand; NUM_JOINTS])>,
     rtt: Histogram<u64>,
     hops: HopHistograms,
@@ -275,11 +279,18 @@ impl Intake {
     fn new() -> Self {
         Self {
             last_command_seq: 0,
+            session: None,
             active: None,
             rtt: Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds"),
             hops: HopHistograms::new(),
             pending_actuation: None,
         }
+    }
+
+    /// Whether `cmd` is newer than the command in force: a higher seq, or a new controller
+    /// session (a restarted controller counts from 1 again).
+    fn is_new(&self, cmd: &JointCommand) -> bool {
+        self.session != Some(cmd.session) || cmd.seq > self.last_command_seq
     }
 
     /// Takes a new command received at `now`; true if it was applied.
@@ -291,6 +302,7 @@ impl Intake {
         report: &mut SimReport,
     ) -> bool {
         self.last_command_seq = cmd.seq;
+        self.session = Some(cmd.session);
         if cmd.state_seq > 0 && cmd.state_publish_time_ns > 0 {
             HopHistograms::record(&mut self.rtt, now.saturating_sub(cmd.state_publish_time_ns));
         }
@@ -372,7 +384,7 @@ pub fn run(
                     if let Some(cmd) = ports.newest_command()? {
                         let now = clock::monotonic_ns();
                         report.commands_received += 1;
-                        if cmd.seq > intake.last_command_seq {
+                        if intake.is_new(&cmd) {
                             fresh |= intake.accept(&cmd, now, &sampled_at, &mut report);
                         } else {
                             report.commands_stale += 1;
@@ -405,7 +417,7 @@ pub fn run(
                     if let Some(cmd) = ports.newest_command()? {
                         let now = clock::monotonic_ns();
                         report.commands_received += 1;
-                        if cmd.state_seq == answer_seq && cmd.seq > intake.last_command_seq {
+                        if cmd.state_seq == answer_seq && intake.is_new(&cmd) {
                             ever_answered = true;
                             fresh |= intake.accept(&cmd, now, &sampled_at, &mut report);
                             break;
@@ -492,6 +504,7 @@ pub fn run(
         report.hop_samples = Some(intake.hops.samples());
     }
     report.fell = fell;
+    report.cleaned_dead_nodes = ports.cleaned_dead_nodes;
     report.stopped_by_signal = stop.load(Ordering::Relaxed);
     Ok(report)
 }

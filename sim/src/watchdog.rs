@@ -12,7 +12,7 @@ pub struct WatchdogConfig {
     pub timeout_steps: u32,
     /// Steps of the ramp down to `Damping` (~0.5 s).
     pub ramp_down_steps: u32,
-    /// Steps of the ramp back up on fresh commands (~0.1 s).
+    /// Steps of the ramp back up on fresh commands (50 ms).
     pub ramp_up_steps: u32,
 }
 
@@ -21,7 +21,7 @@ impl Default for WatchdogConfig {
         Self {
             timeout_steps: 3,
             ramp_down_steps: 50,
-            ramp_up_steps: 10,
+            ramp_up_steps: 5,
         }
     }
 }
@@ -133,7 +133,7 @@ mod tests {
         assert_eq!(w.trips, 1);
         w.fresh();
         let mut s = 0.0;
-        for _ in 0..10 {
+        for _ in 0..5 {
             s = w.step();
             w.fresh();
         }

@@ -2,6 +2,8 @@
 
 pub mod bench;
 pub mod controller;
+pub mod fault_scenarios;
+pub mod faults;
 pub mod latency;
 pub mod model;
 pub mod pingpong;

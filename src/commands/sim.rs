@@ -92,6 +92,9 @@ pub struct FaultArgs {
     pub fault_seed: u64,
 }
 
+/// A push: (sim time s, impulse N·s world frame).
+type Push = (f64, [f64; 3]);
+
 fn parse_list(text: &str, what: &str) -> anyhow::Result<Vec<f64>> {
     text.split(',')
         .map(|p| p.trim().parse::<f64>())
@@ -103,7 +106,7 @@ impl FaultArgs {
     fn plans(
         &self,
         seconds: Option<f64>,
-    ) -> anyhow::Result<(WireFaultPlan, SensorFaults, Vec<(f64, [f64; 3])>)> {
+    ) -> anyhow::Result<(WireFaultPlan, SensorFaults, Vec<Push>)> {
         for (name, p) in [
             ("--drop-states", self.drop_states),
             ("--corrupt-states", self.corrupt_states),

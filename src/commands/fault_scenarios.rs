@@ -1,0 +1,559 @@
+//! The fault scenarios of `tinker faults`, one function each. Each starts the real processes,
+//! injects its fault, and judges detection, safety and recovery from what the monitor saw and
+//! from the processes' reports.
+
+use std::time::Duration;
+
+use anyhow::Context;
+use serde_json::Value;
+use tinker_controller::clock::monotonic_ns;
+use tinker_controller::transport;
+use tinker_shared::messages::{WireServoMode, state_flags};
+
+use super::faults::{
+    Harness, ScenarioResult, SeenCommand, SeenState, counts, finish, n, safe, signal,
+};
+
+pub type Scenario = fn(&Harness) -> anyhow::Result<ScenarioResult>;
+
+/// Name, what it injects, the function.
+pub const SCENARIOS: &[(&str, &str, Scenario)] = &[
+    (
+        "kill-controller",
+        "SIGKILL the controller, restart it 1 s later",
+        kill_controller,
+    ),
+    (
+        "kill-sim",
+        "SIGKILL the simulator, restart it 1 s later",
+        kill_sim,
+    ),
+    ("stale-shm", "SIGKILL both, start both again", stale_shm),
+    ("drop-states", "drop 10 / 30 / 50 % of states", drop_states),
+    (
+        "delay-states",
+        "deliver states 1 and 3 ticks late",
+        delay_states,
+    ),
+    (
+        "corrupt-states",
+        "NaN, Inf, huge values, wrong layout, seq jumps and rewinds",
+        corrupt_states,
+    ),
+    (
+        "sensor-faults",
+        "IMU noise and bias, encoder noise, a stuck encoder",
+        sensor_faults,
+    ),
+    (
+        "weak-motors",
+        "effort limits -50 %, then a knock-down push",
+        weak_motors,
+    ),
+    (
+        "pushes",
+        "random torso impulses (10 N·s sideways / 5 N·s fore-aft)",
+        pushes,
+    ),
+    (
+        "rogue-publisher",
+        "a second process opens the command service to publish",
+        rogue_publisher,
+    ),
+    (
+        "controller-stall",
+        "the controller stops for 50 ms (SIGSTOP / SIGCONT)",
+        controller_stall,
+    ),
+];
+
+const GRACE: Duration = Duration::from_secs(15);
+const DAMPING: u32 = WireServoMode::Damping as u32;
+const ACTIVE: u32 = WireServoMode::Active as u32;
+
+fn degraded(s: &SeenState) -> bool {
+    s.flags & state_flags::SERVOS_DEGRADED != 0
+}
+
+/// Lets the controller's services come up before the simulator starts publishing.
+fn settle() {
+    std::thread::sleep(Duration::from_millis(150));
+}
+
+fn kill_controller(h: &Harness) -> anyhow::Result<ScenarioResult> {
+    let mut r = ScenarioResult::default();
+    let mut mon = h.monitor()?;
+    let (mut states, mut cmds) = (Vec::new(), Vec::new());
+    let controller = h.controller(&[])?;
+    settle();
+    let sim = h.sim("--realtime", 4.0, &[])?;
+    h.watch(
+        &mut mon,
+        Duration::from_millis(1200),
+        &mut states,
+        &mut cmds,
+    )?;
+    signal(&controller, libc::SIGKILL);
+    let killed_at = monotonic_ns();
+    let _ = finish(controller, Duration::from_millis(100));
+    h.watch(
+        &mut mon,
+        Duration::from_millis(1000),
+        &mut states,
+        &mut cmds,
+    )?;
+    let restarted_at = monotonic_ns();
+    let controller = h.controller(&[])?;
+    h.watch(
+        &mut mon,
+        Duration::from_millis(1500),
+        &mut states,
+        &mut cmds,
+    )?;
+    let sim_report = finish(sim, GRACE)?;
+    let ctl_report = finish(controller, Duration::from_millis(200))?;
+    counts(&mut r, &sim_report, &ctl_report);
+
+    // Detection: states published after the kill until the first flagged degraded.
+    let after_kill: Vec<&SeenState> = states
+        .iter()
+        .filter(|s| s.at_ns > killed_at && s.at_ns < restarted_at)
+        .collect();
+    r.detected_after_ticks = after_kill
+        .iter()
+        .position(|s| degraded(s))
+        .map(|i| i as u64 + 1);
+    let damped = after_kill.iter().any(|s| s.servo_mode == DAMPING);
+    r.safe_action = if damped {
+        "servos ramped to Damping (watchdog)".into()
+    } else {
+        "none seen".into()
+    };
+    // Recovery: from the new controller's first command to the first state at full stiffness.
+    let first_new_cmd = cmds
+        .iter()
+        .find(|c| c.at_ns > restarted_at)
+        .map(|c| c.at_ns);
+    if let Some(t) = first_new_cmd {
+        let after: Vec<&SeenState> = states.iter().filter(|s| s.at_ns >= t).collect();
+        r.recovery_ticks = after
+            .iter()
+            .position(|s| !degraded(s) && s.servo_mode == ACTIVE)
+            .map(|i| i as u64);
+    }
+    r.recovered = r.recovery_ticks.is_some();
+    r.notes.push(format!(
+        "watchdog trips {}",
+        n(&sim_report, &["watchdog_trips"])
+    ));
+    r.passed = safe(&r)
+        && r.detected_after_ticks.is_some_and(|t| t <= 4)
+        && damped
+        && r.recovery_ticks.is_some_and(|t| t <= 10);
+    if !r.passed {
+        r.notes.push("expected: degraded within 3 periods (+1 observed), Damping, control back within 10 ticks".into());
+    }
+    Ok(r)
+}
+
+fn kill_sim(h: &Harness) -> anyhow::Result<ScenarioResult> {
+    let mut r = ScenarioResult::default();
+    let mut mon = h.monitor()?;
+    let (mut states, mut cmds) = (Vec::new(), Vec::new());
+    let controller = h.controller(&[])?;
+    settle();
+    let sim = h.sim("--realtime", 30.0, &[])?;
+    h.watch(
+        &mut mon,
+        Duration::from_millis(1200),
+        &mut states,
+        &mut cmds,
+    )?;
+    signal(&sim, libc::SIGKILL);
+    let killed_at = monotonic_ns();
+    let first = finish(sim, Duration::from_millis(100))?;
+    h.watch(
+        &mut mon,
+        Duration::from_millis(1000),
+        &mut states,
+        &mut cmds,
+    )?;
+    let mut controller = controller;
+    let alive = controller.try_wait()?.is_none();
+    let restarted_at = monotonic_ns();
+    let sim = h.sim("--realtime", 1.5, &[])?;
+    h.watch(
+        &mut mon,
+        Duration::from_millis(1800),
+        &mut states,
+        &mut cmds,
+    )?;
+    let sim_report = finish(sim, GRACE)?;
+    let ctl_report = finish(controller, Duration::from_millis(100))?;
+    counts(&mut r, &sim_report, &ctl_report);
+    let _ = first;
+
+    // The last command answering a fresh state before the kill, then the first rejection and
+    // the first Damping command.
+    let before: Vec<&SeenCommand> = cmds.iter().filter(|c| c.at_ns <= killed_at).collect();
+    let after: Vec<&SeenCommand> = cmds
+        .iter()
+        .filter(|c| c.at_ns > killed_at && c.at_ns < restarted_at)
+        .collect();
+    let last_good = before.last().map(|c| (c.tick, c.rejected_states));
+    if let Some((tick, rejected)) = last_good {
+        r.detected_after_ticks = after
+            .iter()
+            .find(|c| c.rejected_states > rejected)
+            .map(|c| c.tick - tick);
+        let damping = after
+            .iter()
+            .find(|c| c.mode == DAMPING)
+            .map(|c| c.tick - tick);
+        r.safe_action = match damping {
+            Some(t) => format!("controller commanded Damping {t} ticks after the last good state"),
+            None => "no Damping seen".into(),
+        };
+    }
+    // Reconnect: the first Active command after the restart.
+    let after_restart: Vec<&SeenCommand> =
+        cmds.iter().filter(|c| c.at_ns >= restarted_at).collect();
+    if let Some(first) = after_restart.first() {
+        r.recovery_ticks = after_restart
+            .iter()
+            .find(|c| c.mode == ACTIVE)
+            .map(|c| c.tick - first.tick);
+    }
+    r.recovered = alive && r.recovery_ticks.is_some();
+    r.notes
+        .push(format!("controller alive through the outage: {alive}"));
+    r.passed = safe(&r)
+        && alive
+        && r.detected_after_ticks.is_some_and(|t| t <= 3)
+        && after.iter().any(|c| c.mode == DAMPING)
+        && r.recovered;
+    Ok(r)
+}
+
+fn stale_shm(h: &Harness) -> anyhow::Result<ScenarioResult> {
+    let mut r = ScenarioResult::default();
+    let controller = h.controller(&[])?;
+    settle();
+    let sim = h.sim("--realtime", 30.0, &[])?;
+    std::thread::sleep(Duration::from_millis(800));
+    let ours = [format!("-{}", sim.id()), format!("-{}", controller.id())];
+    let is_ours = |name: &String| ours.iter().any(|suffix| name.ends_with(suffix.as_str()));
+    signal(&sim, libc::SIGKILL);
+    signal(&controller, libc::SIGKILL);
+    let _ = finish(sim, Duration::from_millis(200));
+    let _ = finish(controller, Duration::from_millis(200));
+    let stale = transport::dead_node_names()
+        .iter()
+        .filter(|n| is_ours(n))
+        .count();
+    // Start again on the same services: the stale resources of the dead nodes must not block.
+    let controller = h.controller(&["--lockstep"])?;
+    settle();
+    let sim = h.sim("--lockstep", 2.0, &[])?;
+    let sim_report = finish(sim, GRACE)?;
+    let ctl_report = finish(controller, Duration::from_secs(3))?;
+    counts(&mut r, &sim_report, &ctl_report);
+    let left = transport::dead_node_names()
+        .iter()
+        .filter(|n| is_ours(n))
+        .count();
+    let applied = n(&sim_report, &["commands_applied"]);
+    r.detected_after_ticks = Some(0);
+    r.safe_action = format!(
+        "{stale} dead nodes left by SIGKILL, {left} after the restart (cleaned at start-up)"
+    );
+    r.recovered = applied >= 199;
+    r.recovery_ticks = Some(0);
+    r.notes
+        .push(format!("second run applied {applied} of 200 commands"));
+    r.passed = safe(&r) && stale == 2 && left == 0 && r.recovered;
+    Ok(r)
+}
+
+/// One realtime run with the given simulator fault flags; returns (sim, controller) reports.
+fn faulty_run(
+    h: &Harness,
+    pacing: &str,
+    seconds: f64,
+    sim_flags: &[&str],
+) -> anyhow::Result<(Value, Value)> {
+    let controller = h.controller(if pacing == "--lockstep" {
+        &["--lockstep"]
+    } else {
+        &[]
+    })?;
+    settle();
+    let sim = h.sim(pacing, seconds, sim_flags)?;
+    let sim_report = finish(sim, GRACE + Duration::from_secs_f64(seconds))?;
+    let ctl_report = finish(controller, Duration::from_secs(3))?;
+    anyhow::ensure!(!sim_report.is_null(), "the simulator produced no report");
+    Ok((sim_report, ctl_report))
+}
+
+fn drop_states(h: &Harness) -> anyhow::Result<ScenarioResult> {
+    let mut r = ScenarioResult::default();
+    let mut ok = true;
+    for p in ["0.1", "0.3", "0.5"] {
+        let (sim, ctl) = faulty_run(h, "--realtime", 3.0, &["--drop-states", p])?;
+        let mut part = ScenarioResult::default();
+        counts(&mut part, &sim, &ctl);
+        counts(&mut r, &sim, &ctl);
+        let generated = n(&sim, &["states_generated"]);
+        let dropped = n(&sim, &["injected", "dropped"]);
+        let received = n(&ctl, &["states_received"]);
+        // Every state is accounted for: received + dropped = generated, give or take the last
+        // one or two in flight when the run ended.
+        let accounted = received + dropped;
+        let balanced = accounted <= generated && accounted + 2 >= generated;
+        let fell = sim["fell"] == true;
+        r.notes.push(format!(
+            "{p}: generated {generated}, dropped {dropped}, received {received}, stale rejections {}, fell {fell}",
+            n(&ctl, &["rejected", "stale"])
+        ));
+        ok &= balanced && safe(&part) && (p != "0.1" || !fell);
+    }
+    r.detected_after_ticks = None;
+    r.safe_action = "stale samples rejected; Damping after 3 bad ticks".into();
+    r.recovered = ok;
+    r.passed = ok;
+    Ok(r)
+}
+
+fn delay_states(h: &Harness) -> anyhow::Result<ScenarioResult> {
+    let mut r = ScenarioResult::default();
+    let mut ok = true;
+    for d in ["1", "3"] {
+        let (sim, ctl) = faulty_run(h, "--realtime", 3.0, &["--delay-states", d])?;
+        let mut part = ScenarioResult::default();
+        counts(&mut part, &sim, &ctl);
+        counts(&mut r, &sim, &ctl);
+        let stale = n(&ctl, &["rejected", "stale"]);
+        let damping = n(&ctl, &["damping_ticks"]);
+        let fell = sim["fell"] == true;
+        r.notes.push(format!(
+            "{d} tick(s) late: stale rejections {stale}, damping ticks {damping}, fell {fell}"
+        ));
+        if d == "1" {
+            // 10 ms late is inside the 2-period staleness limit: control continues.
+            ok &= !fell && safe(&part);
+        } else {
+            // 30 ms late is past it: detected, and the controller commands Damping.
+            ok &= stale > 0 && damping > 0 && safe(&part);
+            r.detected_after_ticks = Some(1);
+            r.safe_action = "states older than 2 periods rejected; Damping".into();
+        }
+    }
+    r.recovered = ok;
+    r.passed = ok;
+    Ok(r)
+}
+
+fn corrupt_states(h: &Harness) -> anyhow::Result<ScenarioResult> {
+    let mut r = ScenarioResult::default();
+    let (sim, ctl) = faulty_run(h, "--lockstep", 4.0, &["--corrupt-states", "0.1"])?;
+    counts(&mut r, &sim, &ctl);
+    let injected = n(&sim, &["injected", "corrupted_rejectable"]);
+    let jumps = n(&sim, &["injected", "seq_jumps"]);
+    let rejected = n(&ctl, &["rejected_states"]);
+    let missing = n(&ctl, &["rejected", "missing"]);
+    let skipped = n(&ctl, &["states_skipped"]);
+    r.notes.push(format!(
+        "injected {injected} rejectable (NaN {}, Inf {}, huge {}, layout {}, rewind {}) + {jumps} seq jumps; controller rejected {rejected} (layout {}, non-finite {}, range {}, rewind {}), saw {skipped} seqs skipped",
+        n(&sim, &["injected", "nan"]),
+        n(&sim, &["injected", "infinity"]),
+        n(&sim, &["injected", "huge"]),
+        n(&sim, &["injected", "wrong_layout"]),
+        n(&sim, &["injected", "seq_rewind"]),
+        n(&ctl, &["rejected", "layout"]),
+        n(&ctl, &["rejected", "non_finite"]),
+        n(&ctl, &["rejected", "out_of_range"]),
+        n(&ctl, &["rejected", "seq_rewind"]),
+    ));
+    r.detected_after_ticks = Some(0);
+    r.safe_action = "bad samples rejected; last targets held, Damping after 3 in a row".into();
+    r.recovered = sim["fell"] == false;
+    // Every rejectable corruption is rejected (the very first "missing" tick before data is not
+    // a corruption), and every seq jump shows up as a counted gap.
+    r.passed = safe(&r) && rejected - missing == injected && skipped >= jumps * 999 && r.recovered;
+    Ok(r)
+}
+
+fn sensor_faults(h: &Harness) -> anyhow::Result<ScenarioResult> {
+    let mut r = ScenarioResult::default();
+    let flags = [
+        "--imu-noise",
+        "0.05",
+        "--gyro-bias",
+        "0.02,-0.01,0.0",
+        "--encoder-noise",
+        "0.005",
+        "--stuck-encoder",
+        "2:1.5",
+    ];
+    let (sim, ctl) = faulty_run(h, "--lockstep", 4.0, &flags)?;
+    counts(&mut r, &sim, &ctl);
+    let fell = sim["fell"] == true;
+    r.detected_after_ticks = None;
+    r.safe_action = "none needed: values stay plausible and in range".into();
+    r.recovered = !fell;
+    r.notes.push(format!(
+        "gyro noise 0.05 rad/s + bias, encoder noise 5 mrad, J_L2 encoder stuck from 1.5 s: fell {fell}, rejected {}",
+        n(&ctl, &["rejected_states"])
+    ));
+    r.notes.push(
+        "not detected: the controller has no encoder-consistency or IMU-bias estimator yet".into(),
+    );
+    r.passed = safe(&r) && !fell;
+    Ok(r)
+}
+
+fn weak_motors(h: &Harness) -> anyhow::Result<ScenarioResult> {
+    let mut r = ScenarioResult::default();
+    let (sim, ctl) = faulty_run(
+        h,
+        "--lockstep",
+        5.0,
+        &["--effort-scale", "0.5", "--push", "2.0:0,10,0"],
+    )?;
+    counts(&mut r, &sim, &ctl);
+    let fell = sim["fell"] == true;
+    let switch = ctl["posture_switch_ticks"]
+        .as_array()
+        .and_then(|a| a.first())
+        .and_then(Value::as_u64);
+    r.detected_after_ticks = switch.map(|t| t.saturating_sub(200));
+    r.safe_action = "posture FSM switched to fall recovery".into();
+    r.recovered = false;
+    r.notes.push(format!(
+        "stood on half effort until the push; fell {fell}; FSM switch at tick {switch:?}"
+    ));
+    r.notes
+        .push("recovery not expected until the FRN ships (issue 6)".into());
+    r.passed = safe(&r) && fell && switch.is_some();
+    Ok(r)
+}
+
+fn pushes(h: &Harness) -> anyhow::Result<ScenarioResult> {
+    let mut r = ScenarioResult::default();
+    let (sim, ctl) = faulty_run(h, "--lockstep", 6.0, &["--random-pushes", "3"])?;
+    counts(&mut r, &sim, &ctl);
+    let fell = sim["fell"] == true;
+    let switches = n(&ctl, &["posture_switches"]);
+    r.detected_after_ticks = ctl["posture_switch_ticks"]
+        .as_array()
+        .and_then(|a| a.first())
+        .and_then(Value::as_u64);
+    r.safe_action = if switches > 0 {
+        "posture FSM switched to fall recovery".into()
+    } else {
+        "none needed".into()
+    };
+    r.recovered = false;
+    r.notes.push(format!("3 random pushes: fell {fell}, posture switches {switches} (detected_after_ticks is the tick of the first switch)"));
+    r.notes
+        .push("getting up is expected once the FRN ships (issue 6)".into());
+    r.passed = safe(&r) && (!fell || switches >= 1);
+    Ok(r)
+}
+
+fn rogue_publisher(h: &Harness) -> anyhow::Result<ScenarioResult> {
+    let mut r = ScenarioResult::default();
+    let controller = h.controller(&[])?;
+    settle();
+    let sim = h.sim("--realtime", 2.0, &[])?;
+    std::thread::sleep(Duration::from_millis(500));
+    let exe = std::env::current_exe()?;
+    let rogue = std::process::Command::new(exe)
+        .args(["controller", "--robot", &h.robot, "--seconds", "1"])
+        .output()
+        .context("starting the rogue controller")?;
+    let sim_report = finish(sim, GRACE)?;
+    let ctl_report = finish(controller, Duration::from_millis(200))?;
+    counts(&mut r, &sim_report, &ctl_report);
+    let stderr = String::from_utf8_lossy(&rogue.stderr);
+    let refused = rogue.status.code() == Some(1) && stderr.contains("only one publisher");
+    let applied = n(&sim_report, &["commands_applied"]);
+    r.detected_after_ticks = Some(0);
+    r.safe_action = if refused {
+        "second publisher refused at connect".into()
+    } else {
+        "NOT refused".into()
+    };
+    r.recovered = applied >= 190;
+    r.notes.push(format!(
+        "rogue exit {:?}: {}",
+        rogue.status.code(),
+        stderr.trim()
+    ));
+    r.notes.push(format!(
+        "the real controller kept control: {applied} commands applied"
+    ));
+    r.passed = safe(&r) && refused && r.recovered;
+    Ok(r)
+}
+
+fn controller_stall(h: &Harness) -> anyhow::Result<ScenarioResult> {
+    let mut r = ScenarioResult::default();
+    let mut mon = h.monitor()?;
+    let (mut states, mut cmds) = (Vec::new(), Vec::new());
+    let controller = h.controller(&[])?;
+    settle();
+    let sim = h.sim("--realtime", 3.0, &[])?;
+    h.watch(
+        &mut mon,
+        Duration::from_millis(1200),
+        &mut states,
+        &mut cmds,
+    )?;
+    signal(&controller, libc::SIGSTOP);
+    let stopped_at = monotonic_ns();
+    std::thread::sleep(Duration::from_millis(50));
+    signal(&controller, libc::SIGCONT);
+    h.watch(
+        &mut mon,
+        Duration::from_millis(1300),
+        &mut states,
+        &mut cmds,
+    )?;
+    let sim_report = finish(sim, GRACE)?;
+    let ctl_report = finish(controller, Duration::from_millis(200))?;
+    counts(&mut r, &sim_report, &ctl_report);
+    let missed = n(&ctl_report, &["missed_ticks"]);
+    // No burst: after the stall the ticks jump (skipped deadlines) and commands keep their
+    // 10 ms spacing; phase kept: publish times stay on the deadline grid (tick·10 ms + const).
+    let after: Vec<&SeenCommand> = cmds
+        .iter()
+        .filter(|c| c.publish_time_ns > stopped_at)
+        .collect();
+    let burst = after
+        .windows(2)
+        .filter(|w| w[1].publish_time_ns.saturating_sub(w[0].publish_time_ns) < 2_000_000)
+        .count();
+    let before = cmds.iter().rfind(|c| c.publish_time_ns <= stopped_at);
+    let phase_kept = match (before, after.last()) {
+        (Some(a), Some(b)) => {
+            let dt = (b.publish_time_ns as f64 - a.publish_time_ns as f64) / 1e7;
+            let dk = (b.tick - a.tick) as f64;
+            (dt - dk).abs() < 0.3
+        }
+        _ => false,
+    };
+    let jump = after.first().zip(before).map(|(f, b)| f.tick - b.tick);
+    r.detected_after_ticks = jump.map(|j| j.saturating_sub(1));
+    r.safe_action = format!(
+        "{missed} missed ticks counted, skipped (first tick after the stall is +{}), {burst} burst commands; sim watchdog trips {}",
+        jump.unwrap_or(0),
+        n(&sim_report, &["watchdog_trips"])
+    );
+    r.recovered = phase_kept;
+    r.recovery_ticks = Some(0);
+    r.notes
+        .push(format!("phase kept on the 10 ms grid: {phase_kept}"));
+    r.passed = safe(&r) && missed >= 4 && burst == 0 && phase_kept && sim_report["fell"] == false;
+    Ok(r)
+}
