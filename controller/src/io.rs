@@ -18,6 +18,10 @@ pub trait RobotIo {
     fn skipped_states(&self) -> u64 {
         0
     }
+    /// Every state taken off the queue, including ones a newer state displaced within one read.
+    fn received_states(&self) -> u64 {
+        0
+    }
 }
 
 impl RobotIo for ControllerPorts {
@@ -31,5 +35,9 @@ impl RobotIo for ControllerPorts {
 
     fn skipped_states(&self) -> u64 {
         self.state_seq.gaps
+    }
+
+    fn received_states(&self) -> u64 {
+        self.state_seq.received
     }
 }

@@ -188,6 +188,8 @@ pub fn run<Io: RobotIo>(
     }
     report.tick = *controller.stats();
     report.states_skipped = io.skipped_states();
+    // The transport counts every sample it took, even two read in one tick.
+    report.states_received = report.states_received.max(io.received_states());
     report.stopped_by_signal = stop.load(Ordering::Relaxed);
     Ok(report)
 }

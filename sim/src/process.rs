@@ -200,6 +200,10 @@ pub struct SimReport {
     pub fell: bool,
     /// Resources of dead iceoryx2 nodes removed at start-up.
     pub cleaned_dead_nodes: u64,
+    /// First physics step whose state met the raw fallen rule (tilt > 25° or base < 0.22 m).
+    pub first_fallen_step: Option<u64>,
+    /// Pushes delivered: (physics step, impulse N·s world frame).
+    pub pushes_applied: Vec<(u64, [f64; 3])>,
     pub stopped_by_signal: bool,
 }
 
@@ -358,7 +362,10 @@ pub fn run(
         state.commands_applied = report.commands_applied;
         state.commands_rejected = report.commands_rejected;
         state.session = run.session;
-        fell |= tinker_controller::posture::is_fallen_raw(state.imu_orientation, state.base_height);
+        if tinker_controller::posture::is_fallen_raw(state.imu_orientation, state.base_height) {
+            fell = true;
+            report.first_fallen_step.get_or_insert(report.steps);
+        }
         run.sensor_faults
             .apply(&mut state, world.time(), &mut frozen_encoder);
         state.publish_time_ns = clock::monotonic_ns();
@@ -479,6 +486,9 @@ pub fn run(
         }
         while next_push < pushes.len() && pushes[next_push].0 <= world.time() {
             world.push(pushes[next_push].1);
+            report
+                .pushes_applied
+                .push((report.steps, pushes[next_push].1));
             next_push += 1;
         }
         if let Some(sampled) = intake.pending_actuation.take() {

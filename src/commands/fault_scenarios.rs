@@ -192,6 +192,10 @@ fn kill_sim(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let ctl_report = finish(controller, Duration::from_millis(100))?;
     counts(&mut r, &sim_report, &ctl_report);
     let _ = first;
+    r.notes.push(
+        "states_published counts the restarted simulator only (the killed one leaves no report)"
+            .into(),
+    );
 
     // The last command answering a fresh state before the kill, then the first rejection and
     // the first Damping command.
@@ -256,7 +260,7 @@ fn stale_shm(h: &Harness) -> anyhow::Result<ScenarioResult> {
     settle();
     let sim = h.sim("--lockstep", 2.0, &[])?;
     let sim_report = finish(sim, GRACE)?;
-    let ctl_report = finish(controller, Duration::from_secs(3))?;
+    let ctl_report = finish(controller, Duration::from_millis(50))?;
     counts(&mut r, &sim_report, &ctl_report);
     let left = transport::dead_node_names()
         .iter()
@@ -290,7 +294,9 @@ fn faulty_run(
     settle();
     let sim = h.sim(pacing, seconds, sim_flags)?;
     let sim_report = finish(sim, GRACE + Duration::from_secs_f64(seconds))?;
-    let ctl_report = finish(controller, Duration::from_secs(3))?;
+    // The robot is done: stop the controller soon (it has read the last state within a
+    // period), so its report covers the run only.
+    let ctl_report = finish(controller, Duration::from_millis(200))?;
     anyhow::ensure!(!sim_report.is_null(), "the simulator produced no report");
     Ok((sim_report, ctl_report))
 }
@@ -306,10 +312,8 @@ fn drop_states(h: &Harness) -> anyhow::Result<ScenarioResult> {
         let generated = n(&sim, &["states_generated"]);
         let dropped = n(&sim, &["injected", "dropped"]);
         let received = n(&ctl, &["states_received"]);
-        // Every state is accounted for: received + dropped = generated, give or take the last
-        // one or two in flight when the run ended.
-        let accounted = received + dropped;
-        let balanced = accounted <= generated && accounted + 2 >= generated;
+        // Every state is accounted for: received + dropped = generated, exactly.
+        let balanced = received + dropped == generated;
         let fell = sim["fell"] == true;
         r.notes.push(format!(
             "{p}: generated {generated}, dropped {dropped}, received {received}, stale rejections {}, fell {fell}",
@@ -426,15 +430,18 @@ fn weak_motors(h: &Harness) -> anyhow::Result<ScenarioResult> {
         .as_array()
         .and_then(|a| a.first())
         .and_then(Value::as_u64);
-    r.detected_after_ticks = switch.map(|t| t.saturating_sub(200));
+    // Detection: from the first raw-fallen state to the posture switch (lockstep ticks are
+    // physics steps); the push lands at step 200.
+    let fallen = sim["first_fallen_step"].as_u64();
+    r.detected_after_ticks = fallen.zip(switch).map(|(f, s)| s.saturating_sub(f));
     r.safe_action = "posture FSM switched to fall recovery".into();
     r.recovered = false;
     r.notes.push(format!(
-        "stood on half effort until the push; fell {fell}; FSM switch at tick {switch:?}"
+        "stood on half effort until the push at step 200; raw fallen from step {fallen:?}; FSM switch at tick {switch:?}"
     ));
     r.notes
         .push("recovery not expected until the FRN ships (issue 6)".into());
-    r.passed = safe(&r) && fell && switch.is_some();
+    r.passed = safe(&r) && fell && r.detected_after_ticks == Some(2);
     Ok(r)
 }
 
@@ -444,20 +451,33 @@ fn pushes(h: &Harness) -> anyhow::Result<ScenarioResult> {
     counts(&mut r, &sim, &ctl);
     let fell = sim["fell"] == true;
     let switches = n(&ctl, &["posture_switches"]);
-    r.detected_after_ticks = ctl["posture_switch_ticks"]
+    // Detection: from the first state meeting the raw fallen rule to the posture switch
+    // (lockstep: one tick per physics step); the fall itself takes longer.
+    let first_push = sim["pushes_applied"]
+        .as_array()
+        .and_then(|a| a.first())
+        .and_then(|p| p[0].as_u64());
+    let fallen = sim["first_fallen_step"].as_u64();
+    let first_switch = ctl["posture_switch_ticks"]
         .as_array()
         .and_then(|a| a.first())
         .and_then(Value::as_u64);
+    r.detected_after_ticks = fallen.zip(first_switch).map(|(f, s)| s.saturating_sub(f));
     r.safe_action = if switches > 0 {
         "posture FSM switched to fall recovery".into()
     } else {
         "none needed".into()
     };
     r.recovered = false;
-    r.notes.push(format!("3 random pushes: fell {fell}, posture switches {switches} (detected_after_ticks is the tick of the first switch)"));
+    r.notes.push(format!(
+        "pushes at steps {}: first raw-fallen state at step {fallen:?} ({} steps after the first push), posture switches {switches} (first at tick {first_switch:?})",
+        sim["pushes_applied"],
+        fallen.zip(first_push).map(|(f, p)| f.saturating_sub(p)).unwrap_or(0)
+    ));
     r.notes
         .push("getting up is expected once the FRN ships (issue 6)".into());
-    r.passed = safe(&r) && (!fell || switches >= 1);
+    // The FSM switches on the 3rd consecutive raw-fallen tick: 2 ticks after the first.
+    r.passed = safe(&r) && (!fell || r.detected_after_ticks == Some(2));
     Ok(r)
 }
 
@@ -525,7 +545,9 @@ fn controller_stall(h: &Harness) -> anyhow::Result<ScenarioResult> {
     counts(&mut r, &sim_report, &ctl_report);
     let missed = n(&ctl_report, &["missed_ticks"]);
     // No burst: after the stall the ticks jump (skipped deadlines) and commands keep their
-    // 10 ms spacing; phase kept: publish times stay on the deadline grid (tick·10 ms + const).
+    // 10 ms spacing — except that when the stop lands inside a tick, that tick's command goes
+    // out late and the next (already due) tick follows at once: one pair, never the 5 missed
+    // ticks replayed. Phase kept: publish times stay on the deadline grid (tick·10 ms + const).
     let after: Vec<&SeenCommand> = cmds
         .iter()
         .filter(|c| c.publish_time_ns > stopped_at)
@@ -554,6 +576,6 @@ fn controller_stall(h: &Harness) -> anyhow::Result<ScenarioResult> {
     r.recovery_ticks = Some(0);
     r.notes
         .push(format!("phase kept on the 10 ms grid: {phase_kept}"));
-    r.passed = safe(&r) && missed >= 4 && burst == 0 && phase_kept && sim_report["fell"] == false;
+    r.passed = safe(&r) && missed >= 4 && burst <= 1 && phase_kept && sim_report["fell"] == false;
     Ok(r)
 }
