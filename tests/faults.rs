@@ -50,7 +50,7 @@ fn scenario(name: &str, seed: u64) -> Value {
 #[test]
 fn kill_controller() {
     let s = scenario("kill-controller", 1);
-    assert!(s["detected_after_ticks"].as_u64().unwrap() <= 4);
+    assert!(s["detected_after_ticks"].as_u64().unwrap() <= 3);
     assert!(s["recovery_ticks"].as_u64().unwrap() <= 10);
 }
 

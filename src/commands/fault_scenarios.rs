@@ -114,15 +114,23 @@ fn kill_controller(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let ctl_report = finish(controller, Duration::from_millis(200))?;
     counts(&mut r, &sim_report, &ctl_report);
 
-    // Detection: states published after the kill until the first flagged degraded.
+    // Detection: silent periods between the last command and the watchdog's trip. A state
+    // carries the count of commands applied before it, so the first state showing the last
+    // increase follows the last commanded period; the first state flagged degraded follows
+    // the period in which the watchdog tripped. The periods in between had no command.
     let after_kill: Vec<&SeenState> = states
         .iter()
-        .filter(|s| s.at_ns > killed_at && s.at_ns < restarted_at)
+        .filter(|s| s.at_ns > killed_at.saturating_sub(50_000_000) && s.at_ns < restarted_at)
         .collect();
-    r.detected_after_ticks = after_kill
-        .iter()
-        .position(|s| degraded(s))
-        .map(|i| i as u64 + 1);
+    let last_applied = after_kill
+        .windows(2)
+        .filter(|w| w[1].commands_applied > w[0].commands_applied)
+        .map(|w| w[1].seq)
+        .last();
+    let first_degraded = after_kill.iter().find(|s| degraded(s)).map(|s| s.seq);
+    r.detected_after_ticks = last_applied
+        .zip(first_degraded)
+        .map(|(a, d)| d.saturating_sub(a));
     let damped = after_kill.iter().any(|s| s.servo_mode == DAMPING);
     r.safe_action = if damped {
         "servos ramped to Damping (watchdog)".into()
@@ -147,11 +155,11 @@ fn kill_controller(h: &Harness) -> anyhow::Result<ScenarioResult> {
         n(&sim_report, &["watchdog_trips"])
     ));
     r.passed = safe(&r)
-        && r.detected_after_ticks.is_some_and(|t| t <= 4)
+        && r.detected_after_ticks.is_some_and(|t| t <= 3)
         && damped
         && r.recovery_ticks.is_some_and(|t| t <= 10);
     if !r.passed {
-        r.notes.push("expected: degraded within 3 periods (+1 observed), Damping, control back within 10 ticks".into());
+        r.notes.push("expected: degraded after at most 3 silent periods, Damping, control back within 10 ticks".into());
     }
     Ok(r)
 }

@@ -145,8 +145,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 #[derive(Debug, Clone, Copy)]
 pub struct SeenState {
     pub at_ns: u64,
+    pub seq: u64,
     pub flags: u32,
     pub servo_mode: u32,
+    /// Commands the simulator had applied when it published this state.
+    pub commands_applied: u64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -233,8 +236,10 @@ impl Harness {
             monitor.drain_states(|s| {
                 states.push(SeenState {
                     at_ns: now,
+                    seq: s.seq,
                     flags: s.flags,
                     servo_mode: s.servo_mode,
+                    commands_applied: s.commands_applied,
                 })
             })?;
             monitor.drain_commands(|c| {
