@@ -126,7 +126,7 @@ fn kill_controller(h: &Harness) -> anyhow::Result<ScenarioResult> {
         .windows(2)
         .filter(|w| w[1].commands_applied > w[0].commands_applied)
         .map(|w| w[1].seq)
-        .last();
+        .next_back();
     let first_degraded = after_kill.iter().find(|s| degraded(s)).map(|s| s.seq);
     r.detected_after_ticks = last_applied
         .zip(first_degraded)
