@@ -35,6 +35,9 @@ enum Command {
     Controller(tinker_controller::app::ControllerArgs),
     /// Fault injection on the real processes: every fault detected, the robot kept safe.
     Faults(commands::faults::Args),
+    /// Train a policy with PPO over the in-process simulator.
+    #[command(subcommand)]
+    Train(commands::train::Train),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(commands::bench::Bench),
@@ -57,6 +60,7 @@ fn main() -> ExitCode {
         Some(Command::Model(args)) => commands::model::run(args),
         Some(Command::Stand(args)) => commands::stand::run(args),
         Some(Command::Faults(args)) => commands::faults::run(args),
+        Some(Command::Train(cmd)) => commands::train::run(cmd),
         Some(Command::Bench(bench)) => commands::bench::run(bench),
     };
     match result {

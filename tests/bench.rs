@@ -112,3 +112,34 @@ fn physics_bench_prints_its_figures() {
         assert!(v[key].as_f64().unwrap() > 0.0, "{key}: {v}");
     }
 }
+
+#[test]
+fn train_frn_smoke_writes_a_loadable_policy() {
+    let dir = std::env::temp_dir().join(format!("tinker-train-smoke-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("frn.onnx");
+    let status = Command::new(env!("CARGO_BIN_EXE_tinker"))
+        .args([
+            "train",
+            "frn",
+            "--steps",
+            "2000",
+            "--envs",
+            "4",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the tinker binary runs");
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let (_, runtime) =
+        tinker_controller::onnx::load_policy(&out).expect("the exported policy loads");
+    assert_eq!(runtime, tinker_controller::onnx::Runtime::FastMlp);
+    let csv = std::fs::read_to_string(dir.join("frn_curve.csv")).unwrap();
+    assert!(csv.lines().count() >= 2, "{csv}");
+}

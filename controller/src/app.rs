@@ -10,12 +10,15 @@ use std::time::Duration;
 use serde::Serialize;
 use tinker_shared::services::DEFAULT_ROBOT_ID;
 
-use crate::ZeroPolicy;
+use std::path::PathBuf;
+
 use crate::clock;
+use crate::onnx::{PolicyError, load_policy};
 use crate::oscillator;
 use crate::runner::{self, Pacing, RunLimits, RunReport};
 use crate::tick::{Controller, TickConfig};
 use crate::transport::{ControllerPorts, TransportError};
+use crate::{Policy, ZeroPolicy};
 
 /// Options of the controller process.
 #[derive(clap::Args, Debug, Clone)]
@@ -52,9 +55,39 @@ pub struct ControllerArgs {
     /// Lockstep: exit after this long without a new state, s.
     #[arg(long, default_value_t = 2.0)]
     pub idle_timeout: f64,
+    /// Fall-recovery policy (ONNX). Default: assets/policies/frn.onnx if it exists, else the
+    /// zero residual.
+    #[arg(long)]
+    pub frn: Option<PathBuf>,
+    /// Ball-seeking-and-kicking policy (ONNX). Default: assets/policies/bskn.onnx if it
+    /// exists, else the zero residual.
+    #[arg(long)]
+    pub bskn: Option<PathBuf>,
     /// Print the final report as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Where the shipped policies live, relative to the working directory.
+pub const DEFAULT_FRN: &str = "assets/policies/frn.onnx";
+pub const DEFAULT_BSKN: &str = "assets/policies/bskn.onnx";
+
+/// The policy for a slot: the given file, else the default file if present, else zero.
+fn policy_slot(
+    given: &Option<PathBuf>,
+    default: &str,
+) -> Result<(Box<dyn Policy>, String), AppError> {
+    let path = match given {
+        Some(p) => Some(p.clone()),
+        None => Some(PathBuf::from(default)).filter(|p| p.exists()),
+    };
+    match path {
+        Some(p) => {
+            let (policy, runtime) = load_policy(&p)?;
+            Ok((policy, format!("{} ({runtime:?})", p.display())))
+        }
+        None => Ok((Box::new(ZeroPolicy), "zero residual".to_string())),
+    }
 }
 
 /// Why the controller could not run.
@@ -70,6 +103,8 @@ pub enum AppError {
     },
     #[error("cannot install the signal handler: {0}")]
     Signal(std::io::Error),
+    #[error(transparent)]
+    Policy(#[from] PolicyError),
 }
 
 /// The final report of a controller run.
@@ -93,6 +128,8 @@ pub struct ControllerReport {
     /// Resources of dead iceoryx2 nodes removed at start-up.
     pub cleaned_dead_nodes: u64,
     pub realtime: Vec<String>,
+    /// The policy in each slot and how it runs.
+    pub policies: Vec<String>,
     pub stopped_by_signal: bool,
 }
 
@@ -134,6 +171,7 @@ impl ControllerReport {
             },
             cleaned_dead_nodes,
             realtime,
+            policies: Vec::new(),
             stopped_by_signal: r.stopped_by_signal,
         }
     }
@@ -190,7 +228,9 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
     if args.walk {
         config.standing_mode = oscillator::WALK;
     }
-    let mut controller = Controller::new(config, Box::new(ZeroPolicy), Box::new(ZeroPolicy));
+    let (bskn, bskn_name) = policy_slot(&args.bskn, DEFAULT_BSKN)?;
+    let (frn, frn_name) = policy_slot(&args.frn, DEFAULT_FRN)?;
+    let mut controller = Controller::new(config, bskn, frn);
     controller.set_session((std::process::id() ^ (clock::monotonic_ns() as u32)) | 1);
     let node_name = format!("tinker-controller-{}", std::process::id());
     let mut ports = ControllerPorts::open(&args.robot, &node_name)?;
@@ -209,9 +249,7 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
         first_state_timeout: Duration::from_secs_f64(args.idle_timeout.max(5.0)),
     };
     let report = runner::run(&mut controller, &mut ports, pacing, limits, &stop, |_| {})?;
-    Ok(ControllerReport::new(
-        &report,
-        realtime,
-        ports.cleaned_dead_nodes,
-    ))
+    let mut r = ControllerReport::new(&report, realtime, ports.cleaned_dead_nodes);
+    r.policies = vec![format!("bskn: {bskn_name}"), format!("frn: {frn_name}")];
+    Ok(r)
 }

@@ -7,7 +7,9 @@
 pub mod app;
 pub mod clock;
 pub mod io;
+pub mod mlp;
 pub mod observation;
+pub mod onnx;
 pub mod oscillator;
 pub mod policy;
 pub mod posture;

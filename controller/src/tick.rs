@@ -160,6 +160,11 @@ impl Controller {
         self.session = session;
     }
 
+    /// The low-passed action u the targets are built from (what R_act penalises in training).
+    pub fn filtered_action(&self) -> &[f64; NUM_JOINTS] {
+        &self.u
+    }
+
     pub fn stats(&self) -> &TickStats {
         &self.stats
     }

@@ -200,6 +200,9 @@ pub struct SimReport {
     pub fell: bool,
     /// Resources of dead iceoryx2 nodes removed at start-up.
     pub cleaned_dead_nodes: u64,
+    /// Torso tilt and base height at the end of the run.
+    pub final_tilt_deg: f64,
+    pub final_base_height_m: f64,
     /// First physics step whose state met the raw fallen rule (tilt > 25° or base < 0.22 m).
     pub first_fallen_step: Option<u64>,
     /// Pushes delivered: (physics step, impulse N·s world frame).
@@ -514,6 +517,9 @@ pub fn run(
         report.hop_samples = Some(intake.hops.samples());
     }
     report.fell = fell;
+    let last = world.readings();
+    report.final_tilt_deg = tinker_controller::posture::tilt_deg(last.imu.orientation);
+    report.final_base_height_m = last.truth.base_position[2];
     report.cleaned_dead_nodes = ports.cleaned_dead_nodes;
     report.stopped_by_signal = stop.load(Ordering::Relaxed);
     Ok(report)

@@ -165,6 +165,9 @@ pub struct Placement {
     pub xy: [f64; 2],
     /// Heading about world z, rad.
     pub yaw: f64,
+    /// Torso roll and pitch, rad (0 = upright; ±π/2 lies the robot on a side / its back or front).
+    pub roll: f64,
+    pub pitch: f64,
     /// Gap between the lowest sole point and the ground, m.
     pub clearance: f64,
 }
@@ -176,6 +179,8 @@ impl Default for Placement {
             joints: tinker_shared::joints::nominal_pose(),
             xy: [0.0, 0.0],
             yaw: 0.0,
+            roll: 0.0,
+            pitch: 0.0,
             clearance: 0.0,
         }
     }
@@ -194,6 +199,8 @@ pub fn place_robot(
         joints: q,
         xy,
         yaw,
+        roll,
+        pitch,
         clearance,
     } = *placement;
     let (mb, _) = multibody_joints
@@ -212,7 +219,9 @@ pub fn place_robot(
     let set_root = |bodies: &mut RigidBodySet, z: Real| {
         let pose = Pose::from_parts(
             Vector::new(xy[0] as Real, xy[1] as Real, z),
-            Rotation::from_rotation_z(yaw as Real),
+            Rotation::from_rotation_z(yaw as Real)
+                * Rotation::from_rotation_y(pitch as Real)
+                * Rotation::from_rotation_x(roll as Real),
         );
         let base = &mut bodies[robot.base];
         base.set_position(pose, true);
@@ -223,9 +232,15 @@ pub fn place_robot(
     mb.forward_kinematics(bodies, true);
     mb.update_rigid_bodies(bodies, true);
 
-    // Lowest point of the soles in this pose, then lift/lower the whole robot onto the ground.
+    // Lowest point of the robot in this pose (the soles when upright, the torso or a limb when
+    // lying), then lift/lower the whole robot onto the ground.
     let mut min_z = Real::MAX;
-    for &h in &robot.feet {
+    let all: Vec<ColliderHandle> = robot
+        .links
+        .iter()
+        .flat_map(|&b| bodies[b].colliders().to_vec())
+        .collect();
+    for &h in &all {
         let c = &colliders[h];
         let parent = c.parent().expect("feet are attached");
         let local = c.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);

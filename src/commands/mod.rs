@@ -10,6 +10,7 @@ pub mod pingpong;
 pub mod run;
 pub mod sim;
 pub mod stand;
+pub mod train;
 
 use std::path::{Path, PathBuf};
 

@@ -1,0 +1,8 @@
+//! `tinker-train`: PPO training of Tinker's policies over the in-process simulator, running the
+//! controller's own tick, and ONNX export of the result.
+
+pub mod env;
+pub mod export;
+pub mod frn;
+pub mod net;
+pub mod ppo;

@@ -1,0 +1,190 @@
+//! The actor-critic on candle, its observation normaliser, and the copy into the runtime MLP.
+
+use candle_core::{DType, Device, Module, Result, Tensor, Var};
+use candle_nn::{Linear, VarBuilder, VarMap, linear};
+use tinker_controller::mlp::{Activation, Dense, Mlp};
+use tinker_controller::observation::OBS_DIM;
+use tinker_shared::NUM_JOINTS;
+
+/// Observations are normalised and clipped to this many standard deviations.
+pub const OBS_CLIP: f32 = 5.0;
+
+/// Running mean and variance of the observations (parallel Welford over batches).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct RunningNorm {
+    pub mean: Vec<f64>,
+    pub var: Vec<f64>,
+    pub count: f64,
+}
+
+impl Default for RunningNorm {
+    fn default() -> Self {
+        Self {
+            mean: vec![0.0; OBS_DIM],
+            var: vec![1.0; OBS_DIM],
+            count: 1e-4,
+        }
+    }
+}
+
+impl RunningNorm {
+    pub fn update(&mut self, batch: &[[f32; OBS_DIM]]) {
+        if batch.is_empty() {
+            return;
+        }
+        let n = batch.len() as f64;
+        for i in 0..OBS_DIM {
+            let m = batch.iter().map(|x| x[i] as f64).sum::<f64>() / n;
+            let v = batch.iter().map(|x| (x[i] as f64 - m).powi(2)).sum::<f64>() / n;
+            let delta = m - self.mean[i];
+            let total = self.count + n;
+            self.mean[i] += delta * n / total;
+            let m2 = self.var[i] * self.count + v * n + delta * delta * self.count * n / total;
+            self.var[i] = m2 / total;
+        }
+        self.count += n;
+    }
+
+    pub fn std(&self) -> Vec<f32> {
+        self.var
+            .iter()
+            .map(|v| (v.max(1e-8)).sqrt() as f32)
+            .collect()
+    }
+
+    pub fn mean_f32(&self) -> Vec<f32> {
+        self.mean.iter().map(|m| *m as f32).collect()
+    }
+
+    pub fn normalise(&self, x: &[f32; OBS_DIM]) -> [f32; OBS_DIM] {
+        let mut out = [0.0; OBS_DIM];
+        for i in 0..OBS_DIM {
+            let s = (self.var[i].max(1e-8)).sqrt() as f32;
+            out[i] = ((x[i] - self.mean[i] as f32) / s.max(1e-6)).clamp(-OBS_CLIP, OBS_CLIP);
+        }
+        out
+    }
+}
+
+/// Actor (mean action) and critic (value), tanh MLPs, plus a state-independent log-std.
+pub struct ActorCritic {
+    pub varmap: VarMap,
+    actor: Vec<Linear>,
+    critic: Vec<Linear>,
+    pub log_std: Var,
+    pub hidden: usize,
+}
+
+impl ActorCritic {
+    pub fn new(hidden: usize, init_log_std: f32, device: &Device) -> Result<Self> {
+        let varmap = VarMap::new();
+        let vb = VarBuilder::from_varmap(&varmap, DType::F32, device);
+        let actor = vec![
+            linear(OBS_DIM, hidden, vb.pp("actor.l0"))?,
+            linear(hidden, hidden, vb.pp("actor.l1"))?,
+            linear(hidden, NUM_JOINTS, vb.pp("actor.l2"))?,
+        ];
+        let critic = vec![
+            linear(OBS_DIM, hidden, vb.pp("critic.l0"))?,
+            linear(hidden, hidden, vb.pp("critic.l1"))?,
+            linear(hidden, 1, vb.pp("critic.l2"))?,
+        ];
+        let log_std = Var::from_tensor(&Tensor::full(init_log_std, NUM_JOINTS, device)?)?;
+        // Small initial actions: the oscillator prior leads at first.
+        {
+            let data = varmap.data().lock().expect("varmap lock");
+            if let Some(w) = data.get("actor.l2.weight") {
+                w.set(&(w.as_tensor() * 0.01)?)?;
+            }
+        }
+        Ok(Self {
+            varmap,
+            actor,
+            critic,
+            log_std,
+            hidden,
+        })
+    }
+
+    fn run(layers: &[Linear], x: &Tensor) -> Result<Tensor> {
+        let mut h = x.clone();
+        for (i, l) in layers.iter().enumerate() {
+            h = l.forward(&h)?;
+            if i + 1 < layers.len() {
+                h = h.tanh()?;
+            }
+        }
+        Ok(h)
+    }
+
+    pub fn mean(&self, x: &Tensor) -> Result<Tensor> {
+        Self::run(&self.actor, x)
+    }
+
+    pub fn value(&self, x: &Tensor) -> Result<Tensor> {
+        Self::run(&self.critic, x)?.squeeze(1)
+    }
+
+    pub fn actor_vars(&self) -> Vec<Var> {
+        let data = self.varmap.data().lock().expect("varmap lock");
+        let mut v: Vec<Var> = data
+            .iter()
+            .filter(|(k, _)| k.starts_with("actor."))
+            .map(|(_, v)| v.clone())
+            .collect();
+        v.push(self.log_std.clone());
+        v
+    }
+
+    pub fn critic_vars(&self) -> Vec<Var> {
+        let data = self.varmap.data().lock().expect("varmap lock");
+        data.iter()
+            .filter(|(k, _)| k.starts_with("critic."))
+            .map(|(_, v)| v.clone())
+            .collect()
+    }
+
+    /// The actor's layers as row-major f32 (candle's `Linear` stores `[out, in]`, as the
+    /// runtime does).
+    pub fn actor_dense(&self) -> Result<Vec<Dense>> {
+        let data = self.varmap.data().lock().expect("varmap lock");
+        let mut out = Vec::new();
+        for i in 0..3 {
+            let w = data
+                .get(&format!("actor.l{i}.weight"))
+                .expect("actor weight")
+                .as_tensor()
+                .clone();
+            let b = data
+                .get(&format!("actor.l{i}.bias"))
+                .expect("actor bias")
+                .as_tensor()
+                .clone();
+            let (outputs, inputs) = w.dims2()?;
+            out.push(Dense {
+                inputs,
+                outputs,
+                weight: w.flatten_all()?.to_vec1::<f32>()?,
+                bias: b.to_vec1::<f32>()?,
+            });
+        }
+        Ok(out)
+    }
+
+    /// The runtime network: this actor with `norm` baked in.
+    pub fn runtime_mlp(&self, norm: &RunningNorm) -> Result<Mlp> {
+        Mlp::new(
+            self.actor_dense()?,
+            Activation::Tanh,
+            norm.mean_f32(),
+            norm.std(),
+            OBS_CLIP,
+            None,
+        )
+        .map_err(|e| candle_core::Error::Msg(e.to_string()))
+    }
+
+    pub fn log_std_values(&self) -> Result<Vec<f32>> {
+        self.log_std.as_tensor().to_vec1::<f32>()
+    }
+}
