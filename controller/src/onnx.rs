@@ -248,8 +248,8 @@ impl Policy for TractPolicy {
     }
 }
 
-/// Loads the file through tract, checking the [1, 58] → [1, 10] shape.
-pub fn load_tract(path: &Path) -> Result<TractPolicy, PolicyError> {
+/// Reads and decodes an ONNX file.
+fn read_model(path: &Path) -> Result<(Vec<u8>, pb::ModelProto), PolicyError> {
     let bytes = std::fs::read(path).map_err(|source| PolicyError::Read {
         path: path.to_path_buf(),
         source,
@@ -258,6 +258,12 @@ pub fn load_tract(path: &Path) -> Result<TractPolicy, PolicyError> {
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
+    Ok((bytes, proto))
+}
+
+/// Loads the file through tract, checking the [1, 58] → [1, 10] shape.
+pub fn load_tract(path: &Path) -> Result<TractPolicy, PolicyError> {
+    let (bytes, proto) = read_model(path)?;
     let graph = proto.graph.as_ref().ok_or_else(|| PolicyError::Parse {
         path: path.to_path_buf(),
         message: "no graph".into(),
@@ -304,14 +310,7 @@ pub fn load_tract(path: &Path) -> Result<TractPolicy, PolicyError> {
 
 /// Loads a policy: the allocation-free MLP when the graph is one, tract otherwise (warned).
 pub fn load_policy(path: &Path) -> Result<(Box<dyn Policy>, Runtime), PolicyError> {
-    let bytes = std::fs::read(path).map_err(|source| PolicyError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let proto = pb::ModelProto::decode(bytes.as_slice()).map_err(|e| PolicyError::Parse {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
+    let (_, proto) = read_model(path)?;
     let graph = proto.graph.as_ref().ok_or_else(|| PolicyError::Parse {
         path: path.to_path_buf(),
         message: "no graph".into(),
