@@ -16,6 +16,7 @@ use crate::clock;
 use crate::onnx::{PolicyError, load_policy};
 use crate::oscillator;
 use crate::runner::{self, Pacing, RunLimits, RunReport};
+use crate::safety::RejectionCounts;
 use crate::tick::{Controller, TickConfig};
 use crate::transport::{ControllerPorts, TransportError};
 use crate::{Policy, ZeroPolicy};
@@ -124,7 +125,7 @@ pub struct ControllerReport {
     /// Tick indices of the first posture switches.
     pub posture_switch_ticks: Vec<u64>,
     /// Rejections by reason.
-    pub rejected: RejectionReport,
+    pub rejected: RejectionCounts,
     /// Resources of dead iceoryx2 nodes removed at start-up.
     pub cleaned_dead_nodes: u64,
     pub realtime: Vec<String>,
@@ -133,20 +134,8 @@ pub struct ControllerReport {
     pub stopped_by_signal: bool,
 }
 
-/// `RejectionCounts` as JSON.
-#[derive(Debug, Clone, Serialize)]
-pub struct RejectionReport {
-    pub layout: u64,
-    pub non_finite: u64,
-    pub out_of_range: u64,
-    pub stale: u64,
-    pub missing: u64,
-    pub seq_rewind: u64,
-}
-
 impl ControllerReport {
     fn new(r: &RunReport, realtime: Vec<String>, cleaned_dead_nodes: u64) -> Self {
-        let c = r.tick.rejected;
         let n = (r.tick.posture_switches as usize).min(r.posture_switch_ticks.len());
         Self {
             ticks: r.ticks,
@@ -161,14 +150,7 @@ impl ControllerReport {
             rate_limited_targets: r.tick.rate_limited,
             max_lateness_us: r.max_lateness_ns as f64 / 1e3,
             posture_switch_ticks: r.posture_switch_ticks[..n].to_vec(),
-            rejected: RejectionReport {
-                layout: c.layout,
-                non_finite: c.non_finite,
-                out_of_range: c.out_of_range,
-                stale: c.stale,
-                missing: c.missing,
-                seq_rewind: c.seq_rewind,
-            },
+            rejected: r.tick.rejected,
             cleaned_dead_nodes,
             realtime,
             policies: Vec::new(),
