@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod commands;
+mod plot;
 
 #[derive(Parser)]
 #[command(
@@ -35,6 +36,9 @@ enum Command {
     Controller(tinker_controller::app::ControllerArgs),
     /// Fault injection on the real processes: every fault detected, the robot kept safe.
     Faults(commands::faults::Args),
+    /// Measure the policies through the real two-process runtime.
+    #[command(subcommand)]
+    Eval(commands::eval::Eval),
     /// Train a policy with PPO over the in-process simulator.
     #[command(subcommand)]
     Train(commands::train::Train),
@@ -58,6 +62,7 @@ fn main() -> ExitCode {
         Some(Command::Sim(args)) => commands::sim::run(args),
         Some(Command::Controller(args)) => commands::controller::run(args),
         Some(Command::Model(args)) => commands::model::run(args),
+        Some(Command::Eval(cmd)) => commands::eval::run(cmd),
         Some(Command::Stand(args)) => commands::stand::run(args),
         Some(Command::Faults(args)) => commands::faults::run(args),
         Some(Command::Train(cmd)) => commands::train::run(cmd),

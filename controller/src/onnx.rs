@@ -308,14 +308,19 @@ pub fn load_tract(path: &Path) -> Result<TractPolicy, PolicyError> {
     })
 }
 
-/// Loads a policy: the allocation-free MLP when the graph is one, tract otherwise (warned).
-pub fn load_policy(path: &Path) -> Result<(Box<dyn Policy>, Runtime), PolicyError> {
+/// The graph as an allocation-free MLP, if it is a plain one (None: it needs tract).
+pub fn load_mlp(path: &Path) -> Result<Option<Mlp>, PolicyError> {
     let (_, proto) = read_model(path)?;
     let graph = proto.graph.as_ref().ok_or_else(|| PolicyError::Parse {
         path: path.to_path_buf(),
         message: "no graph".into(),
     })?;
-    if let Some(mlp) = mlp_from_graph(graph) {
+    Ok(mlp_from_graph(graph))
+}
+
+/// Loads a policy: the allocation-free MLP when the graph is one, tract otherwise (warned).
+pub fn load_policy(path: &Path) -> Result<(Box<dyn Policy>, Runtime), PolicyError> {
+    if let Some(mlp) = load_mlp(path)? {
         return Ok((
             Box::new(MlpPolicy::new(path.display().to_string(), mlp)),
             Runtime::FastMlp,

@@ -168,7 +168,7 @@ pub struct Harness {
 }
 
 impl Harness {
-    fn new(name: &str, seed: u64) -> Self {
+    pub fn new(name: &str, seed: u64) -> Self {
         Self {
             robot: format!("f{}-{}", std::process::id(), name.replace('_', "-")),
             seed,

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod controller;
+pub mod eval;
 pub mod fault_scenarios;
 pub mod faults;
 pub mod latency;

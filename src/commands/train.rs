@@ -2,7 +2,7 @@
 //! writes the ONNX policy, the reward curve (CSV + PNG) and resumable checkpoints.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, ensure};
 use tinker_sim::SimWorld;
@@ -23,7 +23,7 @@ pub enum Train {
 pub struct FrnArgs {
     #[command(flatten)]
     sim: SimOptions,
-    /// Environment steps to train for.
+    /// Environment steps to train for (in total, counting a resumed run's steps).
     #[arg(long, default_value_t = 8_000_000)]
     steps: u64,
     /// Parallel environments.
@@ -32,21 +32,35 @@ pub struct FrnArgs {
     /// Where to write the policy.
     #[arg(long, default_value = "assets/policies/frn.onnx")]
     out: PathBuf,
-    /// Reward curve CSV (default: next to --out, `<name>_curve.csv`).
+    /// Reward curve CSV (default: next to --out, `<name>_curve.csv`; the PNG beside it).
     #[arg(long)]
     csv: Option<PathBuf>,
+    /// Checkpoint directory (default: next to --out, `<name>_ckpt/`).
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// Resume from the checkpoint directory, appending to the curve.
+    #[arg(long)]
+    resume: bool,
     /// Initial assist force, N.
     #[arg(long, default_value_t = 90.0)]
     assist: f32,
-    /// Assist decrement when an iteration's upright share exceeds --promote-at, N.
+    /// Assist decrement when an iteration's episode success rate exceeds --promote-at, N.
     #[arg(long, default_value_t = 10.0)]
     assist_step: f32,
-    /// Upright share (steps with u·v > 0.9) that lowers the assist.
-    #[arg(long, default_value_t = 0.7)]
+    /// Episode success rate (up, and held 1 s by the stand) that lowers the assist. Judged on
+    /// the episodes that ended in the iteration, if at least 10 did.
+    #[arg(long, default_value_t = 0.8)]
     promote_at: f64,
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Write the ONNX and the curve every this many iterations.
+    /// Entropy bonus coefficient (on Σ log-std). 0: run 1 with 0.005 saw the std grow from 1.0
+    /// to 1.12 over 12 M steps, noise too large to balance with.
+    #[arg(long, default_value_t = 0.0)]
+    entropy: f32,
+    /// Initial log-std of the Gaussian policy (0 = std 1.0, as the reference setup).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    init_log_std: f32,
+    /// Write the ONNX, the curve and the checkpoint every this many iterations.
     #[arg(long, default_value_t = 10)]
     save_every: usize,
 }
@@ -55,6 +69,14 @@ pub fn run(cmd: Train) -> anyhow::Result<()> {
     match cmd {
         Train::Frn(args) => frn(args),
     }
+}
+
+const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_action,mean_episode_return,episodes,standing_share,assist_n,mean_std,success_rate";
+
+/// `dir/<stem of out><suffix>`.
+fn beside(out: &Path, suffix: &str) -> PathBuf {
+    let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("policy");
+    out.with_file_name(format!("{stem}{suffix}"))
 }
 
 fn frn(args: FrnArgs) -> anyhow::Result<()> {
@@ -67,12 +89,22 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
         args.assist.is_finite() && (0.0..96.0).contains(&args.assist),
         "--assist must be in [0, 96) N (the robot weighs 96.9 N)"
     );
+    ensure!(
+        args.entropy.is_finite() && args.entropy >= 0.0,
+        "--entropy must be finite and ≥ 0"
+    );
+    ensure!(
+        args.init_log_std.is_finite() && (-5.0..=2.0).contains(&args.init_log_std),
+        "--init-log-std must be in [-5, 2]"
+    );
     let model = args.sim.load_model()?;
     let config = args.sim.load_config()?;
     let assist = Assist::new(args.assist);
     let mut ppo = PpoConfig {
         envs: args.envs,
         seed: args.seed,
+        entropy_coef: args.entropy,
+        init_log_std: args.init_log_std,
         ..PpoConfig::default()
     };
     if args.steps < (ppo.envs * ppo.horizon) as u64 {
@@ -94,26 +126,46 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
     if let Some(dir) = args.out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let csv_path = args.csv.clone().unwrap_or_else(|| {
-        let stem = args
-            .out
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or("policy");
-        args.out.with_file_name(format!("{stem}_curve.csv"))
-    });
-    let mut csv = std::fs::File::create(&csv_path)
-        .with_context(|| format!("creating {}", csv_path.display()))?;
-    writeln!(
-        csv,
-        "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_step,mean_episode_return,episodes,upright_share,assist_n,mean_std"
-    )?;
+    let csv_path = args
+        .csv
+        .clone()
+        .unwrap_or_else(|| beside(&args.out, "_curve.csv"));
+    let png_path = csv_path.with_extension("png");
+    let ckpt_dir = args
+        .checkpoint
+        .clone()
+        .unwrap_or_else(|| beside(&args.out, "_ckpt"));
+    let mut csv = if args.resume {
+        let curriculum = trainer
+            .load_checkpoint(&ckpt_dir)
+            .with_context(|| format!("resuming from {}", ckpt_dir.display()))?;
+        if let Some(a) = curriculum["assist_n"].as_f64() {
+            assist.set(a as f32);
+        }
+        eprintln!(
+            "resumed {} at {} env steps, iteration {}, assist {} N",
+            ckpt_dir.display(),
+            trainer.env_steps,
+            trainer.iteration,
+            assist.get()
+        );
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(&csv_path)
+            .with_context(|| format!("appending to {}", csv_path.display()))?
+    } else {
+        let mut f = std::fs::File::create(&csv_path)
+            .with_context(|| format!("creating {}", csv_path.display()))?;
+        writeln!(f, "{CSV_HEADER}")?;
+        f
+    };
 
     let bar = indicatif::ProgressBar::new(args.steps);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} steps {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    bar.set_position(trainer.env_steps.min(args.steps));
     let save = |trainer: &Trainer<FrnTask>, assist_n: f32| -> anyhow::Result<()> {
         let layers = trainer
             .net
@@ -124,22 +176,34 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
             trainer.env_steps
         );
         let bytes = mlp_to_onnx(&layers, &trainer.norm.mean_f32(), &trainer.norm.std(), &doc);
-        std::fs::write(&args.out, bytes).with_context(|| format!("writing {}", args.out.display()))
+        std::fs::write(&args.out, bytes)
+            .with_context(|| format!("writing {}", args.out.display()))?;
+        trainer
+            .save_checkpoint(&ckpt_dir, serde_json::json!({ "assist_n": assist_n }))
+            .with_context(|| format!("writing the checkpoint {}", ckpt_dir.display()))?;
+        plot_curve(&csv_path, &png_path)
     };
     while trainer.env_steps < args.steps {
         let stats = trainer.iterate().map_err(anyhow::Error::msg)?;
-        let (mut up, mut total) = (0u64, 0u64);
+        let (mut standing, mut total) = (0u64, 0u64);
         for e in &mut trainer.envs {
-            up += e.task.upright_steps;
+            standing += e.task.standing_steps;
             total += e.task.steps;
-            e.task.upright_steps = 0;
+            e.task.standing_steps = 0;
             e.task.steps = 0;
         }
-        let share = up as f64 / total.max(1) as f64;
+        let share = standing as f64 / total.max(1) as f64;
+        let (mut ended, mut succeeded) = (0usize, 0usize);
+        for e in &mut trainer.envs {
+            ended += e.outcomes.len();
+            succeeded += e.outcomes.iter().filter(|o| o.1).count();
+            e.outcomes.clear();
+        }
+        let success = succeeded as f64 / ended.max(1) as f64;
         let current = assist.get();
         writeln!(
             csv,
-            "{},{},{:.1},{:.0},{:.4},{:.2},{},{:.3},{:.1},{:.3}",
+            "{},{},{:.1},{:.0},{:.4},{:.2},{},{:.3},{:.1},{:.3},{:.3}",
             stats.iteration,
             stats.env_steps,
             stats.wall_s,
@@ -149,26 +213,27 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
             stats.episodes,
             share,
             current,
-            stats.mean_std
+            stats.mean_std,
+            success
         )?;
         csv.flush()?;
-        if share > args.promote_at && current > 0.0 {
+        if ended >= 10 && success > args.promote_at && current > 0.0 {
             assist.set((current - args.assist_step).max(0.0));
         }
         bar.set_position(stats.env_steps.min(args.steps));
         bar.set_message(format!(
-            "{:.0} steps/s, reward/step {:.3}, upright {:.2}, assist {:.0} N",
-            stats.steps_per_s, stats.mean_reward_per_step, share, current
+            "{:.0} steps/s, reward/action {:.3}, standing {:.2}, success {:.2}, assist {:.0} N",
+            stats.steps_per_s, stats.mean_reward_per_step, share, success, current
         ));
-        if !bar.is_hidden() {
-        } else {
+        if bar.is_hidden() {
             eprintln!(
-                "iter {} steps {} {:.0}/s reward/step {:.3} upright {:.2} assist {:.0} N std {:.2}",
+                "iter {} steps {} {:.0}/s reward/action {:.3} standing {:.2} success {:.2} ({ended}) assist {:.0} N std {:.2}",
                 stats.iteration,
                 stats.env_steps,
                 stats.steps_per_s,
                 stats.mean_reward_per_step,
                 share,
+                success,
                 current,
                 stats.mean_std
             );
@@ -179,6 +244,36 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
     }
     save(&trainer, assist.get())?;
     bar.finish();
-    eprintln!("wrote {} and {}", args.out.display(), csv_path.display());
+    eprintln!(
+        "wrote {}, {}, {} and {}",
+        args.out.display(),
+        csv_path.display(),
+        png_path.display(),
+        ckpt_dir.display()
+    );
     Ok(())
+}
+
+/// The paper's Fig. 5 from the curve CSV: reward per step and the assist force over env steps.
+pub fn plot_curve(csv: &Path, png: &Path) -> anyhow::Result<()> {
+    let text =
+        std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
+    let mut reward = Vec::new();
+    let mut assist = Vec::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
+        if let (Some(steps), Some(r), Some(a)) = (num(1), num(4), num(8)) {
+            reward.push((steps, r));
+            assist.push((steps, a));
+        }
+    }
+    crate::plot::training_curve(
+        png,
+        "FRN training: mean reward per policy action and assist force",
+        "mean reward per action",
+        &reward,
+        Some(("assist force (N)", &assist)),
+    )
+    .with_context(|| format!("writing {}", png.display()))
 }

@@ -11,8 +11,10 @@ use rand_distr::{Distribution, StandardNormal};
 use tinker_controller::mlp::Mlp;
 use tinker_controller::observation::OBS_DIM;
 use tinker_controller::oscillator;
-use tinker_controller::{Controller, Policy, TickConfig, TickInput};
+use tinker_controller::posture::is_fallen_raw;
+use tinker_controller::{Controller, Policy, TickConfig, TickInput, ZeroPolicy};
 use tinker_shared::NUM_JOINTS;
+use tinker_shared::messages::{JointCommand, WirePosture};
 use tinker_sim::{SensorReadings, SimWorld, bridge};
 
 use crate::net::RunningNorm;
@@ -44,6 +46,8 @@ pub struct Sampler {
     pub last_raw: [f32; OBS_DIM],
     pub last_action: [f32; NUM_JOINTS],
     pub last_logp: f32,
+    /// Actions drawn so far: tells the environment on which ticks the policy acted.
+    pub calls: u64,
 }
 
 impl Sampler {
@@ -58,6 +62,7 @@ impl Sampler {
             last_raw: [0.0; OBS_DIM],
             last_action: [0.0; NUM_JOINTS],
             last_logp: 0.0,
+            calls: 0,
         }
     }
 }
@@ -91,19 +96,49 @@ impl Policy for SamplingPolicy {
         s.last_raw = *observation;
         s.last_action = *action;
         s.last_logp = logp;
+        s.calls += 1;
     }
+}
+
+/// What happens before the policy under training is in charge, as the runtime would have it:
+/// the robot stands on the zero-residual stand (the runtime's standing policy without BSKN), is
+/// pushed, and the episode begins on the tick the posture FSM declares the fall — so the policy
+/// learns to recover from the falls it will be handed, not to resist pushes it will never see.
+#[derive(Debug, Clone, Copy)]
+pub struct Prelude {
+    /// Steps of standing before the push.
+    pub push_step: u32,
+    /// The push, N·s, world frame.
+    pub impulse: [f64; 3],
+    /// Give up waiting for the fall after this many steps (the episode then starts standing).
+    pub max_steps: u32,
 }
 
 /// A task: how episodes start, what is rewarded, when they end.
 pub trait Task: Send {
     /// Puts the robot in its start state for a new episode.
     fn reset(&mut self, world: &mut SimWorld, rng: &mut ChaCha8Rng);
+    /// A prelude to play after `reset` (none by default).
+    fn prelude(&self) -> Option<Prelude> {
+        None
+    }
     /// Called before each physics step (e.g. assist forces, scheduled pushes).
     fn before_step(&mut self, world: &mut SimWorld, step: u32);
     /// Reward for the state after a step, given the filtered action; and whether it failed.
     fn reward(&mut self, r: &SensorReadings, u: &[f64; NUM_JOINTS]) -> (f32, bool);
     /// The tick configuration (oscillator modes) this task trains under.
     fn tick_config(&self) -> TickConfig;
+    /// The runtime's hand-over: the policy under training fills the fallen slot only; the
+    /// standing slot is the zero-residual stand, with the runtime's blend. Otherwise the policy
+    /// fills both slots and the blend is one tick.
+    fn fallen_slot_only(&self) -> bool {
+        false
+    }
+    /// Success: the episode ends (terminal) once the posture FSM has said standing this many
+    /// ticks in a row.
+    fn success_hold_ticks(&self) -> Option<u32> {
+        None
+    }
 }
 
 /// One environment.
@@ -119,20 +154,28 @@ pub struct Env<T: Task> {
     pub episode_return: f32,
     /// Returns of episodes finished since last asked.
     pub finished: Vec<f32>,
+    /// Length (ticks) and success of the episodes finished, in order (evaluation reads it).
+    pub outcomes: Vec<(u32, bool)>,
+    /// The transition of the policy's last action, collecting reward until its next one.
+    pending: Option<Transition>,
+    /// Finished transitions not yet handed out.
+    ready: std::collections::VecDeque<Transition>,
+    /// Consecutive ticks the FSM has said standing.
+    standing_streak: u32,
 }
 
-fn controller_for(config: TickConfig, sampler: &Arc<Mutex<Sampler>>) -> Controller {
+fn controller_for<T: Task>(task: &T, sampler: &Arc<Mutex<Sampler>>) -> Controller {
+    let policy = || Box::new(SamplingPolicy(Arc::clone(sampler)));
+    if task.fallen_slot_only() {
+        return Controller::new(task.tick_config(), Box::new(ZeroPolicy), policy());
+    }
     // Both slots hold the sampler and the blend window is 1 tick, so exactly one action is drawn
     // per tick whatever the posture does: the action recorded is the action applied.
     let config = TickConfig {
         blend_ticks: 1,
-        ..config
+        ..task.tick_config()
     };
-    Controller::new(
-        config,
-        Box::new(SamplingPolicy(Arc::clone(sampler))),
-        Box::new(SamplingPolicy(Arc::clone(sampler))),
-    )
+    Controller::new(config, policy(), policy())
 }
 
 impl<T: Task> Env<T> {
@@ -145,7 +188,10 @@ impl<T: Task> Env<T> {
     ) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         task.reset(&mut world, &mut rng);
-        let controller = controller_for(task.tick_config(), &sampler);
+        if let Some(p) = task.prelude() {
+            play_prelude(&mut world, p);
+        }
+        let controller = controller_for(&task, &sampler);
         Self {
             world,
             task,
@@ -157,55 +203,88 @@ impl<T: Task> Env<T> {
             tick: 0,
             episode_return: 0.0,
             finished: Vec::new(),
+            outcomes: Vec::new(),
+            pending: None,
+            ready: std::collections::VecDeque::new(),
+            standing_streak: 0,
         }
     }
 
     fn reset(&mut self) {
         self.task.reset(&mut self.world, &mut self.rng);
-        self.controller = controller_for(self.task.tick_config(), &self.sampler);
+        if let Some(p) = self.task.prelude() {
+            play_prelude(&mut self.world, p);
+        }
+        self.controller = controller_for(&self.task, &self.sampler);
         self.step = 0;
         self.tick = 0;
         self.episode_return = 0.0;
+        self.pending = None;
+        self.standing_streak = 0;
     }
 
-    /// One control period: tick (the sampler draws the action), apply, physics, reward.
+    /// The next transition: one action of the policy and the reward until its next action.
+    /// When the policy fills both slots that is one control period; with the runtime's
+    /// hand-over, the ticks the zero stand holds the robot add their reward to the policy's last
+    /// action (it handed over the state they start from).
     pub fn step(&mut self) -> Transition {
-        self.tick += 1;
-        let now = self.tick * 10_000_000;
-        let mut state = bridge::state_from_readings(self.world.readings(), self.tick, now);
-        state.publish_time_ns = now;
-        let cmd = self.controller.tick(&TickInput {
-            state: Some(&state),
-            now_ns: now,
-            tick: self.tick,
-            missed_ticks: 0,
-        });
-        if let Ok((mode, servo)) = bridge::servo_commands(&cmd) {
-            let _ = self.world.set_commands(mode, &servo);
+        loop {
+            if let Some(t) = self.ready.pop_front() {
+                return t;
+            }
+            self.advance();
         }
+    }
+
+    /// One control period: tick, apply, physics, reward; transitions into `ready`.
+    fn advance(&mut self) {
+        let calls = self.sampler.lock().expect("sampler lock").calls;
+        self.tick += 1;
+        let cmd = control(&mut self.controller, &mut self.world, self.tick);
         self.task.before_step(&mut self.world, self.step);
         self.world.step();
         self.step += 1;
         let (reward, failed) = self
             .task
             .reward(self.world.readings(), self.controller.filtered_action());
-        let s = self.sampler.lock().expect("sampler lock");
-        let t = Transition {
-            obs: s.last_obs,
-            raw_obs: s.last_raw,
-            action: s.last_action,
-            logp: s.last_logp,
-            reward,
-            terminal: failed,
-            truncated: !failed && self.step >= self.episode_len,
-        };
-        drop(s);
         self.episode_return += reward;
-        if t.terminal || t.truncated {
+        let s = self.sampler.lock().expect("sampler lock");
+        if s.calls > calls {
+            if let Some(done) = self.pending.take() {
+                self.ready.push_back(done);
+            }
+            self.pending = Some(Transition {
+                obs: s.last_obs,
+                raw_obs: s.last_raw,
+                action: s.last_action,
+                logp: s.last_logp,
+                reward,
+                terminal: false,
+                truncated: false,
+            });
+        } else if let Some(p) = self.pending.as_mut() {
+            p.reward += reward;
+        }
+        drop(s);
+        self.standing_streak = if cmd.posture == WirePosture::Standing as u32 {
+            self.standing_streak + 1
+        } else {
+            0
+        };
+        let success = self
+            .task
+            .success_hold_ticks()
+            .is_some_and(|n| self.standing_streak >= n);
+        if failed || success || self.step >= self.episode_len {
+            if let Some(mut last) = self.pending.take() {
+                last.terminal = failed || success;
+                last.truncated = !last.terminal;
+                self.ready.push_back(last);
+            }
             self.finished.push(self.episode_return);
+            self.outcomes.push((self.step, success));
             self.reset();
         }
-        t
     }
 
     /// The normalised observation the next step's action will be drawn for (for bootstrap
@@ -213,6 +292,48 @@ impl<T: Task> Env<T> {
     pub fn peek_obs(&self) -> [f32; OBS_DIM] {
         let s = self.sampler.lock().expect("sampler lock");
         s.last_obs
+    }
+}
+
+/// One control period as the runtime runs it: the state (stamped `tick` periods in, fresh), the
+/// controller's tick, the commands applied to the servos. The physics step is the caller's.
+fn control(controller: &mut Controller, world: &mut SimWorld, tick: u64) -> JointCommand {
+    let now = tick * 10_000_000;
+    let mut state = bridge::state_from_readings(world.readings(), tick, now);
+    state.publish_time_ns = now;
+    let cmd = controller.tick(&TickInput {
+        state: Some(&state),
+        now_ns: now,
+        tick,
+        missed_ticks: 0,
+    });
+    if let Ok((mode, servo)) = bridge::servo_commands(&cmd) {
+        let _ = world.set_commands(mode, &servo);
+    }
+    cmd
+}
+
+/// Plays a prelude on the runtime's default tick (zero-residual stand, FSM, limits) until the
+/// robot has fallen past the posture test. Nothing of it is recorded: it is the world the episode starts from.
+pub fn play_prelude(world: &mut SimWorld, p: Prelude) {
+    let mut controller = Controller::new(
+        TickConfig::default(),
+        Box::new(ZeroPolicy),
+        Box::new(ZeroPolicy),
+    );
+    world.set_sustained_force([0.0; 3]);
+    for step in 0..p.max_steps {
+        // Stop on the first raw-fallen state: the episode's fresh controller then debounces
+        // the same three ticks the runtime's would.
+        let r = world.readings();
+        if step > p.push_step && is_fallen_raw(r.imu.orientation, r.truth.base_position[2]) {
+            return;
+        }
+        control(&mut controller, world, step as u64 + 1);
+        if step == p.push_step {
+            world.push(p.impulse);
+        }
+        world.step();
     }
 }
 

@@ -1,7 +1,11 @@
 //! The fall-recovery task (FRN).
 //!
 //! Episodes (10 s) start lying on the back, front or a side with random joint angles, or
-//! standing and knocked down by a push. The oscillator runs in recovery mode (d_h = 0, k ×1.25).
+//! mid-fall: standing on the zero-residual stand, knocked down by a push, handed to the policy on
+//! the tick the posture FSM declares the fall — as the runtime hands it over (env::Prelude; run 2
+//! let the policy stand from the start, and it learned to resist the push instead: 9 of 9
+//! knock-downs never fell, while the runtime, where the push lands on the stand, got up 1 of 10).
+//! The oscillator runs in recovery mode (d_h = 0, k ×1.25).
 //!
 //! Reward per step, the paper's two terms plus one:
 //! - R_up = u·v, the torso's up axis against world up (1 upright, 0 on a side);
@@ -11,10 +15,16 @@
 //!   (tilt 25–34°, torso 0.20–0.24 m) and never leaves the assist: R_up = cos(tilt) is flat near
 //!   upright, so the last 30° pay less than they cost in action (measured, STACK.md A8: three runs
 //!   stalled at 60–70 N; with this term the assist reached 0 after ~7 M steps).
+//! - R_stand = 1 while the controller's own posture test says standing (tilt ≤ 25° and torso
+//!   ≥ 0.22 m, `posture::is_fallen_raw`). Added because run 1 here (R_up + R_act + R_height,
+//!   12 M steps, assist 0 from 4 M) still ended half-up in 3 of 6 runtime trials, tilted 36° at
+//!   0.20 m: on the wrong side of exactly the line the FSM, and so the recovery evaluation, draws.
+//!   The bonus puts a step of reward on that line.
 //!
 //! Assist: an upward force on the torso, from 90 N (A7: 85–90 N lifts the robot from every side
 //! with the crouch held; above the 96.9 N weight it floats) lowered by a success-driven
-//! curriculum: −10 N whenever an iteration's upright share (steps with u·v > 0.9) exceeds 0.7.
+//! curriculum: −10 N whenever an iteration's standing share (steps the posture test calls
+//! standing) exceeds 0.7.
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -22,10 +32,11 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::TickConfig;
 use tinker_controller::observation::gravity_in_body;
+use tinker_controller::posture::is_fallen_raw;
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::{Placement, SensorReadings, SimWorld};
 
-use crate::env::{Task, recovery_config};
+use crate::env::{Prelude, Task, recovery_config};
 
 /// Shared curriculum state: the current assist force, N.
 #[derive(Debug, Clone)]
@@ -54,26 +65,63 @@ pub struct FrnStepInfo {
 
 pub struct FrnTask {
     pub assist: Assist,
-    /// Whether this episode starts standing and is pushed over.
-    knock_down: Option<[f64; 3]>,
-    pub upright_steps: u64,
+    /// The knock-down push of this episode, if it starts standing.
+    pub knock_down: Option<[f64; 3]>,
+    /// The start of this episode, for evaluation logs.
+    pub start: Start,
+    /// Steps the posture test called standing, since last reset by the curriculum.
+    pub standing_steps: u64,
     pub steps: u64,
     /// Share of episodes that start standing and get knocked down.
     pub knock_down_share: f64,
     pub height_weight: f32,
+    pub standing_weight: f32,
+    /// Train with the runtime's hand-over (see the module doc); false: the policy in both slots.
+    pub runtime_handover: bool,
+    /// Whether the last state passed the posture test (the assist is off while it does).
+    standing_now: bool,
 }
+
+/// The episode succeeds once the zero stand has held the robot this long (the recovery
+/// evaluation's 1 s).
+pub const SUCCESS_HOLD_TICKS: u32 = 100;
 
 impl FrnTask {
     pub fn new(assist: Assist) -> Self {
         Self {
             assist,
             knock_down: None,
-            upright_steps: 0,
+            start: Start::KnockDown,
+            standing_steps: 0,
             steps: 0,
-            knock_down_share: 0.25,
+            knock_down_share: 0.5,
             height_weight: 1.0,
+            standing_weight: 1.0,
+            runtime_handover: true,
+            standing_now: false,
         }
     }
+}
+
+/// How an episode starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum Start {
+    KnockDown,
+    /// Lying, rotated about body x (a side) or y (front or back), sign of the rotation.
+    LyingRoll(i8),
+    LyingPitch(i8),
+}
+
+/// A push that knocks a standing Tinker down: a direction uniform around the robot, a magnitude
+/// 1.0–1.4× the measured threshold in that direction (STACK.md A7: ~4 N·s forward/backward,
+/// ~8 N·s sideways; the ellipse 5 / 10 N·s is 1.25× those), in the world frame of a robot facing
+/// `yaw`. The recovery evaluation draws its pushes from here too.
+pub fn knock_down_impulse(rng: &mut impl Rng, yaw: f64) -> [f64; 3] {
+    let angle = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+    let scale = rng.random_range(1.0..1.4);
+    let (bx, by) = (5.0 * scale * angle.cos(), 10.0 * scale * angle.sin());
+    let (s, c) = yaw.sin_cos();
+    [c * bx - s * by, s * bx + c * by, 0.0]
 }
 
 /// R_up = torso up axis · world up.
@@ -95,14 +143,9 @@ impl Task for FrnTask {
                 yaw,
                 ..Placement::default()
             });
-            let dir = rng.random_range(0..4);
-            let j = match dir {
-                0 => [0.0, 10.0, 0.0],
-                1 => [0.0, -10.0, 0.0],
-                2 => [5.0, 0.0, 0.0],
-                _ => [-5.0, 0.0, 0.0],
-            };
-            self.knock_down = Some(j);
+            self.knock_down = Some(knock_down_impulse(rng, yaw));
+            self.start = Start::KnockDown;
+            self.standing_now = false;
         } else {
             for (q, j) in joints.iter_mut().zip(tinker_shared::JOINTS.iter()) {
                 *q = j.clamp(*q + rng.random_range(-0.3..0.3));
@@ -110,8 +153,10 @@ impl Task for FrnTask {
             let tilt = FRAC_PI_2 + rng.random_range(-0.25..0.25);
             let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
             let (roll, pitch) = if rng.random_bool(0.5) {
+                self.start = Start::LyingRoll(side as i8);
                 (side * tilt, 0.0)
             } else {
+                self.start = Start::LyingPitch(side as i8);
                 (0.0, side * tilt)
             };
             world.place(&Placement {
@@ -123,16 +168,27 @@ impl Task for FrnTask {
                 ..Placement::default()
             });
             self.knock_down = None;
+            self.standing_now = false;
         }
     }
 
-    fn before_step(&mut self, world: &mut SimWorld, step: u32) {
-        world.set_sustained_force([0.0, 0.0, self.assist.get() as f64]);
-        if step == 20
-            && let Some(j) = self.knock_down
-        {
-            world.push(j);
-        }
+    fn prelude(&self) -> Option<Prelude> {
+        self.knock_down.map(|impulse| Prelude {
+            push_step: 20,
+            impulse,
+            max_steps: 200,
+        })
+    }
+
+    fn before_step(&mut self, world: &mut SimWorld, _step: u32) {
+        // Only while down: the assist helps up, the stand must then hold the robot by itself
+        // (at 90 N of its 96.9 N weight on the torso the feet barely grip).
+        let force = if self.standing_now {
+            0.0
+        } else {
+            self.assist.get() as f64
+        };
+        world.set_sustained_force([0.0, 0.0, force]);
     }
 
     fn reward(&mut self, r: &SensorReadings, u: &[f64; NUM_JOINTS]) -> (f32, bool) {
@@ -144,17 +200,32 @@ impl Task for FrnTask {
         };
         let z = r.truth.base_position[2];
         let height = ((z - 0.15) / 0.16).clamp(0.0, 1.0);
+        let standing = !is_fallen_raw(r.imu.orientation, z);
+        self.standing_now = standing;
         self.steps += 1;
-        if up > 0.9 {
-            self.upright_steps += 1;
+        if standing {
+            self.standing_steps += 1;
         }
+        let bonus = if standing { self.standing_weight } else { 0.0 };
         (
-            (up + act) as f32 + self.height_weight * height as f32,
+            (up + act) as f32 + self.height_weight * height as f32 + bonus,
             false,
         )
     }
 
     fn tick_config(&self) -> TickConfig {
-        recovery_config()
+        if self.runtime_handover {
+            TickConfig::default()
+        } else {
+            recovery_config()
+        }
+    }
+
+    fn fallen_slot_only(&self) -> bool {
+        self.runtime_handover
+    }
+
+    fn success_hold_ticks(&self) -> Option<u32> {
+        self.runtime_handover.then_some(SUCCESS_HOLD_TICKS)
     }
 }

@@ -92,6 +92,8 @@ pub struct Trainer<T: Task> {
     pub env_steps: u64,
     pub iteration: usize,
     started: Instant,
+    /// Wall time of the runs this one resumes, s.
+    pub(crate) wall_offset_s: f64,
 }
 
 fn err(e: candle_core::Error) -> String {
@@ -139,7 +141,23 @@ impl<T: Task> Trainer<T> {
             env_steps: 0,
             iteration: 0,
             started: Instant::now(),
+            wall_offset_s: 0.0,
         })
+    }
+
+    /// Training wall time, s, including the runs this one resumed.
+    pub fn wall_s(&self) -> f64 {
+        self.wall_offset_s + self.started.elapsed().as_secs_f64()
+    }
+
+    /// Makes every sampler act with the mean action (evaluation) or sample again (training),
+    /// with the current actor pushed into it.
+    pub fn set_deterministic(&mut self, on: bool) -> Result<(), String> {
+        self.sync_samplers()?;
+        for e in &self.envs {
+            e.sampler.lock().expect("sampler lock").deterministic = on;
+        }
+        Ok(())
     }
 
     /// Pushes the current actor, log-std and normaliser into every environment's sampler.
@@ -324,7 +342,7 @@ impl<T: Task> Trainer<T> {
         }
         let mean_reward = all.iter().map(|t| t.reward).sum::<f32>() / n as f32;
         let ls = self.net.log_std_values().map_err(err)?;
-        let wall = self.started.elapsed().as_secs_f64();
+        let wall = self.wall_s();
         Ok(IterationStats {
             iteration: self.iteration,
             env_steps: self.env_steps,

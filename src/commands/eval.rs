@@ -1,0 +1,308 @@
+//! `tinker eval`: the policies measured through the real two-process runtime, the way they will
+//! run on the robot — not in the trainer's in-process environment.
+//!
+//! `eval recovery`: per trial a fresh simulator and controller in lockstep; the robot stands (the
+//! standing policy: BSKN if shipped, else the zero-residual stand), a push drawn from the seed
+//! knocks it down, the posture FSM hands over to the FRN, and the trial measures the ticks from
+//! the FSM entering fallen to the FSM returning to standing — counted only if the robot then
+//! stays standing for 1 s, and failed if that has not happened within 10 s.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context, bail, ensure};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use serde_json::Value;
+use tinker_train::frn::knock_down_impulse;
+
+use super::faults::{Harness, finish, n};
+use super::print_json;
+
+#[derive(clap::Subcommand, Debug)]
+pub enum Eval {
+    /// Knock the standing robot down and time the fall-recovery network getting it back up.
+    Recovery(RecoveryArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct RecoveryArgs {
+    /// Trials (each one knock-down).
+    #[arg(long, default_value_t = 100)]
+    trials: u32,
+    /// Seed of the pushes (direction, magnitude, time).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Fall-recovery policy. Default: the controller's (assets/policies/frn.onnx).
+    #[arg(long)]
+    frn: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Write a histogram of the recovery times (PNG).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+/// Control ticks per second (lockstep: one tick per 10 ms physics step).
+const TICKS_PER_S: u64 = 100;
+/// A recovery counts once the robot has stood this long.
+const HOLD_TICKS: u64 = TICKS_PER_S;
+/// A trial fails if the robot is not back up within this long of the fall.
+const LIMIT_TICKS: u64 = 10 * TICKS_PER_S;
+
+/// What one trial measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct Trial {
+    pub push_time_s: f64,
+    pub push_impulse_n_s: [f64; 3],
+    /// FSM fallen → standing (held 1 s), s; None: not recovered within 10 s.
+    pub recovery_s: Option<f64>,
+    pub final_tilt_deg: f64,
+    pub final_base_height_m: f64,
+    pub posture_switch_ticks: Vec<u64>,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    trials: usize,
+    recovered: usize,
+    success_rate: f64,
+    mean_s: Option<f64>,
+    p50_s: Option<f64>,
+    p90_s: Option<f64>,
+    max_s: Option<f64>,
+    times_s: Vec<f64>,
+    seed: u64,
+    /// Drawn pushes that did not knock the robot down (redrawn; not trials).
+    pushes_not_knocking_down: u64,
+    policies: Vec<String>,
+    nonfinite_commands: u64,
+    limit_violations: u64,
+    failures: Vec<Trial>,
+}
+
+pub fn run(cmd: Eval) -> anyhow::Result<()> {
+    match cmd {
+        Eval::Recovery(args) => recovery(args),
+    }
+}
+
+/// Recovery time in ticks from the FSM's switch ticks (alternating fallen, standing, …, the
+/// first a fall): the first return to standing that then holds for `HOLD_TICKS`, measured from
+/// the first fall, if within `LIMIT_TICKS`. `last_tick`: the run's last tick.
+pub fn recovery_ticks(switches: &[u64], last_tick: u64) -> Option<u64> {
+    let fell = *switches.first()?;
+    switches
+        .iter()
+        .enumerate()
+        .skip(1)
+        .step_by(2)
+        .find(|(i, up)| {
+            let until = switches.get(i + 1).copied().unwrap_or(last_tick + 1);
+            until.saturating_sub(**up) >= HOLD_TICKS
+        })
+        .map(|(_, up)| up - fell)
+        .filter(|t| *t <= LIMIT_TICKS)
+}
+
+fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let rank = ((p * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    Some(sorted[rank - 1])
+}
+
+fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
+    ensure!(
+        (1..=10_000).contains(&args.trials),
+        "--trials must be in 1..=10000"
+    );
+    if let Some(f) = &args.frn {
+        ensure!(f.exists(), "no policy at {}", f.display());
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
+    let mut trials = Vec::new();
+    let mut not_knocked = 0u64;
+    let mut policies = Vec::new();
+    let (mut nonfinite, mut violations) = (0u64, 0u64);
+    let mut attempt = 0u32;
+    while trials.len() < args.trials as usize {
+        ensure!(
+            attempt < 3 * args.trials,
+            "only {} of {attempt} pushes knocked the robot down",
+            trials.len()
+        );
+        attempt += 1;
+        let push_time_s = rng.random_range(1.0..1.5);
+        let push = knock_down_impulse(&mut rng, 0.0);
+        let (sim, ctl) = run_trial(&args, attempt, push_time_s, push)?;
+        nonfinite += n(&sim, &["nonfinite_commands"]);
+        violations += n(&sim, &["limit_violations"]);
+        if policies.is_empty()
+            && let Some(p) = ctl["policies"].as_array()
+        {
+            policies = p
+                .iter()
+                .filter_map(|v| v.as_str().map(String::from))
+                .collect();
+        }
+        let switches: Vec<u64> = ctl["posture_switch_ticks"]
+            .as_array()
+            .context("the controller report has no posture_switch_ticks")?
+            .iter()
+            .filter_map(Value::as_u64)
+            .collect();
+        if switches.is_empty() {
+            not_knocked += 1;
+            continue;
+        }
+        let last_tick = n(&sim, &["steps"]);
+        let trial = Trial {
+            push_time_s,
+            push_impulse_n_s: push,
+            recovery_s: recovery_ticks(&switches, last_tick).map(|t| t as f64 / TICKS_PER_S as f64),
+            final_tilt_deg: sim["final_tilt_deg"].as_f64().unwrap_or(f64::NAN),
+            final_base_height_m: sim["final_base_height_m"].as_f64().unwrap_or(f64::NAN),
+            posture_switch_ticks: switches,
+        };
+        if !args.json {
+            eprintln!(
+                "trial {:>3}: push {:+.1},{:+.1} N·s at {:.2} s → {}",
+                trials.len() + 1,
+                push[0],
+                push[1],
+                push_time_s,
+                trial
+                    .recovery_s
+                    .map(|s| format!("up in {s:.2} s"))
+                    .unwrap_or_else(|| format!(
+                        "not up (tilt {:.0}°, torso {:.2} m)",
+                        trial.final_tilt_deg, trial.final_base_height_m
+                    ))
+            );
+        }
+        trials.push(trial);
+    }
+    let mut times: Vec<f64> = trials.iter().filter_map(|t| t.recovery_s).collect();
+    let recovered = times.len();
+    let mean_s = (recovered > 0).then(|| times.iter().sum::<f64>() / recovered as f64);
+    let mut sorted = times.clone();
+    sorted.sort_by(f64::total_cmp);
+    let report = Report {
+        trials: trials.len(),
+        recovered,
+        success_rate: recovered as f64 / trials.len() as f64,
+        mean_s,
+        p50_s: percentile(&sorted, 0.5),
+        p90_s: percentile(&sorted, 0.9),
+        max_s: sorted.last().copied(),
+        times_s: std::mem::take(&mut times),
+        seed: args.seed,
+        pushes_not_knocking_down: not_knocked,
+        policies,
+        nonfinite_commands: nonfinite,
+        limit_violations: violations,
+        failures: trials
+            .iter()
+            .filter(|t| t.recovery_s.is_none())
+            .cloned()
+            .collect(),
+    };
+    if let Some(path) = &args.plot {
+        crate::plot::histogram(
+            path,
+            &format!(
+                "Fall recovery: {} of {} knock-downs back up (seed {})",
+                report.recovered, report.trials, args.seed
+            ),
+            "recovery time: FSM fallen → standing, held 1 s (s)",
+            &report.times_s,
+        )
+        .with_context(|| format!("writing {}", path.display()))?;
+    }
+    if args.json {
+        print_json(&report)?;
+    } else {
+        println!(
+            "{} of {} recovered ({:.0} %), mean {} s, p50 {} s, p90 {} s, max {} s; policies {:?}; {} pushes redrawn",
+            report.recovered,
+            report.trials,
+            100.0 * report.success_rate,
+            fmt(report.mean_s),
+            fmt(report.p50_s),
+            fmt(report.p90_s),
+            fmt(report.max_s),
+            report.policies,
+            report.pushes_not_knocking_down
+        );
+    }
+    if nonfinite > 0 || violations > 0 {
+        bail!("{nonfinite} non-finite and {violations} out-of-limit commands reached the motors");
+    }
+    Ok(())
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into())
+}
+
+/// One knock-down on fresh processes: the sim's and the controller's reports.
+fn run_trial(
+    args: &RecoveryArgs,
+    attempt: u32,
+    push_time_s: f64,
+    push: [f64; 3],
+) -> anyhow::Result<(Value, Value)> {
+    let h = Harness::new(&format!("eval{attempt}"), args.seed);
+    let mut ctl_flags = vec!["--lockstep".to_string()];
+    if let Some(f) = &args.frn {
+        ctl_flags.push("--frn".into());
+        ctl_flags.push(f.display().to_string());
+    }
+    let ctl_refs: Vec<&str> = ctl_flags.iter().map(String::as_str).collect();
+    let controller = h.controller(&ctl_refs)?;
+    std::thread::sleep(Duration::from_millis(150));
+    let seconds = push_time_s + (LIMIT_TICKS + HOLD_TICKS) as f64 / TICKS_PER_S as f64 + 1.5;
+    let push_flag = format!(
+        "{push_time_s:.3}:{:.4},{:.4},{:.4}",
+        push[0], push[1], push[2]
+    );
+    let sim = h.sim("--lockstep", seconds, &["--push", &push_flag])?;
+    let sim_report = finish(sim, Duration::from_secs(60))?;
+    let ctl_report = finish(controller, Duration::from_millis(300))?;
+    ensure!(!sim_report.is_null(), "the simulator produced no report");
+    ensure!(!ctl_report.is_null(), "the controller produced no report");
+    Ok((sim_report, ctl_report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recovery_counts_only_a_stand_that_holds() {
+        // Fell at 100, up at 180 and held to the end.
+        assert_eq!(recovery_ticks(&[100, 180], 2000), Some(80));
+        // Up at 180 for 0.5 s only, down, up again at 400 for good: measured to 400.
+        assert_eq!(recovery_ticks(&[100, 180, 230, 400], 2000), Some(300));
+        // Never up.
+        assert_eq!(recovery_ticks(&[100], 2000), None);
+        // Up, but the run ends before it held 1 s.
+        assert_eq!(recovery_ticks(&[100, 1950], 2000), None);
+        // Up after more than 10 s.
+        assert_eq!(recovery_ticks(&[100, 1200], 3000), None);
+        // Exactly at the limit and the hold.
+        assert_eq!(recovery_ticks(&[100, 1100], 1199), Some(1000));
+    }
+
+    #[test]
+    fn percentiles_are_nearest_rank() {
+        let v = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
+        assert_eq!(percentile(&v, 0.5), Some(0.5));
+        assert_eq!(percentile(&v, 0.9), Some(0.9));
+        assert_eq!(percentile(&[], 0.5), None);
+    }
+}

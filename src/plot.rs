@@ -1,0 +1,186 @@
+//! The PNG figures the commands write, drawn one way: the same font (shipped, so a machine without
+//! fonts draws the same picture), the same size and the same palette.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use plotters::prelude::*;
+
+/// Width and height of every figure, px.
+pub const SIZE: (u32, u32) = (1400, 900);
+
+static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+
+/// Registers the shipped font as "sans-serif" once per process.
+pub fn register_font() -> anyhow::Result<()> {
+    static DONE: OnceLock<bool> = OnceLock::new();
+    let ok = *DONE.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
+    });
+    anyhow::ensure!(ok, "cannot register the plot font");
+    Ok(())
+}
+
+/// A histogram of `values` with a Gaussian-kernel density curve (Silverman bandwidth) scaled to
+/// the counts, and the mean marked — the paper's recovery-time figure.
+pub fn histogram(path: &Path, title: &str, x_desc: &str, values: &[f64]) -> anyhow::Result<()> {
+    register_font()?;
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE)?;
+    let n = values.len();
+    let mean = values.iter().sum::<f64>() / n.max(1) as f64;
+    let max = values.iter().cloned().fold(0.0f64, f64::max);
+    let x_max = (max * 1.15).max(0.5);
+    let bins = 20usize;
+    let width = x_max / bins as f64;
+    let mut counts = vec![0u32; bins];
+    for v in values {
+        counts[((v / width) as usize).min(bins - 1)] += 1;
+    }
+    let y_max = (counts.iter().copied().max().unwrap_or(1) as f64 * 1.25).max(1.0);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 26))
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..x_max, 0.0..y_max)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc("trials")
+        .label_style(("sans-serif", 18))
+        .draw()?;
+    let bar = Palette99::pick(0).mix(0.6);
+    chart
+        .draw_series(counts.iter().enumerate().map(|(i, &c)| {
+            let x0 = i as f64 * width;
+            Rectangle::new([(x0, 0.0), (x0 + width, c as f64)], bar.filled())
+        }))?
+        .label(format!("{n} trials"))
+        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], bar.filled()));
+    if n >= 2 {
+        let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        let h = (1.06 * var.sqrt() * (n as f64).powf(-0.2)).max(width / 4.0);
+        let scale = n as f64 * width / (h * (2.0 * std::f64::consts::PI).sqrt());
+        let density = (0..=400).map(|i| {
+            let x = x_max * i as f64 / 400.0;
+            let d: f64 = values
+                .iter()
+                .map(|v| (-0.5 * ((x - v) / h).powi(2)).exp())
+                .sum();
+            (x, d * scale)
+        });
+        let line = Palette99::pick(1).to_rgba();
+        chart
+            .draw_series(LineSeries::new(density, line.stroke_width(3)))?
+            .label("density (Gaussian kernel)")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], line.stroke_width(3))
+            });
+    }
+    if n >= 1 {
+        let red = RED.stroke_width(3);
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(mean, 0.0), (mean, y_max)],
+                10,
+                6,
+                red,
+            ))?
+            .label(format!("mean {mean:.3}"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// A training curve: a reward (`y_desc`) against environment steps, and a second quantity
+/// (the assist force) on the right axis — the paper's Fig. 5.
+pub fn training_curve(
+    path: &Path,
+    title: &str,
+    y_desc: &str,
+    points: &[(f64, f64)],
+    secondary: Option<(&str, &[(f64, f64)])>,
+) -> anyhow::Result<()> {
+    register_font()?;
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE)?;
+    let x_max = points.iter().map(|p| p.0).fold(1.0, f64::max);
+    let (y_min, y_max) = points
+        .iter()
+        .map(|p| p.1)
+        .filter(|y| y.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+            (a.min(y), b.max(y))
+        });
+    let (y_min, y_max) = if y_min.is_finite() {
+        let pad = ((y_max - y_min) * 0.05).max(0.05);
+        (y_min - pad, y_max + pad)
+    } else {
+        (0.0, 1.0)
+    };
+    let s_max = secondary
+        .map(|(_, s)| s.iter().map(|p| p.1).fold(1.0, f64::max) * 1.1)
+        .unwrap_or(1.0);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 26))
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .right_y_label_area_size(70)
+        .build_cartesian_2d(0.0..x_max, y_min..y_max)?
+        .set_secondary_coord(0.0..x_max, 0.0..s_max);
+    chart
+        .configure_mesh()
+        .x_desc("environment steps")
+        .y_desc(y_desc)
+        .x_label_formatter(&|x| format!("{:.1}M", x / 1e6))
+        .label_style(("sans-serif", 18))
+        .draw()?;
+    let raw = Palette99::pick(0).mix(0.25);
+    chart.draw_series(LineSeries::new(points.iter().copied(), raw.stroke_width(1)))?;
+    // A moving average over ±10 iterations, the line to read.
+    let smooth: Vec<(f64, f64)> = (0..points.len())
+        .map(|i| {
+            let w = &points[i.saturating_sub(10)..(i + 11).min(points.len())];
+            (
+                points[i].0,
+                w.iter().map(|p| p.1).sum::<f64>() / w.len() as f64,
+            )
+        })
+        .collect();
+    let line = Palette99::pick(0).to_rgba();
+    chart
+        .draw_series(LineSeries::new(smooth, line.stroke_width(3)))?
+        .label(format!("{y_desc} (moving average of 21 iterations)"))
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line.stroke_width(3)));
+    if let Some((name, s)) = secondary {
+        chart
+            .configure_secondary_axes()
+            .y_desc(name)
+            .label_style(("sans-serif", 18))
+            .draw()?;
+        let c = Palette99::pick(1).to_rgba();
+        chart
+            .draw_secondary_series(LineSeries::new(s.iter().copied(), c.stroke_width(3)))?
+            .label(name.to_string())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

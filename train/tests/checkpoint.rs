@@ -1,0 +1,78 @@
+//! A checkpoint restores what the policy is: weights, log-std, normaliser, counters and the
+//! caller's curriculum state; a damaged one is refused with the file named.
+
+use tinker_sim::{RobotModel, SimConfig, SimWorld};
+use tinker_train::env::Env;
+use tinker_train::frn::{Assist, FrnTask};
+use tinker_train::ppo::{PpoConfig, Trainer};
+
+fn trainer(seed: u64) -> Trainer<FrnTask> {
+    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
+    let model = RobotModel::load(&urdf).unwrap();
+    let config = SimConfig::default();
+    let ppo = PpoConfig {
+        envs: 2,
+        horizon: 16,
+        hidden: 32,
+        seed,
+        threads: 1,
+        ..PpoConfig::default()
+    };
+    Trainer::new(ppo, |i, sampler| {
+        let world = SimWorld::new(&model, &config).unwrap();
+        Env::new(
+            world,
+            FrnTask::new(Assist::new(50.0)),
+            sampler,
+            100,
+            i as u64,
+        )
+    })
+    .unwrap()
+}
+
+#[test]
+fn checkpoint_round_trip_restores_the_policy() {
+    let dir = std::env::temp_dir().join(format!("tinker-ckpt-test-{}", std::process::id()));
+    let mut a = trainer(1);
+    a.iterate().unwrap();
+    a.iterate().unwrap();
+    a.save_checkpoint(&dir, serde_json::json!({ "assist_n": 30.0 }))
+        .unwrap();
+
+    let mut b = trainer(2);
+    assert_ne!(
+        a.net.actor_dense().unwrap()[0].weight,
+        b.net.actor_dense().unwrap()[0].weight
+    );
+    let curriculum = b.load_checkpoint(&dir).unwrap();
+    assert_eq!(curriculum["assist_n"], 30.0);
+    assert_eq!(b.env_steps, a.env_steps);
+    assert_eq!(b.iteration, 2);
+    assert_eq!(b.norm.mean, a.norm.mean);
+    assert_eq!(b.norm.var, a.norm.var);
+    assert_eq!(
+        b.net.log_std_values().unwrap(),
+        a.net.log_std_values().unwrap()
+    );
+    for (la, lb) in a
+        .net
+        .actor_dense()
+        .unwrap()
+        .iter()
+        .zip(b.net.actor_dense().unwrap().iter())
+    {
+        assert_eq!(la.weight, lb.weight);
+        assert_eq!(la.bias, lb.bias);
+    }
+    // And it trains on from there.
+    let stats = b.iterate().unwrap();
+    assert_eq!(stats.iteration, 3);
+    assert_eq!(stats.env_steps, a.env_steps + 32);
+
+    // A damaged state file names itself.
+    std::fs::write(dir.join("state.json"), "{ not json").unwrap();
+    let e = trainer(3).load_checkpoint(&dir).unwrap_err().to_string();
+    assert!(e.contains("state.json"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
