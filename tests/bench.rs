@@ -142,4 +142,82 @@ fn train_frn_smoke_writes_a_loadable_policy() {
     assert_eq!(runtime, tinker_controller::onnx::Runtime::FastMlp);
     let csv = std::fs::read_to_string(dir.join("frn_curve.csv")).unwrap();
     assert!(csv.lines().count() >= 2, "{csv}");
+    let png = std::fs::read(dir.join("frn_curve.png")).expect("the curve PNG is written");
+    assert_eq!(&png[1..4], b"PNG");
+    // Resumable: the checkpoint carries the run on, and the curve grows.
+    let resumed = Command::new(env!("CARGO_BIN_EXE_tinker"))
+        .args([
+            "train",
+            "frn",
+            "--steps",
+            "4000",
+            "--envs",
+            "4",
+            "--out",
+            out.to_str().unwrap(),
+            "--resume",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the tinker binary runs");
+    let stderr = String::from_utf8_lossy(&resumed.stderr);
+    assert!(resumed.status.success(), "{stderr}");
+    assert!(stderr.contains("resumed"), "{stderr}");
+    let grown = std::fs::read_to_string(dir.join("frn_curve.csv")).unwrap();
+    assert!(grown.lines().count() > csv.lines().count(), "{grown}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn eval_recovery_prints_the_documented_json_and_the_shipped_frn_gets_up() {
+    let dir = std::env::temp_dir().join(format!("tinker-eval-smoke-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("recovery.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_tinker"))
+        .args([
+            "eval",
+            "recovery",
+            "--trials",
+            "4",
+            "--seed",
+            "1",
+            "--json",
+            "--plot",
+            png.to_str().unwrap(),
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the tinker binary runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    for key in [
+        "trials",
+        "recovered",
+        "success_rate",
+        "mean_s",
+        "p50_s",
+        "p90_s",
+        "max_s",
+        "times_s",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}: {v}");
+    }
+    assert_eq!(v["trials"], 4);
+    assert!(
+        v["policies"].to_string().contains("frn.onnx"),
+        "the shipped FRN is loaded: {v}"
+    );
+    // Lockstep and seeded: the same four knock-downs every run. The shipped FRN recovered 4 of
+    // 4 of these when it was shipped (BENCHMARKS.md); three is the bar.
+    assert!(v["recovered"].as_u64().unwrap() >= 3, "{v}");
+    assert_eq!(
+        v["times_s"].as_array().unwrap().len() as u64,
+        v["recovered"].as_u64().unwrap()
+    );
+    assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -107,6 +107,23 @@ pub fn recovery_ticks(switches: &[u64], last_tick: u64) -> Option<u64> {
         .filter(|t| *t <= LIMIT_TICKS)
 }
 
+/// Whether the robot ended a run up, from the FSM's switch ticks: every fall followed by a
+/// return to standing within 10 s, and the last return held at least 1 s before `last_tick`.
+/// Also the ticks of the first recovery (None if it never fell).
+pub fn ended_up(switches: &[u64], last_tick: u64) -> (bool, Option<u64>) {
+    if switches.is_empty() {
+        return (true, None);
+    }
+    let pairs_ok = switches.len().is_multiple_of(2)
+        && switches
+            .chunks(2)
+            .all(|p| p[1].saturating_sub(p[0]) <= LIMIT_TICKS);
+    let held = switches
+        .last()
+        .is_some_and(|up| last_tick + 1 >= up + HOLD_TICKS);
+    (pairs_ok && held, switches.get(1).map(|up| up - switches[0]))
+}
+
 fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
     if sorted.is_empty() {
         return None;
@@ -296,6 +313,15 @@ mod tests {
         assert_eq!(recovery_ticks(&[100, 1200], 3000), None);
         // Exactly at the limit and the hold.
         assert_eq!(recovery_ticks(&[100, 1100], 1199), Some(1000));
+    }
+
+    #[test]
+    fn ended_up_needs_every_fall_recovered_and_held() {
+        assert_eq!(ended_up(&[], 500), (true, None));
+        assert_eq!(ended_up(&[100, 180], 500), (true, Some(80)));
+        assert_eq!(ended_up(&[100, 180, 300], 500), (false, Some(80)));
+        assert_eq!(ended_up(&[100, 180, 300, 450], 500), (false, Some(80)));
+        assert_eq!(ended_up(&[100, 1200], 3000), (false, Some(1100)));
     }
 
     #[test]

@@ -10,6 +10,7 @@ use tinker_controller::clock::monotonic_ns;
 use tinker_controller::transport;
 use tinker_shared::messages::{WireServoMode, state_flags};
 
+use super::eval::ended_up;
 use super::faults::{
     Harness, ScenarioResult, SeenCommand, SeenState, counts, finish, n, safe, signal,
 };
@@ -47,12 +48,12 @@ pub const SCENARIOS: &[(&str, &str, Scenario)] = &[
     ),
     (
         "weak-motors",
-        "effort limits -50 %, then a knock-down push",
+        "effort limits -50 %, a knock-down push, and back up",
         weak_motors,
     ),
     (
         "pushes",
-        "random torso impulses (10 N·s sideways / 5 N·s fore-aft)",
+        "3 random torso impulses (10 N·s sideways / 5 N·s fore-aft), and back up",
         pushes,
     ),
     (
@@ -429,36 +430,49 @@ fn weak_motors(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let (sim, ctl) = faulty_run(
         h,
         "--lockstep",
-        5.0,
+        14.0,
         &["--effort-scale", "0.5", "--push", "2.0:0,10,0"],
     )?;
     counts(&mut r, &sim, &ctl);
     let fell = sim["fell"] == true;
-    let switch = ctl["posture_switch_ticks"]
-        .as_array()
-        .and_then(|a| a.first())
-        .and_then(Value::as_u64);
+    let switches = switch_ticks(&ctl);
     // Detection: from the first raw-fallen state to the posture switch (lockstep ticks are
     // physics steps); the push lands at step 200.
     let fallen = sim["first_fallen_step"].as_u64();
-    r.detected_after_ticks = fallen.zip(switch).map(|(f, s)| s.saturating_sub(f));
+    r.detected_after_ticks = fallen
+        .zip(switches.first())
+        .map(|(f, s)| s.saturating_sub(f));
     r.safe_action = "posture FSM switched to fall recovery".into();
-    r.recovered = false;
+    let (up, ticks) = ended_up(&switches, n(&sim, &["steps"]));
+    r.recovered = fell && up;
+    r.recovery_ticks = ticks;
     r.notes.push(format!(
-        "stood on half effort until the push at step 200; raw fallen from step {fallen:?}; FSM switch at tick {switch:?}"
+        "stood on half effort until the push at step 200; raw fallen from step {fallen:?}; posture switches at ticks {switches:?}"
     ));
-    r.notes
-        .push("recovery not expected until the FRN ships (issue 6)".into());
-    r.passed = safe(&r) && fell && r.detected_after_ticks == Some(2);
+    r.notes.push(format!(
+        "expected: back up on half effort within 10 s, standing 1 s; final tilt {:.0}°, torso {:.2} m",
+        sim["final_tilt_deg"].as_f64().unwrap_or(f64::NAN),
+        sim["final_base_height_m"].as_f64().unwrap_or(f64::NAN)
+    ));
+    r.passed = safe(&r) && fell && r.detected_after_ticks == Some(2) && r.recovered;
     Ok(r)
+}
+
+/// The controller's posture switch ticks (fall, up, fall, …).
+fn switch_ticks(ctl: &Value) -> Vec<u64> {
+    ctl["posture_switch_ticks"]
+        .as_array()
+        .map(|a| a.iter().filter_map(Value::as_u64).collect())
+        .unwrap_or_default()
 }
 
 fn pushes(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
-    let (sim, ctl) = faulty_run(h, "--lockstep", 6.0, &["--random-pushes", "3"])?;
+    // Pushes land between 1 s and the midpoint; the second half is for getting up.
+    let (sim, ctl) = faulty_run(h, "--lockstep", 16.0, &["--random-pushes", "3"])?;
     counts(&mut r, &sim, &ctl);
     let fell = sim["fell"] == true;
-    let switches = n(&ctl, &["posture_switches"]);
+    let switches = switch_ticks(&ctl);
     // Detection: from the first state meeting the raw fallen rule to the posture switch
     // (lockstep: one tick per physics step); the fall itself takes longer.
     let first_push = sim["pushes_applied"]
@@ -466,26 +480,29 @@ fn pushes(h: &Harness) -> anyhow::Result<ScenarioResult> {
         .and_then(|a| a.first())
         .and_then(|p| p[0].as_u64());
     let fallen = sim["first_fallen_step"].as_u64();
-    let first_switch = ctl["posture_switch_ticks"]
-        .as_array()
-        .and_then(|a| a.first())
-        .and_then(Value::as_u64);
-    r.detected_after_ticks = fallen.zip(first_switch).map(|(f, s)| s.saturating_sub(f));
-    r.safe_action = if switches > 0 {
-        "posture FSM switched to fall recovery".into()
-    } else {
+    r.detected_after_ticks = fallen
+        .zip(switches.first())
+        .map(|(f, s)| s.saturating_sub(f));
+    r.safe_action = if switches.is_empty() {
         "none needed".into()
+    } else {
+        "posture FSM switched to fall recovery".into()
     };
-    r.recovered = false;
+    let (up, ticks) = ended_up(&switches, n(&sim, &["steps"]));
+    r.recovered = up;
+    r.recovery_ticks = ticks;
     r.notes.push(format!(
-        "pushes at steps {}: first raw-fallen state at step {fallen:?} ({} steps after the first push), posture switches {switches} (first at tick {first_switch:?})",
+        "pushes at steps {}: first raw-fallen state at step {fallen:?} ({} steps after the first push), posture switches at ticks {switches:?}",
         sim["pushes_applied"],
         fallen.zip(first_push).map(|(f, p)| f.saturating_sub(p)).unwrap_or(0)
     ));
-    r.notes
-        .push("getting up is expected once the FRN ships (issue 6)".into());
+    r.notes.push(format!(
+        "expected: every fall detected on its 3rd tick and recovered within 10 s, standing at the end; final tilt {:.0}°, torso {:.2} m",
+        sim["final_tilt_deg"].as_f64().unwrap_or(f64::NAN),
+        sim["final_base_height_m"].as_f64().unwrap_or(f64::NAN)
+    ));
     // The FSM switches on the 3rd consecutive raw-fallen tick: 2 ticks after the first.
-    r.passed = safe(&r) && (!fell || r.detected_after_ticks == Some(2));
+    r.passed = safe(&r) && (!fell || r.detected_after_ticks == Some(2)) && r.recovered;
     Ok(r)
 }
 

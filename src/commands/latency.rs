@@ -285,10 +285,8 @@ fn plot_cdf(
     args: &Args,
 ) -> anyhow::Result<()> {
     use plotters::prelude::*;
-    static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-        .map_err(|_| anyhow::anyhow!("cannot register the plot font"))?;
-    let root = BitMapBackend::new(path, (1400, 900)).into_drawing_area();
+    crate::plot::register_font()?;
+    let root = BitMapBackend::new(path, crate::plot::SIZE).into_drawing_area();
     root.fill(&WHITE)?;
     let min_us = curves
         .iter()

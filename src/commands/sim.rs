@@ -84,7 +84,8 @@ pub struct FaultArgs {
     /// Motors deliver this share of their rated effort.
     #[arg(long, default_value_t = 1.0)]
     pub effort_scale: f64,
-    /// This many random torso pushes (10 N·s sideways or 5 N·s fore-aft) at random times.
+    /// This many random torso pushes (10 N·s sideways or 5 N·s fore-aft) at random times between
+    /// 1 s and the run's midpoint.
     #[arg(long, default_value_t = 0)]
     pub random_pushes: u32,
     /// Seed of every injected fault (same seed, same faults).
@@ -166,12 +167,13 @@ impl FaultArgs {
             delay_steps: self.delay_states,
             corrupt_probability: self.corrupt_states,
         };
-        // Random pushes: uniformly in time over the run (after 1 s), direction at random.
+        // Random pushes: uniformly in time from 1 s to the run's midpoint (the second half is
+        // left for getting up), direction at random.
         let mut pushes = Vec::new();
         if self.random_pushes > 0 {
             use rand::{Rng, SeedableRng};
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(self.fault_seed ^ 0x9054);
-            let span = seconds.unwrap_or(10.0).max(2.0) - 1.0;
+            let span = (seconds.unwrap_or(10.0) / 2.0 - 1.0).max(0.5);
             for _ in 0..self.random_pushes {
                 let t = 1.0 + rng.random_range(0.0..span);
                 let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };

@@ -6,9 +6,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, ensure};
 use tinker_sim::SimWorld;
+use tinker_train::curriculum::{Assist, AssistCurriculum};
 use tinker_train::env::Env;
 use tinker_train::export::mlp_to_onnx;
-use tinker_train::frn::{Assist, FrnTask};
+use tinker_train::frn::{FrnTask, Start};
 use tinker_train::ppo::{PpoConfig, Trainer};
 
 use super::SimOptions;
@@ -44,11 +45,12 @@ pub struct FrnArgs {
     /// Initial assist force, N.
     #[arg(long, default_value_t = 90.0)]
     assist: f32,
-    /// Assist decrement when an iteration's episode success rate exceeds --promote-at, N.
+    /// Assist step, N: down when a start's success rate over its last 20 episodes exceeds
+    /// --promote-at, up (to --assist at most) when it is below 0.2.
     #[arg(long, default_value_t = 10.0)]
     assist_step: f32,
-    /// Episode success rate (up, and held 1 s by the stand) that lowers the assist. Judged on
-    /// the episodes that ended in the iteration, if at least 10 did.
+    /// Success rate (up, and held 1 s by the stand) over a start's last 20 episodes that
+    /// lowers its assist.
     #[arg(long, default_value_t = 0.8)]
     promote_at: f64,
     #[arg(long, default_value_t = 1)]
@@ -71,7 +73,7 @@ pub fn run(cmd: Train) -> anyhow::Result<()> {
     }
 }
 
-const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_action,mean_episode_return,episodes,standing_share,assist_n,mean_std,success_rate";
+const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_action,mean_episode_return,episodes,standing_share,assist_n,mean_std,success_rate,assist_knock_down,assist_roll_pos,assist_roll_neg,assist_pitch_pos,assist_pitch_neg";
 
 /// `dir/<stem of out><suffix>`.
 fn beside(out: &Path, suffix: &str) -> PathBuf {
@@ -139,16 +141,32 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
         let curriculum = trainer
             .load_checkpoint(&ckpt_dir)
             .with_context(|| format!("resuming from {}", ckpt_dir.display()))?;
-        if let Some(a) = curriculum["assist_n"].as_f64() {
-            assist.set(a as f32);
+        match curriculum["assist_per_start"].as_array() {
+            Some(per) if per.len() == Start::ALL.len() => {
+                for (start, v) in Start::ALL.iter().zip(per) {
+                    assist.set(*start, v.as_f64().unwrap_or(0.0) as f32);
+                }
+            }
+            _ => {
+                let n = curriculum["assist_n"].as_f64().unwrap_or(0.0) as f32;
+                Start::ALL.iter().for_each(|s| assist.set(*s, n));
+            }
         }
         eprintln!(
-            "resumed {} at {} env steps, iteration {}, assist {} N",
+            "resumed {} at {} env steps, iteration {}, assist {:?} N",
             ckpt_dir.display(),
             trainer.env_steps,
             trainer.iteration,
-            assist.get()
+            assist.all()
         );
+        // A curve from an older build keeps its rows under today's header (new columns last).
+        let text = std::fs::read_to_string(&csv_path)
+            .with_context(|| format!("reading {}", csv_path.display()))?;
+        if text.lines().next() != Some(CSV_HEADER) {
+            let rows: Vec<&str> = text.lines().skip(1).collect();
+            std::fs::write(&csv_path, format!("{CSV_HEADER}\n{}\n", rows.join("\n")))
+                .with_context(|| format!("rewriting {}", csv_path.display()))?;
+        }
         std::fs::OpenOptions::new()
             .append(true)
             .open(&csv_path)
@@ -166,7 +184,14 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar.set_position(trainer.env_steps.min(args.steps));
-    let save = |trainer: &Trainer<FrnTask>, assist_n: f32| -> anyhow::Result<()> {
+    let mut curriculum = AssistCurriculum::new(
+        assist.clone(),
+        args.promote_at,
+        args.assist_step,
+        args.assist,
+    );
+    let save = |trainer: &Trainer<FrnTask>, assist: &Assist| -> anyhow::Result<()> {
+        let assist_n = assist.mean();
         let layers = trainer
             .net
             .actor_dense()
@@ -179,7 +204,10 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
         std::fs::write(&args.out, bytes)
             .with_context(|| format!("writing {}", args.out.display()))?;
         trainer
-            .save_checkpoint(&ckpt_dir, serde_json::json!({ "assist_n": assist_n }))
+            .save_checkpoint(
+                &ckpt_dir,
+                serde_json::json!({ "assist_n": assist_n, "assist_per_start": assist.all() }),
+            )
             .with_context(|| format!("writing the checkpoint {}", ckpt_dir.display()))?;
         plot_curve(&csv_path, &png_path)
     };
@@ -193,17 +221,21 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
             e.task.steps = 0;
         }
         let share = standing as f64 / total.max(1) as f64;
+        let current = assist.mean();
         let (mut ended, mut succeeded) = (0usize, 0usize);
         for e in &mut trainer.envs {
-            ended += e.outcomes.len();
-            succeeded += e.outcomes.iter().filter(|o| o.1).count();
             e.outcomes.clear();
+            for (start, ok) in e.task.ended.drain(..) {
+                ended += 1;
+                succeeded += ok as usize;
+                curriculum.record(start, ok);
+            }
         }
         let success = succeeded as f64 / ended.max(1) as f64;
-        let current = assist.get();
+        let per = assist.all();
         writeln!(
             csv,
-            "{},{},{:.1},{:.0},{:.4},{:.2},{},{:.3},{:.1},{:.3},{:.3}",
+            "{},{},{:.1},{:.0},{:.4},{:.2},{},{:.3},{:.1},{:.3},{:.3},{},{},{},{},{}",
             stats.iteration,
             stats.env_steps,
             stats.wall_s,
@@ -214,35 +246,36 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
             share,
             current,
             stats.mean_std,
-            success
+            success,
+            per[0],
+            per[1],
+            per[2],
+            per[3],
+            per[4]
         )?;
         csv.flush()?;
-        if ended >= 10 && success > args.promote_at && current > 0.0 {
-            assist.set((current - args.assist_step).max(0.0));
-        }
         bar.set_position(stats.env_steps.min(args.steps));
         bar.set_message(format!(
-            "{:.0} steps/s, reward/action {:.3}, standing {:.2}, success {:.2}, assist {:.0} N",
-            stats.steps_per_s, stats.mean_reward_per_step, share, success, current
+            "{:.0} steps/s, reward/action {:.3}, standing {:.2}, success {:.2}, assist {per:?} N",
+            stats.steps_per_s, stats.mean_reward_per_step, share, success
         ));
         if bar.is_hidden() {
             eprintln!(
-                "iter {} steps {} {:.0}/s reward/action {:.3} standing {:.2} success {:.2} ({ended}) assist {:.0} N std {:.2}",
+                "iter {} steps {} {:.0}/s reward/action {:.3} standing {:.2} success {:.2} ({ended}) assist {per:?} N std {:.2}",
                 stats.iteration,
                 stats.env_steps,
                 stats.steps_per_s,
                 stats.mean_reward_per_step,
                 share,
                 success,
-                current,
                 stats.mean_std
             );
         }
         if stats.iteration % args.save_every.max(1) == 0 {
-            save(&trainer, assist.get())?;
+            save(&trainer, &assist)?;
         }
     }
-    save(&trainer, assist.get())?;
+    save(&trainer, &assist)?;
     bar.finish();
     eprintln!(
         "wrote {}, {}, {} and {}",

@@ -12,8 +12,9 @@ use tinker_controller::onnx::load_mlp;
 use tinker_controller::posture::tilt_deg;
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::{RobotModel, SimConfig, SimWorld};
+use tinker_train::curriculum::Assist;
 use tinker_train::env::{Env, Sampler};
-use tinker_train::frn::{Assist, FrnTask};
+use tinker_train::frn::FrnTask;
 use tinker_train::net::RunningNorm;
 
 type Outcome = (bool, Option<u32>, f64, f64);

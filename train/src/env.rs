@@ -139,6 +139,8 @@ pub trait Task: Send {
     fn success_hold_ticks(&self) -> Option<u32> {
         None
     }
+    /// Called when an episode ends, before the next reset.
+    fn episode_end(&mut self, _success: bool) {}
 }
 
 /// One environment.
@@ -283,6 +285,7 @@ impl<T: Task> Env<T> {
             }
             self.finished.push(self.episode_return);
             self.outcomes.push((self.step, success));
+            self.task.episode_end(success);
             self.reset();
         }
     }

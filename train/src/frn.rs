@@ -36,26 +36,8 @@ use tinker_controller::posture::is_fallen_raw;
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::{Placement, SensorReadings, SimWorld};
 
+use crate::curriculum::Assist;
 use crate::env::{Prelude, Task, recovery_config};
-
-/// Shared curriculum state: the current assist force, N.
-#[derive(Debug, Clone)]
-pub struct Assist(pub std::sync::Arc<std::sync::atomic::AtomicU32>);
-
-impl Assist {
-    pub fn new(newtons: f32) -> Self {
-        Self(std::sync::Arc::new(std::sync::atomic::AtomicU32::new(
-            newtons.to_bits(),
-        )))
-    }
-    pub fn get(&self) -> f32 {
-        f32::from_bits(self.0.load(std::sync::atomic::Ordering::Relaxed))
-    }
-    pub fn set(&self, newtons: f32) {
-        self.0
-            .store(newtons.to_bits(), std::sync::atomic::Ordering::Relaxed);
-    }
-}
 
 /// Per-step figures the curriculum and the logs use.
 #[derive(Debug, Clone, Copy, Default)]
@@ -80,6 +62,8 @@ pub struct FrnTask {
     pub runtime_handover: bool,
     /// Whether the last state passed the posture test (the assist is off while it does).
     standing_now: bool,
+    /// Episodes ended since the curriculum last read them: start and success.
+    pub ended: Vec<(Start, bool)>,
 }
 
 /// The episode succeeds once the zero stand has held the robot this long (the recovery
@@ -99,6 +83,7 @@ impl FrnTask {
             standing_weight: 1.0,
             runtime_handover: true,
             standing_now: false,
+            ended: Vec::new(),
         }
     }
 }
@@ -110,6 +95,27 @@ pub enum Start {
     /// Lying, rotated about body x (a side) or y (front or back), sign of the rotation.
     LyingRoll(i8),
     LyingPitch(i8),
+}
+
+impl Start {
+    /// Every start, in the curriculum's order.
+    pub const ALL: [Start; 5] = [
+        Start::KnockDown,
+        Start::LyingRoll(1),
+        Start::LyingRoll(-1),
+        Start::LyingPitch(1),
+        Start::LyingPitch(-1),
+    ];
+
+    pub fn index(self) -> usize {
+        match self {
+            Start::KnockDown => 0,
+            Start::LyingRoll(s) if s > 0 => 1,
+            Start::LyingRoll(_) => 2,
+            Start::LyingPitch(s) if s > 0 => 3,
+            Start::LyingPitch(_) => 4,
+        }
+    }
 }
 
 /// A push that knocks a standing Tinker down: a direction uniform around the robot, a magnitude
@@ -186,7 +192,7 @@ impl Task for FrnTask {
         let force = if self.standing_now {
             0.0
         } else {
-            self.assist.get() as f64
+            self.assist.get(self.start) as f64
         };
         world.set_sustained_force([0.0, 0.0, force]);
     }
@@ -223,6 +229,10 @@ impl Task for FrnTask {
 
     fn fallen_slot_only(&self) -> bool {
         self.runtime_handover
+    }
+
+    fn episode_end(&mut self, success: bool) {
+        self.ended.push((self.start, success));
     }
 
     fn success_hold_ticks(&self) -> Option<u32> {

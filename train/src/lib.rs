@@ -2,6 +2,7 @@
 //! controller's own tick, and ONNX export of the result.
 
 pub mod checkpoint;
+pub mod curriculum;
 pub mod env;
 pub mod export;
 pub mod frn;

@@ -2,8 +2,9 @@
 //! caller's curriculum state; a damaged one is refused with the file named.
 
 use tinker_sim::{RobotModel, SimConfig, SimWorld};
+use tinker_train::curriculum::Assist;
 use tinker_train::env::Env;
-use tinker_train::frn::{Assist, FrnTask};
+use tinker_train::frn::FrnTask;
 use tinker_train::ppo::{PpoConfig, Trainer};
 
 fn trainer(seed: u64) -> Trainer<FrnTask> {

@@ -1,0 +1,63 @@
+//! The training environment's hand-over accounting: with the zero stand in the standing slot,
+//! each transition is exactly one action of the policy under training, and every episode ends in
+//! exactly one terminal or truncated transition.
+
+use std::sync::{Arc, Mutex};
+
+use candle_core::Device;
+use tinker_shared::NUM_JOINTS;
+use tinker_sim::{RobotModel, SimConfig, SimWorld};
+use tinker_train::curriculum::Assist;
+use tinker_train::env::{Env, Sampler};
+use tinker_train::frn::FrnTask;
+use tinker_train::net::{ActorCritic, RunningNorm};
+
+#[test]
+fn transitions_are_policy_actions_and_episodes_end_once() {
+    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
+    let model = RobotModel::load(&urdf).unwrap();
+    let net = ActorCritic::new(32, 0.0, &Device::Cpu).unwrap();
+    let norm = RunningNorm::default();
+    let sampler = Arc::new(Mutex::new(Sampler::new(
+        net.runtime_mlp(&norm).unwrap(),
+        norm,
+        [0.0; NUM_JOINTS],
+        7,
+    )));
+    let world = SimWorld::new(&model, &SimConfig::default()).unwrap();
+    // A strong assist, so that some episodes get up and end by success.
+    let mut env = Env::new(
+        world,
+        FrnTask::new(Assist::new(90.0)),
+        sampler.clone(),
+        400,
+        3,
+    );
+    let mut transitions = 0u64;
+    let mut ends = 0usize;
+    for _ in 0..3000 {
+        let t = env.step();
+        transitions += 1;
+        assert!(t.reward.is_finite());
+        assert!(!(t.terminal && t.truncated));
+        ends += (t.terminal || t.truncated) as usize;
+    }
+    let calls = sampler.lock().unwrap().calls;
+    // The last action drawn may still be collecting its reward.
+    assert!(
+        calls == transitions || calls == transitions + 1,
+        "{calls} actions drawn, {transitions} transitions"
+    );
+    assert_eq!(
+        ends,
+        env.outcomes.len(),
+        "one ending transition per episode"
+    );
+    assert!(ends >= 2, "{ends} episodes ended");
+    // Episodes that ended by success are shorter than the limit; the rest ran to it.
+    for (ticks, success) in &env.outcomes {
+        if !success {
+            assert_eq!(*ticks, 400);
+        }
+    }
+}
