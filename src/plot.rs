@@ -21,6 +21,21 @@ pub fn register_font() -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The legend every figure uses: boxed, translucent, the shipped font.
+pub fn legend<'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, BitMapBackend<'a>, CT>,
+    position: SeriesLabelPosition,
+) -> anyhow::Result<()> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
 /// A histogram of `values` with a Gaussian-kernel density curve (Silverman bandwidth) scaled to
 /// the counts, and the mean marked — the paper's recovery-time figure.
 pub fn histogram(path: &Path, title: &str, x_desc: &str, values: &[f64]) -> anyhow::Result<()> {
@@ -90,13 +105,7 @@ pub fn histogram(path: &Path, title: &str, x_desc: &str, values: &[f64]) -> anyh
             .label(format!("mean {mean:.3}"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], red));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 18))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present()?;
     Ok(())
 }
@@ -174,13 +183,7 @@ pub fn training_curve(
             .label(name.to_string())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .label_font(("sans-serif", 18))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     root.present()?;
     Ok(())
 }

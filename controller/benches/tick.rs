@@ -4,8 +4,11 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use tinker_controller::mlp::{Activation, Dense, Mlp, MlpPolicy};
+use tinker_controller::observation::OBS_DIM;
 use tinker_controller::transport::{ControllerPorts, RobotPorts};
 use tinker_controller::{Controller, TickConfig, TickInput, ZeroPolicy};
+use tinker_shared::NUM_JOINTS;
 use tinker_shared::{JointCommand, RobotState};
 
 fn standing(seq: u64) -> RobotState {
@@ -25,6 +28,57 @@ fn tick(c: &mut Criterion) {
     );
     let mut seq = 0u64;
     c.bench_function("controller tick (zero policy, standing)", |b| {
+        b.iter(|| {
+            seq += 1;
+            let s = standing(seq);
+            black_box(controller.tick(&TickInput {
+                state: Some(&s),
+                now_ns: s.publish_time_ns + 1_000,
+                tick: seq,
+                missed_ticks: 0,
+            }))
+        })
+    });
+}
+
+/// A policy the size of the shipped ones (58-128-128-10 tanh, normalisation in front), with
+/// deterministic non-trivial weights: the cost does not depend on the values.
+fn shipped_size_mlp() -> MlpPolicy {
+    let dense = |inputs: usize, outputs: usize, k: usize| Dense {
+        inputs,
+        outputs,
+        weight: (0..inputs * outputs)
+            .map(|i| ((i * 31 + k) as f32 * 0.618).sin() * 0.1)
+            .collect(),
+        bias: (0..outputs)
+            .map(|i| (i as f32 * 0.3).cos() * 0.01)
+            .collect(),
+    };
+    let mlp = Mlp::new(
+        vec![
+            dense(OBS_DIM, 128, 1),
+            dense(128, 128, 2),
+            dense(128, NUM_JOINTS, 3),
+        ],
+        Activation::Tanh,
+        vec![0.0; OBS_DIM],
+        vec![1.0; OBS_DIM],
+        5.0,
+        None,
+    )
+    .expect("valid MLP");
+    MlpPolicy::new("bench", mlp)
+}
+
+fn tick_mlp(c: &mut Criterion) {
+    // Standing: the standing slot's MLP runs each tick (one forward pass).
+    let mut controller = Controller::new(
+        TickConfig::default(),
+        Box::new(shipped_size_mlp()),
+        Box::new(shipped_size_mlp()),
+    );
+    let mut seq = 0u64;
+    c.bench_function("controller tick (58-128-128-10 MLP, standing)", |b| {
         b.iter(|| {
             seq += 1;
             let s = standing(seq);
@@ -60,5 +114,5 @@ fn transport(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, tick, transport);
+criterion_group!(benches, tick, tick_mlp, transport);
 criterion_main!(benches);

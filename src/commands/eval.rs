@@ -34,7 +34,7 @@ pub struct RecoveryArgs {
     /// Seed of the pushes (direction, magnitude, time).
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Fall-recovery policy. Default: the controller's (assets/policies/frn.onnx).
+    /// Fall-recovery policy. Default: the shipped assets/policies/frn.onnx.
     #[arg(long)]
     frn: Option<PathBuf>,
     /// Print one JSON object.
@@ -137,8 +137,18 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
         (1..=10_000).contains(&args.trials),
         "--trials must be in 1..=10000"
     );
-    if let Some(f) = &args.frn {
-        ensure!(f.exists(), "no policy at {}", f.display());
+    let mut args = args;
+    match &args.frn {
+        Some(f) => ensure!(f.exists(), "no policy at {}", f.display()),
+        None => {
+            // The shipped policy, from the working directory or the source tree.
+            let shipped = super::default_asset(tinker_controller::app::DEFAULT_FRN);
+            if shipped.exists() {
+                args.frn = Some(shipped);
+            } else {
+                eprintln!("warning: no FRN found: the fallen slot runs the zero residual");
+            }
+        }
     }
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let mut trials = Vec::new();

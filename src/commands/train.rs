@@ -62,6 +62,10 @@ pub struct FrnArgs {
     /// Initial log-std of the Gaussian policy (0 = std 1.0, as the reference setup).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     init_log_std: f32,
+    /// Cost per step while the posture test says fallen (0 keeps the paper's reward plus the
+    /// height and standing terms; see train/src/frn.rs).
+    #[arg(long, default_value_t = 0.0)]
+    fallen_cost: f32,
     /// Write the ONNX, the curve and the checkpoint every this many iterations.
     #[arg(long, default_value_t = 10)]
     save_every: usize,
@@ -96,6 +100,10 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
         "--entropy must be finite and ≥ 0"
     );
     ensure!(
+        args.fallen_cost.is_finite() && (0.0..=10.0).contains(&args.fallen_cost),
+        "--fallen-cost must be in [0, 10]"
+    );
+    ensure!(
         args.init_log_std.is_finite() && (-5.0..=2.0).contains(&args.init_log_std),
         "--init-log-std must be in [-5, 2]"
     );
@@ -117,7 +125,11 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
         let world = SimWorld::new(&model, &config).expect("world builds from a validated model");
         Env::new(
             world,
-            FrnTask::new(assist.clone()),
+            {
+                let mut task = FrnTask::new(assist.clone());
+                task.fallen_cost = args.fallen_cost;
+                task
+            },
             sampler,
             1000,
             args.seed * 7919 + i as u64,

@@ -5,9 +5,16 @@
 //! the tick the posture FSM declares the fall — as the runtime hands it over (env::Prelude; run 2
 //! let the policy stand from the start, and it learned to resist the push instead: 9 of 9
 //! knock-downs never fell, while the runtime, where the push lands on the stand, got up 1 of 10).
-//! The oscillator runs in recovery mode (d_h = 0, k ×1.25).
+//! The oscillator runs in recovery mode (d_h = 0, k ×1.25) while fallen.
 //!
-//! Reward per step, the paper's two terms plus one:
+//! The hand-over is the runtime's (`runtime_handover`, env.rs): the policy fills the FRN slot
+//! only; once the FSM says standing, the zero-residual stand (the runtime's standing policy until
+//! BSKN ships) takes over with the runtime's 20-tick blend, and the episode succeeds — ends,
+//! terminal — when the FSM has said standing for 1 s. The reward of the ticks the stand holds
+//! the robot goes to the policy's last action. Run 2, with the policy in both slots, stood up in
+//! training but in the runtime handed over mid-motion and fell again (16 switches in 14 s).
+//!
+//! Reward per step, the paper's two terms plus two:
 //! - R_up = u·v, the torso's up axis against world up (1 upright, 0 on a side);
 //! - R_act = −2 if u·v < 0.7, else −0.3·Σ|u_i| (u = filtered action);
 //! - R_height = clamp((z − 0.15) / 0.16, 0, 1), the torso-origin height from lying (0.15 m) to
@@ -19,12 +26,15 @@
 //!   ≥ 0.22 m, `posture::is_fallen_raw`). Added because run 1 here (R_up + R_act + R_height,
 //!   12 M steps, assist 0 from 4 M) still ended half-up in 3 of 6 runtime trials, tilted 36° at
 //!   0.20 m: on the wrong side of exactly the line the FSM, and so the recovery evaluation, draws.
-//!   The bonus puts a step of reward on that line.
+//! - R_fallen = −c while the posture test says fallen (`--fallen-cost`, 0 by default, 1 in the
+//!   fine-tune of the shipped policy). Added because the run-3 policy failed the runtime's
+//!   forward knock-downs by kneeling: upright (tilt 14–20°) but low (torso 0.16 m), earning
+//!   R_up + R_act + R_height ≈ +0.7 per step, a comfortable place to stay. With the cost, every
+//!   step not standing costs, which also rewards getting up sooner.
 //!
-//! Assist: an upward force on the torso, from 90 N (A7: 85–90 N lifts the robot from every side
-//! with the crouch held; above the 96.9 N weight it floats) lowered by a success-driven
-//! curriculum: −10 N whenever an iteration's standing share (steps the posture test calls
-//! standing) exceeds 0.7.
+//! Assist: an upward force on the torso while the robot is down, from 90 N (A7: 85–90 N lifts
+//! the robot from every side with the crouch held; above the 96.9 N weight it floats), moved per
+//! start by the success-driven curriculum in `curriculum.rs`.
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -58,6 +68,8 @@ pub struct FrnTask {
     pub knock_down_share: f64,
     pub height_weight: f32,
     pub standing_weight: f32,
+    /// Cost per step while the posture test says fallen (see the module doc).
+    pub fallen_cost: f32,
     /// Train with the runtime's hand-over (see the module doc); false: the policy in both slots.
     pub runtime_handover: bool,
     /// Whether the last state passed the posture test (the assist is off while it does).
@@ -81,6 +93,7 @@ impl FrnTask {
             knock_down_share: 0.5,
             height_weight: 1.0,
             standing_weight: 1.0,
+            fallen_cost: 0.0,
             runtime_handover: true,
             standing_now: false,
             ended: Vec::new(),
@@ -212,7 +225,11 @@ impl Task for FrnTask {
         if standing {
             self.standing_steps += 1;
         }
-        let bonus = if standing { self.standing_weight } else { 0.0 };
+        let bonus = if standing {
+            self.standing_weight
+        } else {
+            -self.fallen_cost
+        };
         (
             (up + act) as f32 + self.height_weight * height as f32 + bonus,
             false,
