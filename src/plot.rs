@@ -76,7 +76,8 @@ pub fn histogram(path: &Path, title: &str, x_desc: &str, values: &[f64]) -> anyh
     if n >= 2 {
         let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
         let h = (1.06 * var.sqrt() * (n as f64).powf(-0.2)).max(width / 4.0);
-        let scale = n as f64 * width / (h * (2.0 * std::f64::consts::PI).sqrt());
+        // Expected trials per bin: n · width · (1 / (n h √2π)) Σ exp(…).
+        let scale = width / (h * (2.0 * std::f64::consts::PI).sqrt());
         let density = (0..=400).map(|i| {
             let x = x_max * i as f64 / 400.0;
             let d: f64 = values

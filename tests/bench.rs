@@ -211,8 +211,9 @@ fn eval_recovery_prints_the_documented_json_and_the_shipped_frn_gets_up() {
         v["policies"].to_string().contains("frn.onnx"),
         "the shipped FRN is loaded: {v}"
     );
-    // Lockstep and seeded: the same four knock-downs every run. The shipped FRN recovered 4 of
-    // 4 of these when it was shipped (BENCHMARKS.md); three is the bar.
+    // Lockstep and seeded: the same four knock-downs every run (the first four of the
+    // 100-trial evaluation in BENCHMARKS.md, where the shipped FRN recovered 100 of 100).
+    // Three is the bar, so one marginal trial on another CPU does not decide it.
     assert!(v["recovered"].as_u64().unwrap() >= 3, "{v}");
     assert_eq!(
         v["times_s"].as_array().unwrap().len() as u64,

@@ -34,8 +34,11 @@ pub struct RunLimits {
     pub first_state_timeout: Duration,
 }
 
+/// Posture switch ticks kept per run (fixed, so recording them allocates nothing).
+pub const MAX_SWITCH_TICKS: usize = 256;
+
 /// What the loop did.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunReport {
     pub ticks: u64,
     pub missed_ticks: u64,
@@ -46,9 +49,27 @@ pub struct RunReport {
     /// Worst wake-up lateness, ns (realtime).
     pub max_lateness_ns: u64,
     pub tick: TickStats,
-    /// Tick indices of the first posture switches (up to 16), for fault analysis.
-    pub posture_switch_ticks: [u64; 16],
+    /// Tick indices of the first posture switches (up to `MAX_SWITCH_TICKS`), for fault
+    /// analysis and the recovery evaluation (a robot that chatters at the threshold switches
+    /// dozens of times in a few seconds; 16 were not enough to judge it).
+    pub posture_switch_ticks: [u64; MAX_SWITCH_TICKS],
     pub stopped_by_signal: bool,
+}
+
+impl Default for RunReport {
+    fn default() -> Self {
+        Self {
+            ticks: 0,
+            missed_ticks: 0,
+            commands_sent: 0,
+            states_received: 0,
+            states_skipped: 0,
+            max_lateness_ns: 0,
+            tick: TickStats::default(),
+            posture_switch_ticks: [0; MAX_SWITCH_TICKS],
+            stopped_by_signal: false,
+        }
+    }
 }
 
 /// When and how a tick woke.

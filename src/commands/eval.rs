@@ -92,16 +92,19 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
 /// Recovery time in ticks from the FSM's switch ticks (alternating fallen, standing, …, the
 /// first a fall): the first return to standing that then holds for `HOLD_TICKS`, measured from
 /// the first fall, if within `LIMIT_TICKS`. `last_tick`: the run's last tick.
-pub fn recovery_ticks(switches: &[u64], last_tick: u64) -> Option<u64> {
+/// `total` is the controller's switch count: the list holds the first 256, and a stand that is
+/// the last one listed while more happened is not known to have held.
+pub fn recovery_ticks(switches: &[u64], total: u64, last_tick: u64) -> Option<u64> {
     let fell = *switches.first()?;
+    let truncated = total > switches.len() as u64;
     switches
         .iter()
         .enumerate()
         .skip(1)
         .step_by(2)
-        .find(|(i, up)| {
-            let until = switches.get(i + 1).copied().unwrap_or(last_tick + 1);
-            until.saturating_sub(**up) >= HOLD_TICKS
+        .find(|(i, up)| match switches.get(i + 1) {
+            Some(next) => next - **up >= HOLD_TICKS,
+            None => !truncated && (last_tick + 1).saturating_sub(**up) >= HOLD_TICKS,
         })
         .map(|(_, up)| up - fell)
         .filter(|t| *t <= LIMIT_TICKS)
@@ -110,7 +113,12 @@ pub fn recovery_ticks(switches: &[u64], last_tick: u64) -> Option<u64> {
 /// Whether the robot ended a run up, from the FSM's switch ticks: every fall followed by a
 /// return to standing within 10 s, and the last return held at least 1 s before `last_tick`.
 /// Also the ticks of the first recovery (None if it never fell).
-pub fn ended_up(switches: &[u64], last_tick: u64) -> (bool, Option<u64>) {
+/// `total`: the switches the controller counted — the tick list holds the first 256 only, so a
+/// longer history cannot be judged and counts as not up.
+pub fn ended_up(switches: &[u64], total: u64, last_tick: u64) -> (bool, Option<u64>) {
+    if total > switches.len() as u64 {
+        return (false, switches.get(1).map(|up| up - switches[0]));
+    }
     if switches.is_empty() {
         return (true, None);
     }
@@ -190,7 +198,8 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
         let trial = Trial {
             push_time_s,
             push_impulse_n_s: push,
-            recovery_s: recovery_ticks(&switches, last_tick).map(|t| t as f64 / TICKS_PER_S as f64),
+            recovery_s: recovery_ticks(&switches, n(&ctl, &["posture_switches"]), last_tick)
+                .map(|t| t as f64 / TICKS_PER_S as f64),
             final_tilt_deg: sim["final_tilt_deg"].as_f64().unwrap_or(f64::NAN),
             final_base_height_m: sim["final_base_height_m"].as_f64().unwrap_or(f64::NAN),
             posture_switch_ticks: switches,
@@ -312,26 +321,32 @@ mod tests {
     #[test]
     fn recovery_counts_only_a_stand_that_holds() {
         // Fell at 100, up at 180 and held to the end.
-        assert_eq!(recovery_ticks(&[100, 180], 2000), Some(80));
+        assert_eq!(recovery_ticks(&[100, 180], 2, 2000), Some(80));
         // Up at 180 for 0.5 s only, down, up again at 400 for good: measured to 400.
-        assert_eq!(recovery_ticks(&[100, 180, 230, 400], 2000), Some(300));
+        assert_eq!(recovery_ticks(&[100, 180, 230, 400], 4, 2000), Some(300));
         // Never up.
-        assert_eq!(recovery_ticks(&[100], 2000), None);
+        assert_eq!(recovery_ticks(&[100], 1, 2000), None);
         // Up, but the run ends before it held 1 s.
-        assert_eq!(recovery_ticks(&[100, 1950], 2000), None);
+        assert_eq!(recovery_ticks(&[100, 1950], 2, 2000), None);
         // Up after more than 10 s.
-        assert_eq!(recovery_ticks(&[100, 1200], 3000), None);
+        assert_eq!(recovery_ticks(&[100, 1200], 2, 3000), None);
         // Exactly at the limit and the hold.
-        assert_eq!(recovery_ticks(&[100, 1100], 1199), Some(1000));
+        assert_eq!(recovery_ticks(&[100, 1100], 2, 1199), Some(1000));
+        // The last listed stand, with more switches than listed: unknown, not counted; a
+        // listed stand confirmed by the next listed switch still counts.
+        assert_eq!(recovery_ticks(&[100, 180], 9, 2000), None);
+        assert_eq!(recovery_ticks(&[100, 180, 400, 500], 9, 2000), Some(80));
     }
 
     #[test]
     fn ended_up_needs_every_fall_recovered_and_held() {
-        assert_eq!(ended_up(&[], 500), (true, None));
-        assert_eq!(ended_up(&[100, 180], 500), (true, Some(80)));
-        assert_eq!(ended_up(&[100, 180, 300], 500), (false, Some(80)));
-        assert_eq!(ended_up(&[100, 180, 300, 450], 500), (false, Some(80)));
-        assert_eq!(ended_up(&[100, 1200], 3000), (false, Some(1100)));
+        assert_eq!(ended_up(&[], 0, 500), (true, None));
+        assert_eq!(ended_up(&[100, 180], 2, 500), (true, Some(80)));
+        assert_eq!(ended_up(&[100, 180, 300], 3, 500), (false, Some(80)));
+        assert_eq!(ended_up(&[100, 180, 300, 450], 4, 500), (false, Some(80)));
+        assert_eq!(ended_up(&[100, 1200], 2, 3000), (false, Some(1100)));
+        // More switches than the list holds: not judged up.
+        assert_eq!(ended_up(&[100, 180], 5, 3000), (false, Some(80)));
     }
 
     #[test]

@@ -443,7 +443,11 @@ fn weak_motors(h: &Harness) -> anyhow::Result<ScenarioResult> {
         .zip(switches.first())
         .map(|(f, s)| s.saturating_sub(f));
     r.safe_action = "posture FSM switched to fall recovery".into();
-    let (up, ticks) = ended_up(&switches, n(&sim, &["steps"]));
+    let (up, ticks) = ended_up(
+        &switches,
+        n(&ctl, &["posture_switches"]),
+        n(&sim, &["steps"]),
+    );
     r.recovered = fell && up;
     r.recovery_ticks = ticks;
     r.notes.push(format!(
@@ -488,7 +492,11 @@ fn pushes(h: &Harness) -> anyhow::Result<ScenarioResult> {
     } else {
         "posture FSM switched to fall recovery".into()
     };
-    let (up, ticks) = ended_up(&switches, n(&sim, &["steps"]));
+    let (up, ticks) = ended_up(
+        &switches,
+        n(&ctl, &["posture_switches"]),
+        n(&sim, &["steps"]),
+    );
     r.recovered = up;
     r.recovery_ticks = ticks;
     r.notes.push(format!(

@@ -18,6 +18,13 @@ use super::SimOptions;
 pub enum Train {
     /// The fall-recovery network (FRN).
     Frn(FrnArgs),
+    /// Redraw a training curve PNG from its CSV (e.g. after trimming or merging runs).
+    Curve {
+        /// The curve CSV `tinker train frn` wrote.
+        csv: PathBuf,
+        /// The PNG to write (default: the CSV's path with .png).
+        png: Option<PathBuf>,
+    },
 }
 
 #[derive(clap::Args, Debug)]
@@ -74,6 +81,12 @@ pub struct FrnArgs {
 pub fn run(cmd: Train) -> anyhow::Result<()> {
     match cmd {
         Train::Frn(args) => frn(args),
+        Train::Curve { csv, png } => {
+            let png = png.unwrap_or_else(|| csv.with_extension("png"));
+            plot_curve(&csv, &png)?;
+            eprintln!("wrote {}", png.display());
+            Ok(())
+        }
     }
 }
 
