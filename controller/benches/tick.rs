@@ -20,14 +20,10 @@ fn standing(seq: u64) -> RobotState {
     s
 }
 
-fn tick(c: &mut Criterion) {
-    let mut controller = Controller::new(
-        TickConfig::default(),
-        Box::new(ZeroPolicy),
-        Box::new(ZeroPolicy),
-    );
+/// Ticks `controller` on fresh standing states, one per iteration.
+fn bench_standing(c: &mut Criterion, name: &str, mut controller: Controller) {
     let mut seq = 0u64;
-    c.bench_function("controller tick (zero policy, standing)", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
             seq += 1;
             let s = standing(seq);
@@ -39,6 +35,15 @@ fn tick(c: &mut Criterion) {
             }))
         })
     });
+}
+
+fn tick(c: &mut Criterion) {
+    let controller = Controller::new(
+        TickConfig::default(),
+        Box::new(ZeroPolicy),
+        Box::new(ZeroPolicy),
+    );
+    bench_standing(c, "controller tick (zero policy, standing)", controller);
 }
 
 /// A policy the size of the shipped ones (58-128-128-10 tanh, normalisation in front), with
@@ -72,24 +77,16 @@ fn shipped_size_mlp() -> MlpPolicy {
 
 fn tick_mlp(c: &mut Criterion) {
     // Standing: the standing slot's MLP runs each tick (one forward pass).
-    let mut controller = Controller::new(
+    let controller = Controller::new(
         TickConfig::default(),
         Box::new(shipped_size_mlp()),
         Box::new(shipped_size_mlp()),
     );
-    let mut seq = 0u64;
-    c.bench_function("controller tick (58-128-128-10 MLP, standing)", |b| {
-        b.iter(|| {
-            seq += 1;
-            let s = standing(seq);
-            black_box(controller.tick(&TickInput {
-                state: Some(&s),
-                now_ns: s.publish_time_ns + 1_000,
-                tick: seq,
-                missed_ticks: 0,
-            }))
-        })
-    });
+    bench_standing(
+        c,
+        "controller tick (58-128-128-10 MLP, standing)",
+        controller,
+    );
 }
 
 fn transport(c: &mut Criterion) {
