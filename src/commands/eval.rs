@@ -89,47 +89,69 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
     }
 }
 
-/// Recovery time in ticks from the FSM's switch ticks (alternating fallen, standing, …, the
-/// first a fall): the first return to standing that then holds for `HOLD_TICKS`, measured from
-/// the first fall, if within `LIMIT_TICKS`. `last_tick`: the run's last tick.
-/// `total` is the controller's switch count: the list holds the first 256, and a stand that is
-/// the last one listed while more happened is not known to have held.
-pub fn recovery_ticks(switches: &[u64], total: u64, last_tick: u64) -> Option<u64> {
-    let fell = *switches.first()?;
-    let truncated = total > switches.len() as u64;
-    switches
-        .iter()
-        .enumerate()
-        .skip(1)
-        .step_by(2)
-        .find(|(i, up)| match switches.get(i + 1) {
-            Some(next) => next - **up >= HOLD_TICKS,
-            None => !truncated && (last_tick + 1).saturating_sub(**up) >= HOLD_TICKS,
-        })
-        .map(|(_, up)| up - fell)
-        .filter(|t| *t <= LIMIT_TICKS)
+/// The posture FSM's switches as a controller report gives them: the ticks (alternating
+/// fallen, standing, …, the first a fall) and whether they are all there — the report lists the
+/// first 256, and a longer history cannot be judged from its start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Switches {
+    pub ticks: Vec<u64>,
+    pub complete: bool,
 }
 
-/// Whether the robot ended a run up, from the FSM's switch ticks: every fall followed by a
-/// return to standing within 10 s, and the last return held at least 1 s before `last_tick`.
-/// Also the ticks of the first recovery (None if it never fell).
-/// `total`: the switches the controller counted — the tick list holds the first 256 only, so a
-/// longer history cannot be judged and counts as not up.
-pub fn ended_up(switches: &[u64], total: u64, last_tick: u64) -> (bool, Option<u64>) {
-    if total > switches.len() as u64 {
-        return (false, switches.get(1).map(|up| up - switches[0]));
+impl Switches {
+    /// From a controller's JSON report (None if it has no switch list).
+    pub fn from_report(ctl: &Value) -> Option<Self> {
+        let ticks: Vec<u64> = ctl["posture_switch_ticks"]
+            .as_array()?
+            .iter()
+            .filter_map(Value::as_u64)
+            .collect();
+        let complete = n(ctl, &["posture_switches"]) <= ticks.len() as u64;
+        Some(Self { ticks, complete })
     }
-    if switches.is_empty() {
-        return (true, None);
+
+    /// No switch at all (a report without a list: nothing seen to fall).
+    pub fn none() -> Self {
+        Self {
+            ticks: Vec::new(),
+            complete: true,
+        }
     }
-    let pairs_ok = switches.len().is_multiple_of(2)
-        && switches
-            .chunks(2)
-            .all(|p| p[1].saturating_sub(p[0]) <= LIMIT_TICKS);
-    let held = switches
-        .last()
-        .is_some_and(|up| last_tick + 1 >= up + HOLD_TICKS);
-    (pairs_ok && held, switches.get(1).map(|up| up - switches[0]))
+
+    /// Ticks from the first fall to the first return to standing, if any.
+    fn first_recovery(&self) -> Option<u64> {
+        self.ticks.get(1).map(|up| up - self.ticks[0])
+    }
+
+    /// Recovery time in ticks: the first return to standing that then holds for `HOLD_TICKS`,
+    /// measured from the first fall, if within `LIMIT_TICKS`. A stand that is the last one
+    /// listed while more happened is not known to have held. `last_tick`: the run's last tick.
+    pub fn recovery_ticks(&self, last_tick: u64) -> Option<u64> {
+        let t = &self.ticks;
+        let fell = *t.first()?;
+        t.iter()
+            .enumerate()
+            .skip(1)
+            .step_by(2)
+            .find(|(i, up)| match t.get(i + 1) {
+                Some(next) => next - **up >= HOLD_TICKS,
+                None => self.complete && (last_tick + 1).saturating_sub(**up) >= HOLD_TICKS,
+            })
+            .map(|(_, up)| up - fell)
+            .filter(|t| *t <= LIMIT_TICKS)
+    }
+
+    /// Whether the robot ended the run up: every fall followed by a return to standing within
+    /// 10 s, and the last return held at least 1 s before `last_tick` (an incomplete history:
+    /// not up). Also the ticks of the first recovery (None if it never fell).
+    pub fn ended_up(&self, last_tick: u64) -> (bool, Option<u64>) {
+        let t = &self.ticks;
+        let pairs_ok = t.len().is_multiple_of(2)
+            && t.chunks(2)
+                .all(|p| p[1].saturating_sub(p[0]) <= LIMIT_TICKS);
+        let held = t.last().is_none_or(|up| last_tick + 1 >= up + HOLD_TICKS);
+        (self.complete && pairs_ok && held, self.first_recovery())
+    }
 }
 
 fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
@@ -184,13 +206,9 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
                 .filter_map(|v| v.as_str().map(String::from))
                 .collect();
         }
-        let switches: Vec<u64> = ctl["posture_switch_ticks"]
-            .as_array()
-            .context("the controller report has no posture_switch_ticks")?
-            .iter()
-            .filter_map(Value::as_u64)
-            .collect();
-        if switches.is_empty() {
+        let switches = Switches::from_report(&ctl)
+            .context("the controller report has no posture_switch_ticks")?;
+        if switches.ticks.is_empty() {
             not_knocked += 1;
             continue;
         }
@@ -198,11 +216,12 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
         let trial = Trial {
             push_time_s,
             push_impulse_n_s: push,
-            recovery_s: recovery_ticks(&switches, n(&ctl, &["posture_switches"]), last_tick)
+            recovery_s: switches
+                .recovery_ticks(last_tick)
                 .map(|t| t as f64 / TICKS_PER_S as f64),
             final_tilt_deg: sim["final_tilt_deg"].as_f64().unwrap_or(f64::NAN),
             final_base_height_m: sim["final_base_height_m"].as_f64().unwrap_or(f64::NAN),
-            posture_switch_ticks: switches,
+            posture_switch_ticks: switches.ticks,
         };
         if !args.json {
             eprintln!(
@@ -318,35 +337,54 @@ fn run_trial(
 mod tests {
     use super::*;
 
+    fn sw(ticks: &[u64], total: u64) -> Switches {
+        Switches {
+            ticks: ticks.to_vec(),
+            complete: total <= ticks.len() as u64,
+        }
+    }
+
     #[test]
     fn recovery_counts_only_a_stand_that_holds() {
         // Fell at 100, up at 180 and held to the end.
-        assert_eq!(recovery_ticks(&[100, 180], 2, 2000), Some(80));
+        assert_eq!(sw(&[100, 180], 2).recovery_ticks(2000), Some(80));
         // Up at 180 for 0.5 s only, down, up again at 400 for good: measured to 400.
-        assert_eq!(recovery_ticks(&[100, 180, 230, 400], 4, 2000), Some(300));
+        assert_eq!(sw(&[100, 180, 230, 400], 4).recovery_ticks(2000), Some(300));
         // Never up.
-        assert_eq!(recovery_ticks(&[100], 1, 2000), None);
+        assert_eq!(sw(&[100], 1).recovery_ticks(2000), None);
         // Up, but the run ends before it held 1 s.
-        assert_eq!(recovery_ticks(&[100, 1950], 2, 2000), None);
+        assert_eq!(sw(&[100, 1950], 2).recovery_ticks(2000), None);
         // Up after more than 10 s.
-        assert_eq!(recovery_ticks(&[100, 1200], 2, 3000), None);
+        assert_eq!(sw(&[100, 1200], 2).recovery_ticks(3000), None);
         // Exactly at the limit and the hold.
-        assert_eq!(recovery_ticks(&[100, 1100], 2, 1199), Some(1000));
+        assert_eq!(sw(&[100, 1100], 2).recovery_ticks(1199), Some(1000));
         // The last listed stand, with more switches than listed: unknown, not counted; a
         // listed stand confirmed by the next listed switch still counts.
-        assert_eq!(recovery_ticks(&[100, 180], 9, 2000), None);
-        assert_eq!(recovery_ticks(&[100, 180, 400, 500], 9, 2000), Some(80));
+        assert_eq!(sw(&[100, 180], 9).recovery_ticks(2000), None);
+        assert_eq!(sw(&[100, 180, 400, 500], 9).recovery_ticks(2000), Some(80));
     }
 
     #[test]
     fn ended_up_needs_every_fall_recovered_and_held() {
-        assert_eq!(ended_up(&[], 0, 500), (true, None));
-        assert_eq!(ended_up(&[100, 180], 2, 500), (true, Some(80)));
-        assert_eq!(ended_up(&[100, 180, 300], 3, 500), (false, Some(80)));
-        assert_eq!(ended_up(&[100, 180, 300, 450], 4, 500), (false, Some(80)));
-        assert_eq!(ended_up(&[100, 1200], 2, 3000), (false, Some(1100)));
+        assert_eq!(sw(&[], 0).ended_up(500), (true, None));
+        assert_eq!(sw(&[100, 180], 2).ended_up(500), (true, Some(80)));
+        assert_eq!(sw(&[100, 180, 300], 3).ended_up(500), (false, Some(80)));
+        assert_eq!(
+            sw(&[100, 180, 300, 450], 4).ended_up(500),
+            (false, Some(80))
+        );
+        assert_eq!(sw(&[100, 1200], 2).ended_up(3000), (false, Some(1100)));
         // More switches than the list holds: not judged up.
-        assert_eq!(ended_up(&[100, 180], 5, 3000), (false, Some(80)));
+        assert_eq!(sw(&[100, 180], 5).ended_up(3000), (false, Some(80)));
+    }
+
+    #[test]
+    fn switches_read_from_a_report_know_when_they_are_cut_off() {
+        let full = serde_json::json!({"posture_switch_ticks": [5, 9], "posture_switches": 2});
+        assert_eq!(Switches::from_report(&full), Some(sw(&[5, 9], 2)));
+        let cut = serde_json::json!({"posture_switch_ticks": [5, 9], "posture_switches": 300});
+        assert!(!Switches::from_report(&cut).unwrap().complete);
+        assert_eq!(Switches::from_report(&serde_json::json!({})), None);
     }
 
     #[test]

@@ -10,7 +10,7 @@ use tinker_controller::clock::monotonic_ns;
 use tinker_controller::transport;
 use tinker_shared::messages::{WireServoMode, state_flags};
 
-use super::eval::ended_up;
+use super::eval::Switches;
 use super::faults::{
     Harness, ScenarioResult, SeenCommand, SeenState, counts, finish, n, safe, signal,
 };
@@ -435,23 +435,20 @@ fn weak_motors(h: &Harness) -> anyhow::Result<ScenarioResult> {
     )?;
     counts(&mut r, &sim, &ctl);
     let fell = sim["fell"] == true;
-    let switches = switch_ticks(&ctl);
+    let switches = Switches::from_report(&ctl).unwrap_or_else(Switches::none);
     // Detection: from the first raw-fallen state to the posture switch (lockstep ticks are
     // physics steps); the push lands at step 200.
     let fallen = sim["first_fallen_step"].as_u64();
     r.detected_after_ticks = fallen
-        .zip(switches.first())
+        .zip(switches.ticks.first())
         .map(|(f, s)| s.saturating_sub(f));
     r.safe_action = "posture FSM switched to fall recovery".into();
-    let (up, ticks) = ended_up(
-        &switches,
-        n(&ctl, &["posture_switches"]),
-        n(&sim, &["steps"]),
-    );
+    let (up, ticks) = switches.ended_up(n(&sim, &["steps"]));
     r.recovered = fell && up;
     r.recovery_ticks = ticks;
     r.notes.push(format!(
-        "stood on half effort until the push at step 200; raw fallen from step {fallen:?}; posture switches at ticks {switches:?}"
+        "stood on half effort until the push at step 200; raw fallen from step {fallen:?}; posture switches at ticks {:?}",
+        switches.ticks
     ));
     r.notes.push(format!(
         "expected: back up on half effort within 10 s, standing 1 s; final tilt {:.0}°, torso {:.2} m",
@@ -462,21 +459,13 @@ fn weak_motors(h: &Harness) -> anyhow::Result<ScenarioResult> {
     Ok(r)
 }
 
-/// The controller's posture switch ticks (fall, up, fall, …).
-fn switch_ticks(ctl: &Value) -> Vec<u64> {
-    ctl["posture_switch_ticks"]
-        .as_array()
-        .map(|a| a.iter().filter_map(Value::as_u64).collect())
-        .unwrap_or_default()
-}
-
 fn pushes(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
     // Pushes land between 1 s and the midpoint; the second half is for getting up.
     let (sim, ctl) = faulty_run(h, "--lockstep", 16.0, &["--random-pushes", "3"])?;
     counts(&mut r, &sim, &ctl);
     let fell = sim["fell"] == true;
-    let switches = switch_ticks(&ctl);
+    let switches = Switches::from_report(&ctl).unwrap_or_else(Switches::none);
     // Detection: from the first state meeting the raw fallen rule to the posture switch
     // (lockstep: one tick per physics step); the fall itself takes longer.
     let first_push = sim["pushes_applied"]
@@ -485,24 +474,21 @@ fn pushes(h: &Harness) -> anyhow::Result<ScenarioResult> {
         .and_then(|p| p[0].as_u64());
     let fallen = sim["first_fallen_step"].as_u64();
     r.detected_after_ticks = fallen
-        .zip(switches.first())
+        .zip(switches.ticks.first())
         .map(|(f, s)| s.saturating_sub(f));
-    r.safe_action = if switches.is_empty() {
+    r.safe_action = if switches.ticks.is_empty() {
         "none needed".into()
     } else {
         "posture FSM switched to fall recovery".into()
     };
-    let (up, ticks) = ended_up(
-        &switches,
-        n(&ctl, &["posture_switches"]),
-        n(&sim, &["steps"]),
-    );
+    let (up, ticks) = switches.ended_up(n(&sim, &["steps"]));
     r.recovered = up;
     r.recovery_ticks = ticks;
     r.notes.push(format!(
-        "pushes at steps {}: first raw-fallen state at step {fallen:?} ({} steps after the first push), posture switches at ticks {switches:?}",
+        "pushes at steps {}: first raw-fallen state at step {fallen:?} ({} steps after the first push), posture switches at ticks {:?}",
         sim["pushes_applied"],
-        fallen.zip(first_push).map(|(f, p)| f.saturating_sub(p)).unwrap_or(0)
+        fallen.zip(first_push).map(|(f, p)| f.saturating_sub(p)).unwrap_or(0),
+        switches.ticks
     ));
     r.notes.push(format!(
         "expected: every fall detected on its 3rd tick and recovered within 10 s, standing at the end; final tilt {:.0}°, torso {:.2} m",
