@@ -7,18 +7,28 @@ use std::sync::OnceLock;
 use plotters::prelude::*;
 
 /// Width and height of every figure, px.
-pub const SIZE: (u32, u32) = (1400, 900);
+const SIZE: (u32, u32) = (1400, 900);
 
 static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 /// Registers the shipped font as "sans-serif" once per process.
-pub fn register_font() -> anyhow::Result<()> {
+fn register_font() -> anyhow::Result<()> {
     static DONE: OnceLock<bool> = OnceLock::new();
     let ok = *DONE.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
     });
     anyhow::ensure!(ok, "cannot register the plot font");
     Ok(())
+}
+
+/// A blank figure of the house size at `path`, font registered.
+pub fn figure(
+    path: &Path,
+) -> anyhow::Result<DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>> {
+    register_font()?;
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE)?;
+    Ok(root)
 }
 
 /// The legend every figure uses: boxed, translucent, the shipped font.
@@ -39,9 +49,7 @@ pub fn legend<'a, CT: plotters::coord::CoordTranslate>(
 /// A histogram of `values` with a Gaussian-kernel density curve (Silverman bandwidth) scaled to
 /// the counts, and the mean marked — the paper's recovery-time figure.
 pub fn histogram(path: &Path, title: &str, x_desc: &str, values: &[f64]) -> anyhow::Result<()> {
-    register_font()?;
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
+    let root = figure(path)?;
     let n = values.len();
     let mean = values.iter().sum::<f64>() / n.max(1) as f64;
     let max = values.iter().cloned().fold(0.0f64, f64::max);
@@ -120,9 +128,7 @@ pub fn training_curve(
     points: &[(f64, f64)],
     secondary: Option<(&str, &[(f64, f64)])>,
 ) -> anyhow::Result<()> {
-    register_font()?;
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
+    let root = figure(path)?;
     let x_max = points.iter().map(|p| p.0).fold(1.0, f64::max);
     let (y_min, y_max) = points
         .iter()

@@ -5,7 +5,8 @@ use std::process::Command;
 
 use serde_json::Value;
 
-fn tinker(args: &[&str]) -> Value {
+/// Runs `tinker ARGS` from the source tree; it must succeed.
+fn run_tinker(args: &[&str]) -> std::process::Output {
     let out = Command::new(env!("CARGO_BIN_EXE_tinker"))
         .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
@@ -16,7 +17,12 @@ fn tinker(args: &[&str]) -> Value {
         "stderr: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
+    out
+}
+
+/// Runs `tinker ARGS`, which must succeed and print one JSON object.
+fn tinker(args: &[&str]) -> Value {
+    serde_json::from_slice(&run_tinker(args).stdout).expect("one JSON object")
 }
 
 fn assert_h(h: &Value, what: &str) {
@@ -118,25 +124,10 @@ fn train_frn_smoke_writes_a_loadable_policy() {
     let dir = std::env::temp_dir().join(format!("tinker-train-smoke-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("frn.onnx");
-    let status = Command::new(env!("CARGO_BIN_EXE_tinker"))
-        .args([
-            "train",
-            "frn",
-            "--steps",
-            "2000",
-            "--envs",
-            "4",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the tinker binary runs");
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
+    let out_arg = out.to_str().unwrap();
+    run_tinker(&[
+        "train", "frn", "--steps", "2000", "--envs", "4", "--out", out_arg,
+    ]);
     let (_, runtime) =
         tinker_controller::onnx::load_policy(&out).expect("the exported policy loads");
     assert_eq!(runtime, tinker_controller::onnx::Runtime::FastMlp);
@@ -145,23 +136,10 @@ fn train_frn_smoke_writes_a_loadable_policy() {
     let png = std::fs::read(dir.join("frn_curve.png")).expect("the curve PNG is written");
     assert_eq!(&png[1..4], b"PNG");
     // Resumable: the checkpoint carries the run on, and the curve grows.
-    let resumed = Command::new(env!("CARGO_BIN_EXE_tinker"))
-        .args([
-            "train",
-            "frn",
-            "--steps",
-            "4000",
-            "--envs",
-            "4",
-            "--out",
-            out.to_str().unwrap(),
-            "--resume",
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the tinker binary runs");
+    let resumed = run_tinker(&[
+        "train", "frn", "--steps", "4000", "--envs", "4", "--out", out_arg, "--resume",
+    ]);
     let stderr = String::from_utf8_lossy(&resumed.stderr);
-    assert!(resumed.status.success(), "{stderr}");
     assert!(stderr.contains("resumed"), "{stderr}");
     let grown = std::fs::read_to_string(dir.join("frn_curve.csv")).unwrap();
     assert!(grown.lines().count() > csv.lines().count(), "{grown}");
@@ -173,27 +151,17 @@ fn eval_recovery_prints_the_documented_json_and_the_shipped_frn_gets_up() {
     let dir = std::env::temp_dir().join(format!("tinker-eval-smoke-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let png = dir.join("recovery.png");
-    let out = Command::new(env!("CARGO_BIN_EXE_tinker"))
-        .args([
-            "eval",
-            "recovery",
-            "--trials",
-            "4",
-            "--seed",
-            "1",
-            "--json",
-            "--plot",
-            png.to_str().unwrap(),
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the tinker binary runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let v = tinker(&[
+        "eval",
+        "recovery",
+        "--trials",
+        "4",
+        "--seed",
+        "1",
+        "--json",
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
     for key in [
         "trials",
         "recovered",

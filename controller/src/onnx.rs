@@ -69,20 +69,16 @@ fn floats(t: &pb::TensorProto) -> Option<Vec<f32>> {
     Some(t.float_data.clone())
 }
 
+fn attr<'a>(n: &'a pb::NodeProto, name: &str) -> Option<&'a pb::AttributeProto> {
+    n.attribute.iter().find(|a| a.name == name)
+}
+
 fn attr_i(n: &pb::NodeProto, name: &str, default: i64) -> i64 {
-    n.attribute
-        .iter()
-        .find(|a| a.name == name)
-        .map(|a| a.i)
-        .unwrap_or(default)
+    attr(n, name).map_or(default, |a| a.i)
 }
 
 fn attr_f(n: &pb::NodeProto, name: &str, default: f32) -> f32 {
-    n.attribute
-        .iter()
-        .find(|a| a.name == name)
-        .map(|a| a.f)
-        .unwrap_or(default)
+    attr(n, name).map_or(default, |a| a.f)
 }
 
 /// Which graph output is the action.

@@ -2,7 +2,7 @@
 //! processes), and same-run ping-pong baselines, with full tail percentiles; nothing dropped.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -279,15 +279,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 }
 
-fn plot_cdf(
-    path: &PathBuf,
-    curves: &[(String, &Histogram<u64>)],
-    args: &Args,
-) -> anyhow::Result<()> {
+fn plot_cdf(path: &Path, curves: &[(String, &Histogram<u64>)], args: &Args) -> anyhow::Result<()> {
     use plotters::prelude::*;
-    crate::plot::register_font()?;
-    let root = BitMapBackend::new(path, crate::plot::SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
+    let root = crate::plot::figure(path)?;
     let min_us = curves
         .iter()
         .filter(|(_, h)| !h.is_empty())

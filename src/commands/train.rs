@@ -238,17 +238,13 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
     };
     while trainer.env_steps < args.steps {
         let stats = trainer.iterate().map_err(anyhow::Error::msg)?;
-        let (mut standing, mut total) = (0u64, 0u64);
-        for e in &mut trainer.envs {
-            standing += e.task.standing_steps;
-            total += e.task.steps;
-            e.task.standing_steps = 0;
-            e.task.steps = 0;
-        }
-        let share = standing as f64 / total.max(1) as f64;
+        // The iteration's figures, read from every environment and reset for the next one.
         let current = assist.mean();
+        let (mut standing, mut total) = (0u64, 0u64);
         let (mut ended, mut succeeded) = (0usize, 0usize);
         for e in &mut trainer.envs {
+            standing += std::mem::take(&mut e.task.standing_steps);
+            total += std::mem::take(&mut e.task.steps);
             e.outcomes.clear();
             for (start, ok) in e.task.ended.drain(..) {
                 ended += 1;
@@ -256,6 +252,7 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
                 curriculum.record(start, ok);
             }
         }
+        let share = standing as f64 / total.max(1) as f64;
         let success = succeeded as f64 / ended.max(1) as f64;
         let per = assist.all();
         writeln!(

@@ -93,14 +93,6 @@ impl AssistCurriculum {
         w.clear();
         Some(next)
     }
-
-    /// Success rate over each start's current window (NaN when empty), `Start::ALL` order.
-    pub fn rates(&self) -> [f64; 5] {
-        std::array::from_fn(|i| {
-            let w = &self.outcomes[i];
-            w.iter().filter(|s| **s).count() as f64 / w.len() as f64
-        })
-    }
 }
 
 #[cfg(test)]

@@ -289,13 +289,6 @@ impl<T: Task> Env<T> {
             self.reset();
         }
     }
-
-    /// The normalised observation the next step's action will be drawn for (for bootstrap
-    /// values), computed without advancing anything.
-    pub fn peek_obs(&self) -> [f32; OBS_DIM] {
-        let s = self.sampler.lock().expect("sampler lock");
-        s.last_obs
-    }
 }
 
 /// One control period as the runtime runs it: the state (stamped `tick` periods in, fresh), the

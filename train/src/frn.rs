@@ -49,12 +49,6 @@ use tinker_sim::{Placement, SensorReadings, SimWorld};
 use crate::curriculum::Assist;
 use crate::env::{Prelude, Task, recovery_config};
 
-/// Per-step figures the curriculum and the logs use.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct FrnStepInfo {
-    pub upright: bool,
-}
-
 pub struct FrnTask {
     pub assist: Assist,
     /// The knock-down push of this episode, if it starts standing.
@@ -152,6 +146,7 @@ impl Task for FrnTask {
     fn reset(&mut self, world: &mut SimWorld, rng: &mut ChaCha8Rng) {
         let mut joints = tinker_shared::joints::nominal_pose();
         let yaw = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+        self.standing_now = false;
         if rng.random_bool(self.knock_down_share) {
             // Standing, then a knock-down push (A7: ~1.25x the measured thresholds).
             for (q, j) in joints.iter_mut().zip(tinker_shared::JOINTS.iter()) {
@@ -164,7 +159,6 @@ impl Task for FrnTask {
             });
             self.knock_down = Some(knock_down_impulse(rng, yaw));
             self.start = Start::KnockDown;
-            self.standing_now = false;
         } else {
             for (q, j) in joints.iter_mut().zip(tinker_shared::JOINTS.iter()) {
                 *q = j.clamp(*q + rng.random_range(-0.3..0.3));
@@ -187,7 +181,6 @@ impl Task for FrnTask {
                 ..Placement::default()
             });
             self.knock_down = None;
-            self.standing_now = false;
         }
     }
 
