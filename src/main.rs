@@ -17,7 +17,7 @@ mod plot;
     about = "Tinker bipedal soccer: simulator, controller, tools"
 )]
 struct Cli {
-    /// Without a subcommand: `tinker run` with its defaults (10 s, real time).
+    /// Without a subcommand: `tinker match` with its defaults (a real-time match, up to 5 min).
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -30,6 +30,8 @@ enum Command {
     Stand(commands::stand::Args),
     /// Run the simulator and the controller as two processes joined by iceoryx2, supervised.
     Run(commands::run::Args),
+    /// A fully autonomous 1v1 match: the simulator and two controller processes, supervised.
+    Match(commands::soccer::Args),
     /// The simulator process alone: plays the robot hardware on iceoryx2.
     Sim(commands::sim::Args),
     /// The controller process alone (the same entry point as the `tinker-controller` binary).
@@ -57,7 +59,8 @@ fn main() -> ExitCode {
         .init();
     let cli = Cli::parse();
     let result = match cli.command {
-        None => commands::run::run(commands::run::Args::default_run()),
+        None => commands::soccer::run(commands::soccer::Args::default_match()),
+        Some(Command::Match(args)) => commands::soccer::run(args),
         Some(Command::Run(args)) => commands::run::run(args),
         Some(Command::Sim(args)) => commands::sim::run(args),
         Some(Command::Controller(args)) => commands::controller::run(args),

@@ -14,7 +14,6 @@ use std::path::PathBuf;
 
 use crate::clock;
 use crate::onnx::{PolicyError, load_policy};
-use crate::oscillator;
 use crate::runner::{self, Pacing, RunLimits, RunReport};
 use crate::safety::RejectionCounts;
 use crate::tick::{Controller, TickConfig};
@@ -60,8 +59,10 @@ pub struct ControllerArgs {
     /// zero residual.
     #[arg(long)]
     pub frn: Option<PathBuf>,
-    /// Ball-seeking-and-kicking policy (ONNX). Default: assets/policies/bskn.onnx if it
-    /// exists, else the zero residual.
+    /// Ball-seeking-and-kicking policy (ONNX), e.g. the shipped assets/policies/bskn.onnx.
+    /// With one, the robot walks (d_h = 40°) while standing, led by the ball, goals and
+    /// opponent on the wire — a soccer scene (`tinker match` passes it). Without one (the
+    /// default) it stands on the zero residual: a BSKN with no ball in sight has nothing to do.
     #[arg(long)]
     pub bskn: Option<PathBuf>,
     /// Print the final report as one JSON object on stdout.
@@ -73,14 +74,15 @@ pub struct ControllerArgs {
 pub const DEFAULT_FRN: &str = "assets/policies/frn.onnx";
 pub const DEFAULT_BSKN: &str = "assets/policies/bskn.onnx";
 
-/// The policy for a slot: the given file, else the default file if present, else zero.
+/// The policy for a slot: the given file, else the default file if there is one and it exists,
+/// else zero.
 fn policy_slot(
     given: &Option<PathBuf>,
-    default: &str,
+    default: Option<&str>,
 ) -> Result<(Box<dyn Policy>, String), AppError> {
     let path = match given {
         Some(p) => Some(p.clone()),
-        None => Some(PathBuf::from(default)).filter(|p| p.exists()),
+        None => default.map(PathBuf::from).filter(|p| p.exists()),
     };
     match path {
         Some(p) => {
@@ -203,15 +205,17 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
             }
         }
     }
-    let mut config = TickConfig {
-        blend_ticks: args.blend_ticks,
-        ..TickConfig::default()
+    let base = if args.walk || args.bskn.is_some() {
+        TickConfig::walking()
+    } else {
+        TickConfig::default()
     };
-    if args.walk {
-        config.standing_mode = oscillator::WALK;
-    }
-    let (bskn, bskn_name) = policy_slot(&args.bskn, DEFAULT_BSKN)?;
-    let (frn, frn_name) = policy_slot(&args.frn, DEFAULT_FRN)?;
+    let config = TickConfig {
+        blend_ticks: args.blend_ticks,
+        ..base
+    };
+    let (bskn, bskn_name) = policy_slot(&args.bskn, None)?;
+    let (frn, frn_name) = policy_slot(&args.frn, Some(DEFAULT_FRN))?;
     let mut controller = Controller::new(config, bskn, frn);
     controller.set_session((std::process::id() ^ (clock::monotonic_ns() as u32)) | 1);
     let node_name = format!("tinker-controller-{}", std::process::id());

@@ -60,6 +60,18 @@ impl Default for TickConfig {
     }
 }
 
+impl TickConfig {
+    /// The tick with a BSKN in the standing slot: the walk oscillator (d_h = 40°) while
+    /// standing, recovery while fallen. Without a BSKN the default stands still instead (the
+    /// walk oscillator alone falls within a second).
+    pub fn walking() -> Self {
+        Self {
+            standing_mode: oscillator::WALK,
+            ..Self::default()
+        }
+    }
+}
+
 /// What the tick sees of the outside world.
 #[derive(Debug, Clone, Copy)]
 pub struct TickInput<'a> {

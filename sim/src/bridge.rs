@@ -33,6 +33,19 @@ pub fn state_from_readings(r: &SensorReadings, seq: u64, sample_time_ns: u64) ->
     s.joint_tau = r.joints.tau;
     s.base_height = r.truth.base_position[2];
     s.base_linear_velocity = r.truth.base_linear_velocity;
+    let e = &r.extero;
+    if e.ball_valid {
+        s.flags |= state_flags::BALL_VALID;
+        s.ball_position = e.ball_position;
+        s.ball_velocity = e.ball_velocity;
+        s.target_goal = e.target_goal;
+        s.own_goal = e.own_goal;
+    }
+    if e.opponent_valid {
+        s.flags |= state_flags::OPPONENT_VALID;
+        s.opponent_position = e.opponent_position;
+        s.opponent_velocity = e.opponent_velocity;
+    }
     s
 }
 

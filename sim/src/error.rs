@@ -104,4 +104,6 @@ pub enum SimError {
     Config(#[from] ConfigError),
     #[error("the robot could not be assembled as one multibody: {0}")]
     Assembly(String),
+    #[error("bad scene: {0}")]
+    Scene(String),
 }

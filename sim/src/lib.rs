@@ -20,23 +20,32 @@
 pub mod bridge;
 pub mod config;
 pub mod error;
+pub mod falls;
 pub mod faults;
+pub mod field;
+pub mod hardware;
 pub mod model;
+pub mod perception;
 pub mod process;
+pub mod referee;
 pub mod robot;
 pub mod sensors;
 pub mod servo;
+pub mod soccer;
 pub mod stand;
 pub mod watchdog;
 pub mod world;
 
 pub use config::SimConfig;
 pub use error::{CommandError, ConfigError, ModelError, SimError};
+pub use field::{FieldSpec, GoalSide};
+pub use hardware::RobotHardware;
 pub use model::{ModelSummary, RobotModel};
 pub use robot::Placement;
+pub use sensors::Exteroception;
 pub use sensors::SensorReadings;
 pub use servo::{ServoCommand, ServoMode};
-pub use world::SimWorld;
+pub use world::{Scene, SimWorld};
 
 /// Path of the shipped robot description, relative to the repository root.
 pub const DEFAULT_URDF: &str = "assets/tinker.urdf";

@@ -14,7 +14,7 @@ use hdrhistogram::Histogram;
 use serde::Serialize;
 use tinker_controller::clock;
 use tinker_controller::transport::{RobotPorts, TransportError};
-use tinker_shared::messages::state_flags;
+use tinker_shared::messages::{WirePolicy, WirePosture, state_flags};
 use tinker_shared::{JOINTS, JointCommand, NUM_JOINTS};
 
 use crate::bridge;
@@ -280,6 +280,9 @@ struct Intake {
     hops: HopHistograms,
     /// Sample time of the state the newest applied command answers, until its step starts.
     pending_actuation: Option<u64>,
+    /// The posture and policy codes the newest applied command reports.
+    posture: u32,
+    policy: u32,
 }
 
 impl Intake {
@@ -291,6 +294,8 @@ impl Intake {
             rtt: Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds"),
             hops: HopHistograms::new(),
             pending_actuation: None,
+            posture: WirePosture::Standing as u32,
+            policy: WirePolicy::Bskn as u32,
         }
     }
 
@@ -319,6 +324,8 @@ impl Intake {
                 self.active = Some(c);
                 report.commands_applied += 1;
                 self.pending_actuation = sampled;
+                self.posture = cmd.posture;
+                self.policy = cmd.active_policy;
                 true
             }
             None => false,
@@ -326,201 +333,348 @@ impl Intake {
     }
 }
 
-/// Runs the simulator process loop.
+/// What a scene does after each physics step beyond the physics (a referee, a recorder).
+pub trait SceneHook {
+    /// Called after every step; true ends the run (e.g. full time).
+    fn after_step(&mut self, world: &mut SimWorld) -> bool;
+    /// Called before every step with the posture and policy codes (`WirePosture`,
+    /// `WirePolicy`) each robot's newest applied command reports.
+    fn controller_said(&mut self, _robot: usize, _posture: u32, _policy: u32, _time: f64) {}
+}
+
+/// No hook: the world's physics only.
+pub struct NoHook;
+
+impl SceneHook for NoHook {
+    fn after_step(&mut self, _world: &mut SimWorld) -> bool {
+        false
+    }
+}
+
+/// Runs the simulator process loop for a one-robot world.
 pub fn run(
     world: &mut SimWorld,
     ports: &mut RobotPorts,
     run: &SimRun,
     stop: &AtomicBool,
 ) -> Result<SimReport, TransportError> {
+    let mut reports = run_scene(world, vec![ports], run, stop, &mut NoHook)?;
+    Ok(reports.remove(0))
+}
+
+/// Samples a state's sample time is remembered for, by seq (to time sensor-to-actuation).
+const RING: usize = 256;
+
+/// One robot's end of the wire inside the simulator process: its ports, what it received, its
+/// servo watchdog, its faults, its report.
+struct Link<'a> {
+    ports: &'a mut RobotPorts,
+    intake: Intake,
+    watchdog: ServoWatchdog,
+    seq: u64,
+    ever_answered: bool,
+    sampled_at: Box<[(u64, u64); RING]>,
+    fell: bool,
+    wire_faults: WireFaults,
+    frozen_encoder: Option<f64>,
+    report: SimReport,
+    /// What this step published (after faults), and when.
+    sent: Option<tinker_shared::RobotState>,
+    published_at: u64,
+    fresh: bool,
+}
+
+impl<'a> Link<'a> {
+    fn new(ports: &'a mut RobotPorts, run: &SimRun, index: usize) -> Self {
+        Self {
+            ports,
+            intake: Intake::new(),
+            watchdog: ServoWatchdog::new(WatchdogConfig::default()),
+            seq: 0,
+            ever_answered: false,
+            sampled_at: Box::new([(0u64, 0u64); RING]),
+            fell: false,
+            wire_faults: WireFaults::new(
+                run.wire_faults,
+                run.fault_seed.wrapping_add(index as u64),
+            ),
+            frozen_encoder: None,
+            report: SimReport::default(),
+            sent: None,
+            published_at: 0,
+            fresh: false,
+        }
+    }
+
+    /// Publishes robot `index`'s state for this step (through the wire faults).
+    fn publish(
+        &mut self,
+        world: &SimWorld,
+        index: usize,
+        run: &SimRun,
+    ) -> Result<(), TransportError> {
+        self.seq += 1;
+        self.fresh = false;
+        let hw = world.robot(index);
+        let sample_time = clock::monotonic_ns();
+        let mut state = bridge::state_from_readings(hw.readings(), self.seq, sample_time);
+        if self.watchdog.degraded() {
+            state.flags |= state_flags::SERVOS_DEGRADED;
+        }
+        state.servo_mode = bridge::wire_mode(hw.mode()) as u32;
+        state.last_command_seq = self.intake.last_command_seq;
+        state.commands_applied = self.report.commands_applied;
+        state.commands_rejected = self.report.commands_rejected;
+        state.session = run.session;
+        if tinker_controller::posture::is_fallen_raw(state.imu_orientation, state.base_height) {
+            self.fell = true;
+            self.report
+                .first_fallen_step
+                .get_or_insert(self.report.steps);
+        }
+        run.sensor_faults
+            .apply(&mut state, world.time(), &mut self.frozen_encoder);
+        state.publish_time_ns = clock::monotonic_ns();
+        self.published_at = state.publish_time_ns;
+        self.report.states_generated += 1;
+        // The wire fault layer may drop, delay or corrupt what is sent.
+        self.sent = self.wire_faults.process(state);
+        if let Some(s) = &self.sent {
+            self.ports.send_state(s)?;
+            self.sampled_at[(s.seq as usize) % RING] = (s.seq, s.sample_time_ns);
+            self.report.states_published += 1;
+        }
+        Ok(())
+    }
+
+    /// Realtime: takes the newest command if one has arrived.
+    fn poll(&mut self) -> Result<(), TransportError> {
+        if let Some(cmd) = self.ports.newest_command()? {
+            let now = clock::monotonic_ns();
+            self.report.commands_received += 1;
+            if self.intake.is_new(&cmd) {
+                self.fresh |= self
+                    .intake
+                    .accept(&cmd, now, &self.sampled_at[..], &mut self.report);
+            } else {
+                self.report.commands_stale += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Realtime: whether to keep busy-polling for this step's answer at `now`.
+    fn answering(&self, now: u64, run: &SimRun) -> bool {
+        now < self.published_at + run.spin_window_ns && !self.fresh
+    }
+
+    /// Lockstep: waits for the answer to the state sent this step (nothing to wait for if none
+    /// was sent), resending it during the start-up handshake.
+    fn await_answer(&mut self, run: &SimRun, stop: &AtomicBool) -> Result<(), TransportError> {
+        let Some(mut state) = self.sent else {
+            return Ok(());
+        };
+        let answer_seq = state.seq;
+        let wait_start = clock::monotonic_ns();
+        let mut last_send = wait_start;
+        loop {
+            if let Some(cmd) = self.ports.newest_command()? {
+                let now = clock::monotonic_ns();
+                self.report.commands_received += 1;
+                if cmd.state_seq == answer_seq && self.intake.is_new(&cmd) {
+                    self.ever_answered = true;
+                    self.fresh |=
+                        self.intake
+                            .accept(&cmd, now, &self.sampled_at[..], &mut self.report);
+                    break;
+                }
+                self.report.commands_stale += 1;
+            }
+            if stop.load(Ordering::Relaxed) {
+                break;
+            }
+            let now = clock::monotonic_ns();
+            let waited = Duration::from_nanos(now - wait_start);
+            if !self.ever_answered {
+                if waited > run.startup_timeout {
+                    break;
+                }
+                // Handshake: a controller that subscribed after our send missed it.
+                if now - last_send > 5_000_000 {
+                    state.publish_time_ns = clock::monotonic_ns();
+                    self.ports.send_state(&state)?;
+                    self.report.handshake_resends += 1;
+                    last_send = now;
+                }
+            } else if waited > run.answer_timeout {
+                self.report.unanswered_states += 1;
+                break;
+            }
+            if waited < Duration::from_micros(200) {
+                std::thread::yield_now();
+            } else {
+                std::thread::sleep(Duration::from_micros(50));
+            }
+        }
+        if !self.ever_answered && !stop.load(Ordering::Relaxed) {
+            return Err(TransportError::Receive {
+                service: "command".into(),
+                message: format!(
+                    "no controller answered within {:.1} s",
+                    run.startup_timeout.as_secs_f64()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Servo watchdog, then the command in force to robot `index`'s servos.
+    fn actuate(&mut self, world: &mut SimWorld, index: usize) {
+        if self.fresh {
+            self.watchdog.fresh();
+        }
+        self.watchdog.step();
+        if self.watchdog.degraded() {
+            self.report.degraded_steps += 1;
+        }
+        if let Some((mode, cmds)) = &self.intake.active {
+            let (mode, cmds) = self.watchdog.apply(*mode, cmds);
+            // Values were checked in apply_wire_command; a failure here is counted, not fatal.
+            if world.robot_mut(index).set_commands(mode, &cmds).is_err() {
+                self.report.commands_rejected += 1;
+            }
+        }
+    }
+
+    /// Timestamps the newest applied command's actuation: it takes effect as the step starts.
+    fn actuated(&mut self) {
+        if let Some(sampled) = self.intake.pending_actuation.take() {
+            let applied = clock::monotonic_ns();
+            HopHistograms::record(
+                &mut self.intake.hops.sensor_to_actuation,
+                applied.saturating_sub(sampled),
+            );
+        }
+    }
+
+    fn finish(mut self, world: &SimWorld, index: usize, run: &SimRun, stop: bool) -> SimReport {
+        let report = &mut self.report;
+        report.watchdog_trips = self.watchdog.trips;
+        report.injected = self.wire_faults.counts;
+        report.session = run.session;
+        report.commands_skipped = self.ports.command_seq.gaps;
+        report.sim_time_s = world.time();
+        let hw = world.robot(index);
+        report.final_servo_mode = format!("{:?}", hw.mode());
+        report.round_trip_us = Percentiles::of(&self.intake.rtt);
+        report.hops = self.intake.hops.summary();
+        if run.hop_samples {
+            report.hop_samples = Some(self.intake.hops.samples());
+        }
+        report.fell = self.fell;
+        let last = hw.readings();
+        report.final_tilt_deg = tinker_controller::posture::tilt_deg(last.imu.orientation);
+        report.final_base_height_m = last.truth.base_position[2];
+        report.cleaned_dead_nodes = self.ports.cleaned_dead_nodes;
+        report.stopped_by_signal = stop;
+        self.report
+    }
+}
+
+/// Runs the simulator process loop for a scene: robot `i` of `world` on `ports[i]`. Pushes go
+/// to robot 0. `hook` runs after every step (a referee) and may end the run.
+pub fn run_scene(
+    world: &mut SimWorld,
+    ports: Vec<&mut RobotPorts>,
+    run: &SimRun,
+    stop: &AtomicBool,
+    hook: &mut dyn SceneHook,
+) -> Result<Vec<SimReport>, TransportError> {
+    assert_eq!(
+        ports.len(),
+        world.robot_count(),
+        "one set of ports per robot of the scene"
+    );
     let dt_ns = (world.config().physics.dt * 1e9).round() as u64;
-    let mut report = SimReport::default();
-    let mut intake = Intake::new();
-    let mut watchdog = ServoWatchdog::new(WatchdogConfig::default());
+    let mut links: Vec<Link> = ports
+        .into_iter()
+        .enumerate()
+        .map(|(i, p)| Link::new(p, run, i))
+        .collect();
     let mut pushes = run.pushes.clone();
     pushes.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut next_push = 0;
+    let mut pushes_applied = Vec::new();
+    let mut steps = 0u64;
     // Deadlines on multiples of the period, so a controller can phase its ticks just after them.
     let start = clock::monotonic_ns();
     let t0 = start - start % dt_ns;
-    let mut seq = 0u64;
-    let mut ever_answered = false;
-    // Sample time of recent states by seq, to time sensor-to-actuation when a command is applied.
-    const RING: usize = 256;
-    let mut sampled_at = [(0u64, 0u64); RING];
-    let mut fell = false;
-    let mut wire_faults = WireFaults::new(run.wire_faults, run.fault_seed);
-    let mut frozen_encoder = None;
 
-    while !stop.load(Ordering::Relaxed) && run.max_steps.is_none_or(|m| report.steps < m) {
-        // Publish state `seq`.
-        seq += 1;
-        let sample_time = clock::monotonic_ns();
-        let mut state = bridge::state_from_readings(world.readings(), seq, sample_time);
-        if watchdog.degraded() {
-            state.flags |= state_flags::SERVOS_DEGRADED;
+    while !stop.load(Ordering::Relaxed) && run.max_steps.is_none_or(|m| steps < m) {
+        for (i, link) in links.iter_mut().enumerate() {
+            link.report.steps = steps;
+            link.publish(world, i, run)?;
         }
-        state.servo_mode = bridge::wire_mode(world.mode()) as u32;
-        state.last_command_seq = intake.last_command_seq;
-        state.commands_applied = report.commands_applied;
-        state.commands_rejected = report.commands_rejected;
-        state.session = run.session;
-        if tinker_controller::posture::is_fallen_raw(state.imu_orientation, state.base_height) {
-            fell = true;
-            report.first_fallen_step.get_or_insert(report.steps);
-        }
-        run.sensor_faults
-            .apply(&mut state, world.time(), &mut frozen_encoder);
-        state.publish_time_ns = clock::monotonic_ns();
-        let published_at = state.publish_time_ns;
-        report.states_generated += 1;
-        // The wire fault layer may drop, delay or corrupt what is sent.
-        let sent = wire_faults.process(state);
-        if let Some(s) = &sent {
-            ports.send_state(s)?;
-            sampled_at[(s.seq as usize) % RING] = (s.seq, s.sample_time_ns);
-            report.states_published += 1;
-        }
-
         // Realtime: wait for this step's deadline, then take whatever command is newest.
         // Lockstep: wait for the answer to this state.
-        let mut fresh = false;
         match run.pacing {
             SimPacing::Realtime => {
                 // Until this step's deadline, poll for commands every 100 µs so each one's
                 // arrival is timed to that resolution; the newest is applied at the deadline.
-                let deadline = t0 + seq * dt_ns;
+                let deadline = t0 + links[0].seq * dt_ns;
                 loop {
-                    if let Some(cmd) = ports.newest_command()? {
-                        let now = clock::monotonic_ns();
-                        report.commands_received += 1;
-                        if intake.is_new(&cmd) {
-                            fresh |= intake.accept(&cmd, now, &sampled_at, &mut report);
-                        } else {
-                            report.commands_stale += 1;
-                        }
+                    for link in links.iter_mut() {
+                        link.poll()?;
                     }
                     let now = clock::monotonic_ns();
                     if now >= deadline || stop.load(Ordering::Relaxed) {
                         break;
                     }
-                    // Busy-poll only while the answer to this state is due (a window after the
+                    // Busy-poll only while an answer to this state is due (a window after the
                     // publish), then nap: a busy-polling SCHED_FIFO process would starve its
                     // core and be throttled by the kernel (50 ms stalls, measured).
-                    let answering = now < published_at + run.spin_window_ns && !fresh;
-                    if answering {
+                    if links.iter().any(|l| l.answering(now, run)) {
                         std::hint::spin_loop();
                     } else {
                         clock::sleep_until_ns(deadline.min(now + run.poll_ns));
                     }
                 }
             }
-            // Lockstep with nothing sent this step (dropped or held back by a delay): nothing
-            // to wait for.
-            SimPacing::Lockstep if sent.is_none() => {}
             SimPacing::Lockstep => {
-                let mut state = sent.expect("checked by the arm above");
-                let answer_seq = state.seq;
-                let wait_start = clock::monotonic_ns();
-                let mut last_send = wait_start;
-                loop {
-                    if let Some(cmd) = ports.newest_command()? {
-                        let now = clock::monotonic_ns();
-                        report.commands_received += 1;
-                        if cmd.state_seq == answer_seq && intake.is_new(&cmd) {
-                            ever_answered = true;
-                            fresh |= intake.accept(&cmd, now, &sampled_at, &mut report);
-                            break;
-                        }
-                        report.commands_stale += 1;
-                    }
-                    if stop.load(Ordering::Relaxed) {
-                        break;
-                    }
-                    let now = clock::monotonic_ns();
-                    let waited = Duration::from_nanos(now - wait_start);
-                    if !ever_answered {
-                        if waited > run.startup_timeout {
-                            break;
-                        }
-                        // Handshake: a controller that subscribed after our send missed it.
-                        if now - last_send > 5_000_000 {
-                            state.publish_time_ns = clock::monotonic_ns();
-                            ports.send_state(&state)?;
-                            report.handshake_resends += 1;
-                            last_send = now;
-                        }
-                    } else if waited > run.answer_timeout {
-                        report.unanswered_states += 1;
-                        break;
-                    }
-                    if waited < Duration::from_micros(200) {
-                        std::thread::yield_now();
-                    } else {
-                        std::thread::sleep(Duration::from_micros(50));
-                    }
-                }
-                if !ever_answered && !stop.load(Ordering::Relaxed) {
-                    return Err(TransportError::Receive {
-                        service: "command".into(),
-                        message: format!(
-                            "no controller answered within {:.1} s",
-                            run.startup_timeout.as_secs_f64()
-                        ),
-                    });
+                for link in links.iter_mut() {
+                    link.await_answer(run, stop)?;
                 }
             }
         }
 
-        // Servo watchdog, then physics.
-        if fresh {
-            watchdog.fresh();
-        }
-        watchdog.step();
-        if watchdog.degraded() {
-            report.degraded_steps += 1;
-        }
-        if let Some((mode, cmds)) = &intake.active {
-            let (mode, cmds) = watchdog.apply(*mode, cmds);
-            // Values were checked in apply_wire_command; a failure here is counted, not fatal.
-            if world.set_commands(mode, &cmds).is_err() {
-                report.commands_rejected += 1;
-            }
+        for (i, link) in links.iter_mut().enumerate() {
+            link.actuate(world, i);
+            hook.controller_said(i, link.intake.posture, link.intake.policy, world.time());
         }
         while next_push < pushes.len() && pushes[next_push].0 <= world.time() {
             world.push(pushes[next_push].1);
-            report
-                .pushes_applied
-                .push((report.steps, pushes[next_push].1));
+            pushes_applied.push((steps, pushes[next_push].1));
             next_push += 1;
         }
-        if let Some(sampled) = intake.pending_actuation.take() {
-            // The command takes effect as this physics step starts.
-            let applied = clock::monotonic_ns();
-            HopHistograms::record(
-                &mut intake.hops.sensor_to_actuation,
-                applied.saturating_sub(sampled),
-            );
+        for link in links.iter_mut() {
+            link.actuated();
         }
         world.step();
-        report.steps += 1;
+        steps += 1;
+        if hook.after_step(world) {
+            break;
+        }
     }
-    report.watchdog_trips = watchdog.trips;
-    report.injected = wire_faults.counts;
-    report.session = run.session;
-    report.commands_skipped = ports.command_seq.gaps;
-    report.sim_time_s = world.time();
-    report.final_servo_mode = format!("{:?}", world.mode());
-    report.round_trip_us = Percentiles::of(&intake.rtt);
-    report.hops = intake.hops.summary();
-    if run.hop_samples {
-        report.hop_samples = Some(intake.hops.samples());
-    }
-    report.fell = fell;
-    let last = world.readings();
-    report.final_tilt_deg = tinker_controller::posture::tilt_deg(last.imu.orientation);
-    report.final_base_height_m = last.truth.base_position[2];
-    report.cleaned_dead_nodes = ports.cleaned_dead_nodes;
-    report.stopped_by_signal = stop.load(Ordering::Relaxed);
-    Ok(report)
+    let stopped = stop.load(Ordering::Relaxed);
+    Ok(links
+        .into_iter()
+        .enumerate()
+        .map(|(i, mut link)| {
+            link.report.steps = steps;
+            if i == 0 {
+                link.report.pushes_applied = pushes_applied.clone();
+            }
+            link.finish(world, i, run, stopped)
+        })
+        .collect())
 }

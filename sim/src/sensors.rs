@@ -42,6 +42,29 @@ pub struct GroundTruth {
     pub base_angular_velocity: [f64; 3],
 }
 
+/// What perception reports of the scene, relative to the robot in its heading frame (x forward
+/// along the torso's heading, y left; see `perception.rs`). On the real robot a camera pipeline
+/// fills this; in the simulator it comes from the scene's truth.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Exteroception {
+    /// The ball and goal fields hold an observation (there is a field).
+    pub ball_valid: bool,
+    /// The opponent fields hold an observation (there is a second robot).
+    pub opponent_valid: bool,
+    /// Ball centre relative to the torso, m.
+    pub ball_position: [f64; 2],
+    /// Ball velocity (world velocity expressed in the heading frame), m/s.
+    pub ball_velocity: [f64; 2],
+    /// Centre of the mouth of the goal to score in, m.
+    pub target_goal: [f64; 2],
+    /// Centre of the mouth of the goal to defend, m.
+    pub own_goal: [f64; 2],
+    /// Opponent torso relative to the torso, m.
+    pub opponent_position: [f64; 2],
+    /// Opponent torso velocity in the heading frame, m/s.
+    pub opponent_velocity: [f64; 2],
+}
+
 /// One sample of everything.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SensorReadings {
@@ -50,6 +73,7 @@ pub struct SensorReadings {
     pub imu: Imu,
     pub joints: JointSensors,
     pub truth: GroundTruth,
+    pub extero: Exteroception,
 }
 
 /// Seeded white noise on the measured channels. With all std = 0 it draws nothing.

@@ -1,43 +1,61 @@
-//! The simulated robot hardware: a ground plane, Tinker as a multibody, its servos and sensors,
-//! and external forces on request. One `step` is one physics step of `config.physics.dt`.
+//! The simulated world: a ground plane, one or two Tinkers as multibodies with their hardware
+//! (`hardware.rs`), and on a soccer field the walls, goals and ball (`field.rs`) with what each
+//! robot's perception would see of them (`perception.rs`). One `step` is one physics step of
+//! `config.physics.dt`.
 //!
 //! Stepping allocates nothing and is deterministic: the same model, config, seed and sequence of
 //! calls give a bit-identical trajectory (rapier is locally deterministic, the noise is seeded).
 
 use rapier3d::prelude::*;
-use tinker_shared::{JOINTS, NUM_JOINTS};
+use tinker_shared::NUM_JOINTS;
 
 use crate::config::SimConfig;
 use crate::error::{CommandError, SimError};
+use crate::field::{self, FieldSpec};
+use crate::hardware::{RobotHardware, arr3, vec3};
 use crate::model::RobotModel;
-use crate::robot::{self, Placement, RobotHandles, SCENE_GROUP};
-use crate::sensors::{GroundTruth, Imu, SensorNoise, SensorReadings};
-use crate::servo::{self, ServoCommand, ServoMode};
+use crate::perception::{self, BallTruth};
+use crate::robot::{self, Placement, SCENE_GROUP};
+use crate::sensors::SensorReadings;
+use crate::servo::{ServoCommand, ServoMode};
 
 /// Half extent of the square ground plane, m (a slab, top face at z = 0).
 const GROUND_HALF_EXTENT: Real = 50.0;
 const GROUND_THICKNESS: Real = 0.5;
 
-/// One simulated Tinker on flat ground.
+/// What to build: how many robots where, and whether on a soccer field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// One placement per robot (robot 0 first; at most two play).
+    pub robots: Vec<Placement>,
+    /// The soccer field with its ball; `None` is flat open ground.
+    pub field: Option<FieldSpec>,
+}
+
+impl Default for Scene {
+    /// One robot standing at the origin on flat ground.
+    fn default() -> Self {
+        Self {
+            robots: vec![Placement::default()],
+            field: None,
+        }
+    }
+}
+
+/// Most robots one scene holds (1v1).
+pub const MAX_ROBOTS: usize = 2;
+
+/// The simulated hardware: a ground plane, one or two Tinkers as multibodies with their servos
+/// and sensors, and on a field the walls, goals and ball.
+///
+/// The single-robot methods (`readings`, `set_commands`, `push`…) address robot 0, which is all
+/// the standalone scenes have; [`SimWorld::robot`] and [`SimWorld::robot_mut`] reach any robot.
 pub struct SimWorld {
     physics: PhysicsWorld,
-    robot: RobotHandles,
+    robots: Vec<RobotHardware>,
+    field: Option<(FieldSpec, RigidBodyHandle)>,
     config: SimConfig,
-    mode: ServoMode,
-    commands: [ServoCommand; NUM_JOINTS],
-    default_kp: [f64; NUM_JOINTS],
-    default_kd: [f64; NUM_JOINTS],
     steps: u64,
-    /// World force on the torso CoM applied every step until changed (e.g. an assist force), N.
-    sustained_force: Vector,
-    /// World force on the torso CoM for the next step only (pushes), N.
-    next_step_force: Vector,
-    previous_base_velocity: Vector,
-    noise: SensorNoise,
-    readings: SensorReadings,
-    rejected_commands: u64,
-    /// Share of the rated effort the motors deliver (fault injection: weak motors).
-    effort_scale: f64,
 }
 
 impl SimWorld {
@@ -52,7 +70,28 @@ impl SimWorld {
         config: &SimConfig,
         placement: &Placement,
     ) -> Result<Self, SimError> {
+        Self::build(
+            model,
+            config,
+            &Scene {
+                robots: vec![*placement],
+                field: None,
+            },
+        )
+    }
+
+    /// Builds a scene: its robots at rest in their placements, servos holding those poses.
+    pub fn build(model: &RobotModel, config: &SimConfig, scene: &Scene) -> Result<Self, SimError> {
         config.validate()?;
+        if scene.robots.is_empty() || scene.robots.len() > MAX_ROBOTS {
+            return Err(SimError::Scene(format!(
+                "a scene holds 1 to {MAX_ROBOTS} robots, not {}",
+                scene.robots.len()
+            )));
+        }
+        if let Some(f) = &scene.field {
+            f.validate().map_err(SimError::Scene)?;
+        }
         let mut physics = PhysicsWorld::new();
         physics.gravity = Vector::new(0.0, 0.0, -(config.physics.gravity as Real));
         let ip = &mut physics.integration_parameters;
@@ -72,220 +111,177 @@ impl SimWorld {
                 ))
                 .build();
         physics.colliders.insert(ground);
+        let field = scene.field.map(|spec| {
+            let ball = field::insert_field(
+                &spec,
+                config.contact.friction,
+                &mut physics.bodies,
+                &mut physics.colliders,
+            );
+            (spec, ball)
+        });
 
-        let robot = robot::insert_robot(
-            model,
-            config,
-            &mut physics.bodies,
-            &mut physics.colliders,
-            &mut physics.multibody_joints,
-        )?;
-        let default_kp = tinker_shared::joints::per_joint(config.servo.kp);
-        let default_kd = tinker_shared::joints::per_joint(config.servo.kd);
+        let mut robots = Vec::with_capacity(scene.robots.len());
+        for i in 0..scene.robots.len() {
+            let handles = robot::insert_robot(
+                model,
+                config,
+                &mut physics.bodies,
+                &mut physics.colliders,
+                &mut physics.multibody_joints,
+            )?;
+            robots.push(RobotHardware::new(handles, config, i));
+        }
         let mut world = Self {
             physics,
-            robot,
+            robots,
+            field,
             config: config.clone(),
-            mode: ServoMode::Active,
-            commands: [ServoCommand::default(); NUM_JOINTS],
-            default_kp,
-            default_kd,
             steps: 0,
-            sustained_force: Vector::ZERO,
-            next_step_force: Vector::ZERO,
-            previous_base_velocity: Vector::ZERO,
-            noise: SensorNoise::new(&config.sensors),
-            readings: SensorReadings::default(),
-            rejected_commands: 0,
-            effort_scale: 1.0,
         };
-        world.place(placement);
+        for (i, p) in scene.robots.iter().enumerate() {
+            world.place_robot(i, p);
+        }
         Ok(world)
     }
 
-    /// Teleports the robot to rest in `placement` and makes the servos hold that pose with the
-    /// default gains. Time keeps running; external forces are cleared.
+    /// Teleports robot 0 to rest in `placement` (see [`SimWorld::place_robot`]).
     pub fn place(&mut self, placement: &Placement) {
+        self.place_robot(0, placement);
+    }
+
+    /// Teleports robot `index` to rest in `placement` and makes its servos hold that pose with
+    /// the default gains. Time keeps running; its external forces are cleared.
+    ///
+    /// # Panics
+    /// If `index` is not a robot of this scene (a programming error).
+    pub fn place_robot(&mut self, index: usize, placement: &Placement) {
         let p = &mut self.physics;
+        let hw = &mut self.robots[index];
         robot::place_robot(
-            &self.robot,
+            &hw.handles,
             &mut p.bodies,
             &p.colliders,
             &mut p.multibody_joints,
             placement,
         );
-        self.hold_pose(&placement.joints);
-        self.sustained_force = Vector::ZERO;
-        self.next_step_force = Vector::ZERO;
-        self.previous_base_velocity = Vector::ZERO;
+        hw.hold_pose(&placement.joints);
+        hw.clear_forces();
         self.sample_sensors();
     }
 
-    /// Servos hold `q` (clamped into the limits) with the configured default gains, `Active`.
-    pub fn hold_pose(&mut self, q: &[f64; NUM_JOINTS]) {
-        for i in 0..NUM_JOINTS {
-            self.commands[i] = ServoCommand::hold(q[i], self.default_kp[i], self.default_kd[i]);
+    /// Puts the ball at rest (or rolling with `velocity`, m/s) at ground point `xy`. No-op
+    /// without a field.
+    pub fn place_ball(&mut self, xy: [f64; 2], velocity: [f64; 2]) {
+        if let Some((spec, h)) = &self.field {
+            let b = &mut self.physics.bodies[*h];
+            b.set_translation(vec3([xy[0], xy[1], spec.ball_radius]), true);
+            b.set_rotation(Rotation::IDENTITY, true);
+            b.set_linvel(vec3([velocity[0], velocity[1], 0.0]), true);
+            b.set_angvel(Vector::ZERO, true);
         }
-        self.mode = ServoMode::Active;
+        self.sample_sensors();
     }
 
-    /// Sets all ten servo commands and the mode at once. A command with a non-finite value or a
-    /// negative gain is refused whole (counted in `rejected_commands`); the previous one stays.
+    /// The ball's position and velocity, if there is a field.
+    pub fn ball(&self) -> Option<BallTruth> {
+        self.field.as_ref().map(|(_, h)| {
+            let b = &self.physics.bodies[*h];
+            BallTruth {
+                position: arr3(b.translation()),
+                velocity: arr3(b.linvel()),
+            }
+        })
+    }
+
+    /// The field's figures, if there is one.
+    pub fn field(&self) -> Option<&FieldSpec> {
+        self.field.as_ref().map(|(spec, _)| spec)
+    }
+
+    /// Robots in the scene.
+    pub fn robot_count(&self) -> usize {
+        self.robots.len()
+    }
+
+    /// Robot `index`'s hardware (panics on an index outside the scene: a programming error).
+    pub fn robot(&self, index: usize) -> &RobotHardware {
+        &self.robots[index]
+    }
+
+    /// Robot `index`'s hardware, to command or disturb it.
+    pub fn robot_mut(&mut self, index: usize) -> &mut RobotHardware {
+        &mut self.robots[index]
+    }
+
+    /// Robot 0's servos hold `q` with the default gains (see [`RobotHardware::hold_pose`]).
+    pub fn hold_pose(&mut self, q: &[f64; NUM_JOINTS]) {
+        self.robots[0].hold_pose(q);
+    }
+
+    /// Robot 0's servo commands (see [`RobotHardware::set_commands`]).
     pub fn set_commands(
         &mut self,
         mode: ServoMode,
         commands: &[ServoCommand; NUM_JOINTS],
     ) -> Result<(), CommandError> {
-        for (c, spec) in commands.iter().zip(JOINTS.iter()) {
-            if let Err(e) = c.validate(spec) {
-                self.rejected_commands += 1;
-                return Err(e);
-            }
-        }
-        self.commands = *commands;
-        self.mode = mode;
-        Ok(())
+        self.robots[0].set_commands(mode, commands)
     }
 
-    /// Changes only the mode (e.g. to `ZeroTorque` to go limp), keeping the commands.
+    /// Robot 0's servo mode only.
     pub fn set_mode(&mut self, mode: ServoMode) {
-        self.mode = mode;
+        self.robots[0].set_mode(mode);
     }
 
-    /// A push: impulse `j` (world frame, N·s) on the torso's centre of mass, delivered as the
-    /// force j/dt during the next step. (rapier ignores impulses on multibody links: their
-    /// velocities are rewritten from the generalized velocities, so a force is the way in.)
+    /// A push on robot 0 (see [`RobotHardware::push`]).
     pub fn push(&mut self, impulse: [f64; 3]) {
-        let dt = self.config.physics.dt;
-        self.next_step_force += vec3(impulse) / dt as Real;
+        self.robots[0].push(impulse);
     }
 
-    /// A force (world frame, N) on the torso's centre of mass on every step until changed;
-    /// `[0, 0, 0]` removes it. The fall-recovery curriculum's assist force is one.
+    /// A sustained force on robot 0 (see [`RobotHardware::set_sustained_force`]).
     pub fn set_sustained_force(&mut self, force: [f64; 3]) {
-        self.sustained_force = vec3(force);
+        self.robots[0].set_sustained_force(force);
     }
 
-    /// Weakens (or restores) every motor: they deliver `scale` × their rated effort (clamped to
-    /// 0..=1). Fault injection for tired or under-volted motors.
+    /// Weakens robot 0's motors (see [`RobotHardware::set_effort_scale`]).
     pub fn set_effort_scale(&mut self, scale: f64) {
-        self.effort_scale = if scale.is_finite() {
-            scale.clamp(0.0, 1.0)
-        } else {
-            1.0
-        };
+        self.robots[0].set_effort_scale(scale);
     }
 
-    /// Joint `i`'s spec with the effort the motors currently deliver.
-    fn joint(&self, i: usize) -> tinker_shared::JointSpec {
-        let mut spec = JOINTS[i];
-        spec.effort *= self.effort_scale;
-        spec
-    }
-
-    /// Advances the physics by one step and samples the sensors.
+    /// Advances the physics by one step and samples every robot's sensors.
     pub fn step(&mut self) {
-        self.apply_servos();
-        let base = &mut self.physics.bodies[self.robot.base];
-        base.add_force(self.sustained_force + self.next_step_force, true);
+        for hw in &mut self.robots {
+            hw.apply(&mut self.physics);
+        }
         self.physics.step();
-        self.next_step_force = Vector::ZERO;
         self.steps += 1;
         self.sample_sensors();
     }
 
-    fn apply_servos(&mut self) {
-        let dt = self.config.physics.dt;
-        let specs: [tinker_shared::JointSpec; NUM_JOINTS] = std::array::from_fn(|i| self.joint(i));
-        let p = &mut self.physics;
-        for &h in &self.robot.links {
-            let b = &mut p.bodies[h];
-            b.reset_forces(false);
-            b.reset_torques(false);
-        }
-        let (mb, _) = p
-            .multibody_joints
-            .get_mut(self.robot.joints[0])
-            .expect("robot handles are valid");
-        for i in 0..NUM_JOINTS {
-            let setting = servo::motor_setting(&specs[i], self.mode, &self.commands[i]);
-            let link = mb.link(self.robot.link_ids[i]).expect("valid link");
-            let q = link.joint.coords()[3] as f64;
-            let dq = mb.joint_velocity(link)[0] as f64;
-            let limits = robot::speculative_limits(&JOINTS[i], q, dq, dt);
-            let link = mb.link_mut(self.robot.link_ids[i]).expect("valid link");
-            let data = &mut link.joint.data;
-            data.set_limits(JointAxis::AngX, [limits[0] as Real, limits[1] as Real]);
-            data.set_motor(
-                JointAxis::AngX,
-                setting.target_pos as Real,
-                setting.target_vel as Real,
-                setting.stiffness as Real,
-                setting.damping as Real,
-            );
-            data.set_motor_max_force(JointAxis::AngX, setting.max_torque as Real);
-            if setting.direct_torque != 0.0 {
-                // A couple on the joint's two bodies about the joint axis is exactly a
-                // generalized torque on this joint and nothing else.
-                let frame = data.local_frame2.rotation;
-                let child = &p.bodies[self.robot.joint_child[i]];
-                let axis = *child.rotation() * (frame * Vector::X);
-                let torque = axis * setting.direct_torque as Real;
-                p.bodies[self.robot.joint_child[i]].add_torque(torque, true);
-                p.bodies[self.robot.joint_parent[i]].add_torque(-torque, true);
-            }
-        }
-    }
-
     fn sample_sensors(&mut self) {
-        let dt = self.config.physics.dt as Real;
-        let base = &self.physics.bodies[self.robot.base];
-        let origin = base.translation();
-        let rot = *base.rotation();
-        let angvel = base.angvel();
-        let linvel = base.velocity_at_point(origin);
-        let gravity = self.physics.gravity;
-        let accel_world = (linvel - self.previous_base_velocity) / dt - gravity;
-        self.previous_base_velocity = linvel;
-        let inv = rot.inverse();
-
-        let mut r = SensorReadings {
-            time: self.steps as f64 * self.config.physics.dt,
-            imu: Imu {
-                orientation: quat_wxyz(rot),
-                gyro: arr3(inv * angvel),
-                accel: arr3(inv * accel_world),
-            },
-            truth: GroundTruth {
-                base_position: arr3(origin),
-                base_orientation: quat_wxyz(rot),
-                base_linear_velocity: arr3(linvel),
-                base_angular_velocity: arr3(angvel),
-            },
-            ..SensorReadings::default()
-        };
-        robot::read_joints(
-            &self.robot,
-            &self.physics.multibody_joints,
-            &mut r.joints.q,
-            &mut r.joints.dq,
-        );
-        for i in 0..NUM_JOINTS {
-            r.joints.tau[i] = servo::applied_torque(
-                &self.joint(i),
-                self.mode,
-                &self.commands[i],
-                r.joints.q[i],
-                r.joints.dq[i],
+        let time = self.time();
+        for hw in &mut self.robots {
+            hw.sample(&self.physics, time);
+        }
+        let ball = self.ball();
+        let field = self.field.as_ref().map(|(spec, _)| *spec);
+        let truths: [Option<crate::sensors::GroundTruth>; MAX_ROBOTS] =
+            std::array::from_fn(|i| self.robots.get(i).map(|hw| hw.readings.truth));
+        let two = self.robots.len() == MAX_ROBOTS;
+        for (i, hw) in self.robots.iter_mut().enumerate() {
+            let opponent = if two { truths[1 - i] } else { None };
+            hw.readings.extero = perception::observe(
+                i,
+                &hw.readings.truth,
+                field.as_ref().zip(ball.as_ref()),
+                opponent.as_ref(),
             );
         }
-        self.noise.apply(&mut r);
-        self.readings = r;
     }
 
-    /// The latest sensor sample (taken after the last step).
+    /// Robot 0's latest sensor sample (taken after the last step).
     pub fn readings(&self) -> &SensorReadings {
-        &self.readings
+        &self.robots[0].readings
     }
 
     /// Simulated time, s.
@@ -303,35 +299,23 @@ impl SimWorld {
         &self.config
     }
 
-    /// The current servo mode.
+    /// Robot 0's servo mode.
     pub fn mode(&self) -> ServoMode {
-        self.mode
+        self.robots[0].mode()
     }
 
-    /// Commands refused by `set_commands` so far.
+    /// Commands robot 0 refused so far.
     pub fn rejected_commands(&self) -> u64 {
-        self.rejected_commands
+        self.robots[0].rejected_commands()
     }
 
-    /// Total robot mass as the physics engine has it, kg.
+    /// Robot 0's total mass as the physics engine has it, kg.
     pub fn robot_mass(&self) -> f64 {
-        robot::robot_mass(&self.robot, &self.physics.bodies)
+        robot::robot_mass(&self.robots[0].handles, &self.physics.bodies)
     }
 
     /// Direct access to the physics, for scenes and tests that add bodies.
     pub fn physics(&self) -> &PhysicsWorld {
         &self.physics
     }
-}
-
-fn vec3(v: [f64; 3]) -> Vector {
-    Vector::new(v[0] as Real, v[1] as Real, v[2] as Real)
-}
-
-fn arr3(v: Vector) -> [f64; 3] {
-    [v.x as f64, v.y as f64, v.z as f64]
-}
-
-fn quat_wxyz(q: Rotation) -> [f64; 4] {
-    [q.w as f64, q.x as f64, q.y as f64, q.z as f64]
 }

@@ -24,6 +24,8 @@ use super::print_json;
 pub enum Eval {
     /// Knock the standing robot down and time the fall-recovery network getting it back up.
     Recovery(RecoveryArgs),
+    /// The corner scenario: the ball near each corner, shots and goals counted.
+    Corners(super::corners::CornersArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -86,6 +88,7 @@ struct Report {
 pub fn run(cmd: Eval) -> anyhow::Result<()> {
     match cmd {
         Eval::Recovery(args) => recovery(args),
+        Eval::Corners(args) => super::corners::run(args),
     }
 }
 

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod controller;
+pub mod corners;
 pub mod eval;
 pub mod fault_scenarios;
 pub mod faults;
@@ -10,6 +11,7 @@ pub mod model;
 pub mod pingpong;
 pub mod run;
 pub mod sim;
+pub mod soccer;
 pub mod stand;
 pub mod train;
 

@@ -106,7 +106,7 @@ struct RunReport {
     controller: Value,
 }
 
-fn describe(status: &ExitStatus) -> String {
+pub(crate) fn describe(status: &ExitStatus) -> String {
     use std::os::unix::process::ExitStatusExt;
     if status.success() {
         "ok".into()
@@ -117,7 +117,7 @@ fn describe(status: &ExitStatus) -> String {
     }
 }
 
-fn spawn(args: &[String]) -> anyhow::Result<Child> {
+pub(crate) fn spawn(args: &[String]) -> anyhow::Result<Child> {
     let exe = std::env::current_exe().context("locating the tinker binary")?;
     Command::new(exe)
         .args(args)
@@ -128,14 +128,14 @@ fn spawn(args: &[String]) -> anyhow::Result<Child> {
         .with_context(|| format!("starting tinker {}", args.join(" ")))
 }
 
-fn terminate(child: &Child) {
+pub(crate) fn terminate(child: &Child) {
     // SAFETY: plain kill(2) on our own child's pid.
     unsafe {
         libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
     }
 }
 
-fn read_report(child: &mut Child) -> Value {
+pub(crate) fn read_report(child: &mut Child) -> Value {
     let mut text = String::new();
     if let Some(out) = child.stdout.as_mut() {
         let _ = out.read_to_string(&mut text);

@@ -6,9 +6,11 @@ use anyhow::{Context, bail, ensure};
 use tinker_controller::app::stop_flag;
 use tinker_controller::transport::RobotPorts;
 use tinker_shared::services::DEFAULT_ROBOT_ID;
-use tinker_sim::SimWorld;
 use tinker_sim::faults::{SensorFaults, WireFaultPlan};
 use tinker_sim::process::{self, SimPacing, SimRun};
+use tinker_sim::referee::{MatchRules, kickoff_placement};
+use tinker_sim::soccer::{MatchHook, MatchResult};
+use tinker_sim::{FieldSpec, Scene, SimWorld};
 
 use super::{SimOptions, print_json};
 
@@ -52,6 +54,21 @@ pub struct Args {
     pub hop_samples: bool,
     #[command(flatten)]
     pub faults: FaultArgs,
+    /// Play a 1v1 match: the soccer field with its ball and two robots, on the services of
+    /// robot ids <robot>-0 (attacks +x) and <robot>-1, with the referee. The run ends at
+    /// --seconds or when a robot reaches --goals-to-win.
+    #[arg(long)]
+    pub soccer: bool,
+    /// Soccer: goals that win the match.
+    #[arg(long, default_value_t = 3)]
+    pub goals_to_win: u32,
+    /// Soccer: a status line per wall second on stderr (score, time, each robot's posture and
+    /// network).
+    #[arg(long)]
+    pub status: bool,
+    /// Soccer: seed of the kick-off jitter (±5 cm, ±3°) and the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
     /// Print the final report as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -236,7 +253,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     config.sensors.joint_position_noise += args.faults.encoder_noise;
     config.sensors.seed ^= args.faults.fault_seed;
     let dt = config.physics.dt;
-    let mut world = SimWorld::new(&model, &config)?;
+    if args.soccer {
+        config.sensors.seed ^= args.seed;
+    }
+    let mut world = if args.soccer {
+        SimWorld::build(&model, &config, &match_scene(args.seed))?
+    } else {
+        SimWorld::new(&model, &config)?
+    };
     world.set_effort_scale(args.faults.effort_scale);
     let stop = stop_flag().context("installing the signal handler")?;
     if args.rt {
@@ -252,7 +276,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     let node = format!("tinker-sim-{}", std::process::id());
-    let mut ports = RobotPorts::open(&args.robot, &node)?;
     let run = SimRun {
         pacing: if args.lockstep {
             SimPacing::Lockstep
@@ -272,11 +295,78 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // A new session per process start: the controller accepts its seq restarting at 1.
         session: (std::process::id() ^ (tinker_controller::clock::monotonic_ns() as u32)) | 1,
     };
+    if args.soccer {
+        ensure!(args.goals_to_win >= 1, "--goals-to-win must be at least 1");
+        let ids = match_robot_ids(&args.robot);
+        let mut ports = ids
+            .iter()
+            .map(|id| RobotPorts::open(id, &format!("{node}-{id}")))
+            .collect::<Result<Vec<_>, _>>()?;
+        let field = *world.field().expect("the match scene has a field");
+        let rules = MatchRules {
+            goals_to_win: args.goals_to_win,
+            ..MatchRules::default()
+        };
+        let mut hook = MatchHook::new(field, rules, ids.len());
+        if args.status {
+            hook.status_every = Some(Duration::from_secs(1));
+        }
+        let reports = process::run_scene(
+            &mut world,
+            ports.iter_mut().collect(),
+            &run,
+            &stop,
+            &mut hook,
+        )?;
+        let report = SoccerReport {
+            result: hook.result(&world),
+            robots: reports,
+        };
+        return if args.json {
+            print_json(&report)
+        } else {
+            eprintln!("{report:?}");
+            Ok(())
+        };
+    }
+    let mut ports = RobotPorts::open(&args.robot, &node)?;
     let report = process::run(&mut world, &mut ports, &run, &stop)?;
     if args.json {
         print_json(&report)
     } else {
         eprintln!("{report:?}");
         Ok(())
+    }
+}
+
+/// What `tinker sim --soccer` reports: the match and each robot's link.
+#[derive(Debug, serde::Serialize)]
+pub struct SoccerReport {
+    #[serde(rename = "match")]
+    pub result: MatchResult,
+    pub robots: Vec<process::SimReport>,
+}
+
+/// The two robot ids of a match under base id `robot`: `<robot>-0`, `<robot>-1`.
+pub fn match_robot_ids(robot: &str) -> [String; 2] {
+    [format!("{robot}-0"), format!("{robot}-1")]
+}
+
+/// The field, the ball at the centre, both robots in their kick-off poses jittered by `seed`.
+pub fn match_scene(seed: u64) -> Scene {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let robots = (0..2)
+        .map(|i| {
+            let mut p = kickoff_placement(i);
+            p.xy[0] += rng.random_range(-0.05..0.05);
+            p.xy[1] += rng.random_range(-0.05..0.05);
+            p.yaw += rng.random_range(-0.05..0.05);
+            p
+        })
+        .collect();
+    Scene {
+        robots,
+        field: Some(FieldSpec::default()),
     }
 }

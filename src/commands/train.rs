@@ -1,16 +1,18 @@
-//! `tinker train frn`: PPO for the fall-recovery network, with the assist-force curriculum;
-//! writes the ONNX policy, the reward curve (CSV + PNG) and resumable checkpoints.
+//! `tinker train frn|bskn`: PPO for the fall-recovery network (with the assist-force
+//! curriculum) and the ball-seeking-and-kicking network; one loop writes the ONNX policy, the
+//! reward curve (CSV + PNG) and resumable checkpoints for both.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, ensure};
-use tinker_sim::SimWorld;
+use tinker_sim::{FieldSpec, Scene, SimWorld};
+use tinker_train::bskn::BsknTask;
 use tinker_train::curriculum::{Assist, AssistCurriculum};
-use tinker_train::env::Env;
+use tinker_train::env::{Env, Task};
 use tinker_train::export::mlp_to_onnx;
 use tinker_train::frn::{FrnTask, Start};
-use tinker_train::ppo::{PpoConfig, Trainer};
+use tinker_train::ppo::{IterationStats, PpoConfig, Trainer};
 
 use super::SimOptions;
 
@@ -18,6 +20,8 @@ use super::SimOptions;
 pub enum Train {
     /// The fall-recovery network (FRN).
     Frn(FrnArgs),
+    /// The ball-seeking-and-kicking network (BSKN).
+    Bskn(BsknArgs),
     /// Redraw a training curve PNG from its CSV (e.g. after trimming or merging runs).
     Curve {
         /// The curve CSV `tinker train frn` wrote.
@@ -27,19 +31,20 @@ pub enum Train {
     },
 }
 
+/// What every training run takes.
 #[derive(clap::Args, Debug)]
-pub struct FrnArgs {
+pub struct CommonArgs {
     #[command(flatten)]
     sim: SimOptions,
     /// Environment steps to train for (in total, counting a resumed run's steps).
-    #[arg(long, default_value_t = 8_000_000)]
-    steps: u64,
+    #[arg(long)]
+    steps: Option<u64>,
     /// Parallel environments.
     #[arg(long, default_value_t = 24)]
     envs: usize,
-    /// Where to write the policy.
-    #[arg(long, default_value = "assets/policies/frn.onnx")]
-    out: PathBuf,
+    /// Where to write the policy (default: assets/policies/<network>.onnx).
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Reward curve CSV (default: next to --out, `<name>_curve.csv`; the PNG beside it).
     #[arg(long)]
     csv: Option<PathBuf>,
@@ -49,6 +54,24 @@ pub struct FrnArgs {
     /// Resume from the checkpoint directory, appending to the curve.
     #[arg(long)]
     resume: bool,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Entropy bonus coefficient (on Σ log-std). 0: FRN run 1 with 0.005 saw the std grow from
+    /// 1.0 to 1.12 over 12 M steps, noise too large to balance with.
+    #[arg(long, default_value_t = 0.0)]
+    entropy: f32,
+    /// Initial log-std of the Gaussian policy (0 = std 1.0, as the reference setup).
+    #[arg(long, allow_hyphen_values = true)]
+    init_log_std: Option<f32>,
+    /// Write the ONNX, the curve and the checkpoint every this many iterations.
+    #[arg(long, default_value_t = 10)]
+    save_every: usize,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct FrnArgs {
+    #[command(flatten)]
+    common: CommonArgs,
     /// Initial assist force, N.
     #[arg(long, default_value_t = 90.0)]
     assist: f32,
@@ -60,27 +83,25 @@ pub struct FrnArgs {
     /// lowers its assist.
     #[arg(long, default_value_t = 0.8)]
     promote_at: f64,
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// Entropy bonus coefficient (on Σ log-std). 0: run 1 with 0.005 saw the std grow from 1.0
-    /// to 1.12 over 12 M steps, noise too large to balance with.
-    #[arg(long, default_value_t = 0.0)]
-    entropy: f32,
-    /// Initial log-std of the Gaussian policy (0 = std 1.0, as the reference setup).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    init_log_std: f32,
     /// Cost per step while the posture test says fallen (0 keeps the paper's reward plus the
     /// height and standing terms; see train/src/frn.rs).
     #[arg(long, default_value_t = 0.0)]
     fallen_cost: f32,
-    /// Write the ONNX, the curve and the checkpoint every this many iterations.
-    #[arg(long, default_value_t = 10)]
-    save_every: usize,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct BsknArgs {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// Share of episodes with the ball within 0.3 m of a corner.
+    #[arg(long, default_value_t = 1.0 / 3.0)]
+    corner_share: f64,
 }
 
 pub fn run(cmd: Train) -> anyhow::Result<()> {
     match cmd {
         Train::Frn(args) => frn(args),
+        Train::Bskn(args) => bskn(args),
         Train::Curve { csv, png } => {
             let png = png.unwrap_or_else(|| csv.with_extension("png"));
             plot_curve(&csv, &png)?;
@@ -90,7 +111,9 @@ pub fn run(cmd: Train) -> anyhow::Result<()> {
     }
 }
 
-const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_action,mean_episode_return,episodes,standing_share,assist_n,mean_std,success_rate,assist_knock_down,assist_roll_pos,assist_roll_neg,assist_pitch_pos,assist_pitch_neg";
+const FRN_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_action,mean_episode_return,episodes,standing_share,assist_n,mean_std,success_rate,assist_knock_down,assist_roll_pos,assist_roll_neg,assist_pitch_pos,assist_pitch_neg";
+
+const BSKN_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_step,mean_episode_return,episodes,goal_rate,shot_rate,fall_rate,own_goal_rate,corner_goal_rate,mean_closest_ball_m,mean_std";
 
 /// `dir/<stem of out><suffix>`.
 fn beside(out: &Path, suffix: &str) -> PathBuf {
@@ -98,98 +121,98 @@ fn beside(out: &Path, suffix: &str) -> PathBuf {
     out.with_file_name(format!("{stem}{suffix}"))
 }
 
-fn frn(args: FrnArgs) -> anyhow::Result<()> {
+/// One network's training run, as the shared loop sees it.
+trait Run<T: Task> {
+    /// The curve CSV's header.
+    const HEADER: &'static str;
+    /// The network's name in the ONNX doc string and the messages.
+    const NAME: &'static str;
+    /// Called once per iteration: reads (and resets) the environments' episode records,
+    /// returns the CSV fields after the common ones and a progress message.
+    fn iteration(&mut self, trainer: &mut Trainer<T>, stats: &IterationStats) -> (String, String);
+    /// The run's own state for the checkpoint.
+    fn checkpoint_state(&self) -> serde_json::Value;
+    /// Restores what `checkpoint_state` saved.
+    fn resume(&mut self, state: &serde_json::Value);
+    /// Redraws the curve PNG from the CSV.
+    fn plot(csv: &Path, png: &Path) -> anyhow::Result<()>;
+}
+
+/// Validated common settings and the trainer built from them.
+fn trainer<T: Task>(
+    common: &CommonArgs,
+    default_steps: u64,
+    init_log_std: f32,
+    make_env: impl FnMut(usize, std::sync::Arc<std::sync::Mutex<tinker_train::env::Sampler>>) -> Env<T>,
+) -> anyhow::Result<(Trainer<T>, u64)> {
     ensure!(
-        args.envs >= 1 && args.envs <= 256,
+        common.envs >= 1 && common.envs <= 256,
         "--envs must be in 1..=256"
     );
-    ensure!(args.steps >= 1, "--steps must be positive");
+    let steps = common.steps.unwrap_or(default_steps);
+    ensure!(steps >= 1, "--steps must be positive");
     ensure!(
-        args.assist.is_finite() && (0.0..96.0).contains(&args.assist),
-        "--assist must be in [0, 96) N (the robot weighs 96.9 N)"
-    );
-    ensure!(
-        args.entropy.is_finite() && args.entropy >= 0.0,
+        common.entropy.is_finite() && common.entropy >= 0.0,
         "--entropy must be finite and ≥ 0"
     );
+    let init_log_std = common.init_log_std.unwrap_or(init_log_std);
     ensure!(
-        args.fallen_cost.is_finite() && (0.0..=10.0).contains(&args.fallen_cost),
-        "--fallen-cost must be in [0, 10]"
-    );
-    ensure!(
-        args.init_log_std.is_finite() && (-5.0..=2.0).contains(&args.init_log_std),
+        init_log_std.is_finite() && (-5.0..=2.0).contains(&init_log_std),
         "--init-log-std must be in [-5, 2]"
     );
-    let model = args.sim.load_model()?;
-    let config = args.sim.load_config()?;
-    let assist = Assist::new(args.assist);
     let mut ppo = PpoConfig {
-        envs: args.envs,
-        seed: args.seed,
-        entropy_coef: args.entropy,
-        init_log_std: args.init_log_std,
+        envs: common.envs,
+        seed: common.seed,
+        entropy_coef: common.entropy,
+        init_log_std,
         ..PpoConfig::default()
     };
-    if args.steps < (ppo.envs * ppo.horizon) as u64 {
+    if steps < (ppo.envs * ppo.horizon) as u64 {
         // Smoke runs: one short iteration.
-        ppo.horizon = (args.steps as usize / ppo.envs).max(8);
+        ppo.horizon = (steps as usize / ppo.envs).max(8);
     }
-    let mut trainer = Trainer::new(ppo.clone(), |i, sampler| {
-        let world = SimWorld::new(&model, &config).expect("world builds from a validated model");
-        Env::new(
-            world,
-            {
-                let mut task = FrnTask::new(assist.clone());
-                task.fallen_cost = args.fallen_cost;
-                task
-            },
-            sampler,
-            1000,
-            args.seed * 7919 + i as u64,
-        )
-    })
-    .map_err(anyhow::Error::msg)?;
+    let trainer = Trainer::new(ppo, make_env).map_err(anyhow::Error::msg)?;
+    Ok((trainer, steps))
+}
 
-    if let Some(dir) = args.out.parent() {
+/// The training loop every network shares: iterate, log the curve, save the ONNX, the curve
+/// PNG and the checkpoint every `save_every` iterations and at the end.
+fn train_loop<T: Task, R: Run<T>>(
+    mut trainer: Trainer<T>,
+    mut run: R,
+    common: &CommonArgs,
+    steps: u64,
+    out: &Path,
+) -> anyhow::Result<()> {
+    if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let csv_path = args
+    let csv_path = common
         .csv
         .clone()
-        .unwrap_or_else(|| beside(&args.out, "_curve.csv"));
+        .unwrap_or_else(|| beside(out, "_curve.csv"));
     let png_path = csv_path.with_extension("png");
-    let ckpt_dir = args
+    let ckpt_dir = common
         .checkpoint
         .clone()
-        .unwrap_or_else(|| beside(&args.out, "_ckpt"));
-    let mut csv = if args.resume {
-        let curriculum = trainer
+        .unwrap_or_else(|| beside(out, "_ckpt"));
+    let mut csv = if common.resume {
+        let state = trainer
             .load_checkpoint(&ckpt_dir)
             .with_context(|| format!("resuming from {}", ckpt_dir.display()))?;
-        match curriculum["assist_per_start"].as_array() {
-            Some(per) if per.len() == Start::ALL.len() => {
-                for (start, v) in Start::ALL.iter().zip(per) {
-                    assist.set(*start, v.as_f64().unwrap_or(0.0) as f32);
-                }
-            }
-            _ => {
-                let n = curriculum["assist_n"].as_f64().unwrap_or(0.0) as f32;
-                Start::ALL.iter().for_each(|s| assist.set(*s, n));
-            }
-        }
+        run.resume(&state);
         eprintln!(
-            "resumed {} at {} env steps, iteration {}, assist {:?} N",
+            "resumed {} at {} env steps, iteration {}",
             ckpt_dir.display(),
             trainer.env_steps,
             trainer.iteration,
-            assist.all()
         );
         // A curve from an older build keeps its rows under today's header (new columns last).
         let text = std::fs::read_to_string(&csv_path)
             .with_context(|| format!("reading {}", csv_path.display()))?;
-        if text.lines().next() != Some(CSV_HEADER) {
+        if text.lines().next() != Some(R::HEADER) {
             let rows: Vec<&str> = text.lines().skip(1).collect();
-            std::fs::write(&csv_path, format!("{CSV_HEADER}\n{}\n", rows.join("\n")))
+            std::fs::write(&csv_path, format!("{}\n{}\n", R::HEADER, rows.join("\n")))
                 .with_context(|| format!("rewriting {}", csv_path.display()))?;
         }
         std::fs::OpenOptions::new()
@@ -199,47 +222,94 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
     } else {
         let mut f = std::fs::File::create(&csv_path)
             .with_context(|| format!("creating {}", csv_path.display()))?;
-        writeln!(f, "{CSV_HEADER}")?;
+        writeln!(f, "{}", R::HEADER)?;
         f
     };
 
-    let bar = indicatif::ProgressBar::new(args.steps);
+    let bar = indicatif::ProgressBar::new(steps);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} steps {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    bar.set_position(trainer.env_steps.min(args.steps));
-    let mut curriculum = AssistCurriculum::new(
-        assist.clone(),
-        args.promote_at,
-        args.assist_step,
-        args.assist,
-    );
-    let save = |trainer: &Trainer<FrnTask>, assist: &Assist| -> anyhow::Result<()> {
-        let assist_n = assist.mean();
+    bar.set_position(trainer.env_steps.min(steps));
+    let save = |trainer: &Trainer<T>, run: &R| -> anyhow::Result<()> {
         let layers = trainer
             .net
             .actor_dense()
             .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let state = run.checkpoint_state();
         let doc = format!(
-            "Tinker FRN, PPO, {} env steps, assist at save {assist_n} N",
+            "Tinker {}, PPO, {} env steps, {state}",
+            R::NAME,
             trainer.env_steps
         );
         let bytes = mlp_to_onnx(&layers, &trainer.norm.mean_f32(), &trainer.norm.std(), &doc);
-        std::fs::write(&args.out, bytes)
-            .with_context(|| format!("writing {}", args.out.display()))?;
+        std::fs::write(out, bytes).with_context(|| format!("writing {}", out.display()))?;
         trainer
-            .save_checkpoint(
-                &ckpt_dir,
-                serde_json::json!({ "assist_n": assist_n, "assist_per_start": assist.all() }),
-            )
+            .save_checkpoint(&ckpt_dir, state)
             .with_context(|| format!("writing the checkpoint {}", ckpt_dir.display()))?;
-        plot_curve(&csv_path, &png_path)
+        R::plot(&csv_path, &png_path)
     };
-    while trainer.env_steps < args.steps {
+    while trainer.env_steps < steps {
         let stats = trainer.iterate().map_err(anyhow::Error::msg)?;
-        // The iteration's figures, read from every environment and reset for the next one.
-        let current = assist.mean();
+        let (fields, message) = run.iteration(&mut trainer, &stats);
+        writeln!(
+            csv,
+            "{},{},{:.1},{:.0},{:.4},{:.2},{},{fields}",
+            stats.iteration,
+            stats.env_steps,
+            stats.wall_s,
+            stats.steps_per_s,
+            stats.mean_reward_per_step,
+            stats.mean_episode_return,
+            stats.episodes,
+        )?;
+        csv.flush()?;
+        bar.set_position(stats.env_steps.min(steps));
+        let message = format!(
+            "{:.0} steps/s, reward/step {:.3}, {message}, std {:.2}",
+            stats.steps_per_s, stats.mean_reward_per_step, stats.mean_std
+        );
+        if bar.is_hidden() {
+            eprintln!(
+                "iter {} steps {} {message}",
+                stats.iteration, stats.env_steps
+            );
+        } else {
+            bar.set_message(message);
+        }
+        if stats.iteration % common.save_every.max(1) == 0 {
+            save(&trainer, &run)?;
+        }
+    }
+    save(&trainer, &run)?;
+    bar.finish();
+    eprintln!(
+        "wrote {}, {}, {} and {}",
+        out.display(),
+        csv_path.display(),
+        png_path.display(),
+        ckpt_dir.display()
+    );
+    Ok(())
+}
+
+/// The FRN run's own part: the assist curriculum and its figures.
+struct FrnRun {
+    assist: Assist,
+    curriculum: AssistCurriculum,
+}
+
+impl Run<FrnTask> for FrnRun {
+    const HEADER: &'static str = FRN_HEADER;
+    const NAME: &'static str = "FRN";
+
+    fn iteration(
+        &mut self,
+        trainer: &mut Trainer<FrnTask>,
+        stats: &IterationStats,
+    ) -> (String, String) {
+        let current = self.assist.mean();
         let (mut standing, mut total) = (0u64, 0u64);
         let (mut ended, mut succeeded) = (0usize, 0usize);
         for e in &mut trainer.envs {
@@ -249,64 +319,187 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
             for (start, ok) in e.task.ended.drain(..) {
                 ended += 1;
                 succeeded += ok as usize;
-                curriculum.record(start, ok);
+                self.curriculum.record(start, ok);
             }
         }
         let share = standing as f64 / total.max(1) as f64;
         let success = succeeded as f64 / ended.max(1) as f64;
-        let per = assist.all();
-        writeln!(
-            csv,
-            "{},{},{:.1},{:.0},{:.4},{:.2},{},{:.3},{:.1},{:.3},{:.3},{},{},{},{},{}",
-            stats.iteration,
-            stats.env_steps,
-            stats.wall_s,
-            stats.steps_per_s,
-            stats.mean_reward_per_step,
-            stats.mean_episode_return,
-            stats.episodes,
-            share,
-            current,
-            stats.mean_std,
-            success,
-            per[0],
-            per[1],
-            per[2],
-            per[3],
-            per[4]
-        )?;
-        csv.flush()?;
-        bar.set_position(stats.env_steps.min(args.steps));
-        bar.set_message(format!(
-            "{:.0} steps/s, reward/action {:.3}, standing {:.2}, success {:.2}, assist {per:?} N",
-            stats.steps_per_s, stats.mean_reward_per_step, share, success
-        ));
-        if bar.is_hidden() {
-            eprintln!(
-                "iter {} steps {} {:.0}/s reward/action {:.3} standing {:.2} success {:.2} ({ended}) assist {per:?} N std {:.2}",
-                stats.iteration,
-                stats.env_steps,
-                stats.steps_per_s,
-                stats.mean_reward_per_step,
-                share,
-                success,
-                stats.mean_std
-            );
+        let per = self.assist.all();
+        (
+            format!(
+                "{share:.3},{current:.1},{:.3},{success:.3},{},{},{},{},{}",
+                stats.mean_std, per[0], per[1], per[2], per[3], per[4]
+            ),
+            format!("standing {share:.2}, success {success:.2} ({ended}), assist {per:?} N"),
+        )
+    }
+
+    fn checkpoint_state(&self) -> serde_json::Value {
+        serde_json::json!({ "assist_n": self.assist.mean(), "assist_per_start": self.assist.all() })
+    }
+
+    fn resume(&mut self, state: &serde_json::Value) {
+        match state["assist_per_start"].as_array() {
+            Some(per) if per.len() == Start::ALL.len() => {
+                for (start, v) in Start::ALL.iter().zip(per) {
+                    self.assist.set(*start, v.as_f64().unwrap_or(0.0) as f32);
+                }
+            }
+            _ => {
+                let n = state["assist_n"].as_f64().unwrap_or(0.0) as f32;
+                Start::ALL.iter().for_each(|s| self.assist.set(*s, n));
+            }
         }
-        if stats.iteration % args.save_every.max(1) == 0 {
-            save(&trainer, &assist)?;
+        eprintln!("assist {:?} N", self.assist.all());
+    }
+
+    fn plot(csv: &Path, png: &Path) -> anyhow::Result<()> {
+        plot_curve(csv, png)
+    }
+}
+
+fn frn(args: FrnArgs) -> anyhow::Result<()> {
+    ensure!(
+        args.assist.is_finite() && (0.0..96.0).contains(&args.assist),
+        "--assist must be in [0, 96) N (the robot weighs 96.9 N)"
+    );
+    ensure!(
+        args.fallen_cost.is_finite() && (0.0..=10.0).contains(&args.fallen_cost),
+        "--fallen-cost must be in [0, 10]"
+    );
+    let common = &args.common;
+    let model = common.sim.load_model()?;
+    let config = common.sim.load_config()?;
+    let assist = Assist::new(args.assist);
+    let (trainer, steps) = trainer(common, 8_000_000, 0.0, |i, sampler| {
+        let world = SimWorld::new(&model, &config).expect("world builds from a validated model");
+        let mut task = FrnTask::new(assist.clone());
+        task.fallen_cost = args.fallen_cost;
+        Env::new(world, task, sampler, 1000, common.seed * 7919 + i as u64)
+    })?;
+    let run = FrnRun {
+        curriculum: AssistCurriculum::new(
+            assist.clone(),
+            args.promote_at,
+            args.assist_step,
+            args.assist,
+        ),
+        assist,
+    };
+    let out = common
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("assets/policies/frn.onnx"));
+    train_loop(trainer, run, common, steps, &out)
+}
+
+/// The BSKN run's own part: the episode figures.
+struct BsknRun;
+
+impl Run<BsknTask> for BsknRun {
+    const HEADER: &'static str = BSKN_HEADER;
+    const NAME: &'static str = "BSKN";
+
+    fn iteration(
+        &mut self,
+        trainer: &mut Trainer<BsknTask>,
+        stats: &IterationStats,
+    ) -> (String, String) {
+        let episodes: Vec<_> = trainer
+            .envs
+            .iter_mut()
+            .flat_map(|e| {
+                e.outcomes.clear();
+                std::mem::take(&mut e.task.ended)
+            })
+            .collect();
+        let n = episodes.len().max(1) as f64;
+        let rate = |f: &dyn Fn(&tinker_train::bskn::BsknEpisode) -> bool| {
+            episodes.iter().filter(|e| f(e)).count() as f64 / n
+        };
+        let (goal, shot, fell, own) = (
+            rate(&|e| e.goal),
+            rate(&|e| e.shot),
+            rate(&|e| e.fell),
+            rate(&|e| e.own_goal),
+        );
+        let corners = episodes.iter().filter(|e| e.corner).count();
+        let corner_goal =
+            episodes.iter().filter(|e| e.corner && e.goal).count() as f64 / corners.max(1) as f64;
+        let closest = episodes.iter().map(|e| e.closest_ball).sum::<f64>() / n;
+        (
+            format!(
+                "{goal:.3},{shot:.3},{fell:.3},{own:.3},{corner_goal:.3},{closest:.3},{:.3}",
+                stats.mean_std
+            ),
+            format!(
+                "goals {goal:.2}, shots {shot:.2}, falls {fell:.2} ({} episodes)",
+                episodes.len()
+            ),
+        )
+    }
+
+    fn checkpoint_state(&self) -> serde_json::Value {
+        serde_json::json!({})
+    }
+
+    fn resume(&mut self, _state: &serde_json::Value) {}
+
+    fn plot(csv: &Path, png: &Path) -> anyhow::Result<()> {
+        plot_bskn_curve(csv, png)
+    }
+}
+
+fn bskn(args: BsknArgs) -> anyhow::Result<()> {
+    ensure!(
+        (0.0..=1.0).contains(&args.corner_share),
+        "--corner-share must be in [0, 1]"
+    );
+    let common = &args.common;
+    let model = common.sim.load_model()?;
+    let config = common.sim.load_config()?;
+    let field = FieldSpec::default();
+    let scene = Scene {
+        field: Some(field),
+        ..Scene::default()
+    };
+    // std 0.61 as the reference walk and ball probes (STACK.md A9, A10).
+    let (trainer, steps) = trainer(common, 30_000_000, -0.5, |i, sampler| {
+        let world =
+            SimWorld::build(&model, &config, &scene).expect("world builds from a validated model");
+        let mut task = BsknTask::new(field);
+        task.corner_share = args.corner_share;
+        Env::new(world, task, sampler, 2000, common.seed * 7919 + i as u64)
+    })?;
+    let out = common
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("assets/policies/bskn.onnx"));
+    train_loop(trainer, BsknRun, common, steps, &out)
+}
+
+/// The paper's Fig. 6 from the BSKN curve CSV: reward per step and the goal rate.
+pub fn plot_bskn_curve(csv: &Path, png: &Path) -> anyhow::Result<()> {
+    let text =
+        std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
+    let mut reward = Vec::new();
+    let mut goals = Vec::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
+        if let (Some(steps), Some(r), Some(g)) = (num(1), num(4), num(7)) {
+            reward.push((steps, r));
+            goals.push((steps, g));
         }
     }
-    save(&trainer, &assist)?;
-    bar.finish();
-    eprintln!(
-        "wrote {}, {}, {} and {}",
-        args.out.display(),
-        csv_path.display(),
-        png_path.display(),
-        ckpt_dir.display()
-    );
-    Ok(())
+    crate::plot::training_curve(
+        png,
+        "BSKN training: mean reward per step and goal rate",
+        "mean reward per step",
+        &reward,
+        Some(("share of episodes scoring", &goals)),
+    )
+    .with_context(|| format!("writing {}", png.display()))
 }
 
 /// The paper's Fig. 5 from the curve CSV: reward per step and the assist force over env steps.

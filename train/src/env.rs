@@ -15,7 +15,7 @@ use tinker_controller::posture::is_fallen_raw;
 use tinker_controller::{Controller, Policy, TickConfig, TickInput, ZeroPolicy};
 use tinker_shared::NUM_JOINTS;
 use tinker_shared::messages::{JointCommand, WirePosture};
-use tinker_sim::{SensorReadings, SimWorld, bridge};
+use tinker_sim::{SimWorld, bridge};
 
 use crate::net::RunningNorm;
 
@@ -114,6 +114,16 @@ pub struct Prelude {
     pub max_steps: u32,
 }
 
+/// How a step left the episode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    Continue,
+    /// Ended by failure (a fall, an own goal): terminal, value 0 after it.
+    Failure,
+    /// Ended by success (a goal): terminal.
+    Success,
+}
+
 /// A task: how episodes start, what is rewarded, when they end.
 pub trait Task: Send {
     /// Puts the robot in its start state for a new episode.
@@ -124,8 +134,9 @@ pub trait Task: Send {
     }
     /// Called before each physics step (e.g. assist forces, scheduled pushes).
     fn before_step(&mut self, world: &mut SimWorld, step: u32);
-    /// Reward for the state after a step, given the filtered action; and whether it failed.
-    fn reward(&mut self, r: &SensorReadings, u: &[f64; NUM_JOINTS]) -> (f32, bool);
+    /// Reward for the world after a step (robot 0 learns), given the filtered action; and
+    /// whether the step ended the episode.
+    fn reward(&mut self, world: &SimWorld, u: &[f64; NUM_JOINTS]) -> (f32, Outcome);
     /// The tick configuration (oscillator modes) this task trains under.
     fn tick_config(&self) -> TickConfig;
     /// The runtime's hand-over: the policy under training fills the fallen slot only; the
@@ -246,9 +257,9 @@ impl<T: Task> Env<T> {
         self.task.before_step(&mut self.world, self.step);
         self.world.step();
         self.step += 1;
-        let (reward, failed) = self
+        let (reward, outcome) = self
             .task
-            .reward(self.world.readings(), self.controller.filtered_action());
+            .reward(&self.world, self.controller.filtered_action());
         self.episode_return += reward;
         let s = self.sampler.lock().expect("sampler lock");
         if s.calls > calls {
@@ -273,10 +284,12 @@ impl<T: Task> Env<T> {
         } else {
             0
         };
-        let success = self
-            .task
-            .success_hold_ticks()
-            .is_some_and(|n| self.standing_streak >= n);
+        let failed = outcome == Outcome::Failure;
+        let success = outcome == Outcome::Success
+            || self
+                .task
+                .success_hold_ticks()
+                .is_some_and(|n| self.standing_streak >= n);
         if failed || success || self.step >= self.episode_len {
             if let Some(mut last) = self.pending.take() {
                 last.terminal = failed || success;
@@ -293,7 +306,7 @@ impl<T: Task> Env<T> {
 
 /// One control period as the runtime runs it: the state (stamped `tick` periods in, fresh), the
 /// controller's tick, the commands applied to the servos. The physics step is the caller's.
-fn control(controller: &mut Controller, world: &mut SimWorld, tick: u64) -> JointCommand {
+pub fn control(controller: &mut Controller, world: &mut SimWorld, tick: u64) -> JointCommand {
     let now = tick * 10_000_000;
     let mut state = bridge::state_from_readings(world.readings(), tick, now);
     state.publish_time_ns = now;

@@ -47,7 +47,7 @@ use tinker_shared::NUM_JOINTS;
 use tinker_sim::{Placement, SensorReadings, SimWorld};
 
 use crate::curriculum::Assist;
-use crate::env::{Prelude, Task, recovery_config};
+use crate::env::{Outcome, Prelude, Task, recovery_config};
 
 pub struct FrnTask {
     pub assist: Assist,
@@ -203,7 +203,8 @@ impl Task for FrnTask {
         world.set_sustained_force([0.0, 0.0, force]);
     }
 
-    fn reward(&mut self, r: &SensorReadings, u: &[f64; NUM_JOINTS]) -> (f32, bool) {
+    fn reward(&mut self, world: &SimWorld, u: &[f64; NUM_JOINTS]) -> (f32, Outcome) {
+        let r = world.readings();
         let up = uprightness(r);
         let act = if up < 0.7 {
             -2.0
@@ -225,7 +226,7 @@ impl Task for FrnTask {
         };
         (
             (up + act) as f32 + self.height_weight * height as f32 + bonus,
-            false,
+            Outcome::Continue,
         )
     }
 

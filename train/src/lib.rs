@@ -1,6 +1,7 @@
 //! `tinker-train`: PPO training of Tinker's policies over the in-process simulator, running the
 //! controller's own tick, and ONNX export of the result.
 
+pub mod bskn;
 pub mod checkpoint;
 pub mod curriculum;
 pub mod env;

@@ -1,0 +1,141 @@
+//! A match as the simulator process plays it: the referee after every step, the kick-off
+//! teleport, and each robot's falls and recoveries, judged from its controller's posture.
+//!
+//! The kick-off waits until no robot is down (up to [`falls::RECOVERY_LIMIT_S`]): a fallen
+//! robot must get up by itself — the FRN's job — not be stood up by the reset.
+
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+use tinker_shared::messages::{WirePolicy, WirePosture};
+
+use crate::falls::{self, FallTracker};
+use crate::field::FieldSpec;
+use crate::process::SceneHook;
+use crate::referee::{Call, Goal, MatchRules, Referee, kickoff_placement};
+use crate::world::SimWorld;
+
+/// How often a postponed kick-off is looked at again, s.
+const KICKOFF_RETRY_S: f64 = 0.1;
+
+/// The referee and the fall counts of a match in progress.
+pub struct MatchHook {
+    field: FieldSpec,
+    pub referee: Referee,
+    pub falls: Vec<FallTracker>,
+    /// When the kick-off due now was first called (it may wait for fallen robots).
+    kickoff_called: Option<f64>,
+    pub kickoffs: u32,
+    /// The newest posture and policy codes each controller sent.
+    said: Vec<(u32, u32)>,
+    /// Print a status line on stderr this often (wall clock), if set.
+    pub status_every: Option<Duration>,
+    last_status: Instant,
+}
+
+/// The match's result, as the simulator reports it.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct MatchResult {
+    pub sim_seconds: f64,
+    pub score: [u32; 2],
+    pub goals: Vec<Goal>,
+    pub kickoffs: u32,
+    /// Per robot.
+    pub falls: Vec<FallTracker>,
+    /// Falls still going on at the end, younger than the recovery limit (not judged).
+    pub falls_pending: u32,
+}
+
+impl MatchHook {
+    pub fn new(field: FieldSpec, rules: MatchRules, robots: usize) -> Self {
+        Self {
+            field,
+            referee: Referee::new(rules),
+            falls: vec![FallTracker::default(); robots],
+            kickoff_called: None,
+            kickoffs: 0,
+            said: vec![(WirePosture::Standing as u32, WirePolicy::Bskn as u32); robots],
+            status_every: None,
+            last_status: Instant::now(),
+        }
+    }
+
+    /// `t=  12.00 s  score 1:0  robot 0 standing BSKN  robot 1 fallen FRN`.
+    pub fn status_line(&self, t: f64) -> String {
+        let [a, b] = self.referee.score();
+        let mut line = format!("t={t:7.2} s  score {a}:{b}");
+        for (i, (posture, policy)) in self.said.iter().enumerate() {
+            let posture = if *posture == WirePosture::Fallen as u32 {
+                "fallen"
+            } else {
+                "standing"
+            };
+            let policy = if *policy == WirePolicy::Frn as u32 {
+                "FRN"
+            } else {
+                "BSKN"
+            };
+            line.push_str(&format!("  robot {i} {posture:<8} {policy:<4}"));
+        }
+        line
+    }
+
+    /// Puts the ball at the centre and every robot in its kick-off pose.
+    pub fn kick_off(world: &mut SimWorld) {
+        for i in 0..world.robot_count() {
+            world.place_robot(i, &kickoff_placement(i));
+        }
+        world.place_ball([0.0, 0.0], [0.0, 0.0]);
+    }
+
+    pub fn result(&self, world: &SimWorld) -> MatchResult {
+        MatchResult {
+            sim_seconds: world.time(),
+            score: self.referee.score(),
+            goals: self.referee.goals().to_vec(),
+            kickoffs: self.kickoffs,
+            falls: self.falls.clone(),
+            falls_pending: self.falls.iter().filter(|f| f.pending()).count() as u32,
+        }
+    }
+}
+
+impl SceneHook for MatchHook {
+    fn controller_said(&mut self, robot: usize, posture: u32, policy: u32, time: f64) {
+        if let Some(f) = self.falls.get_mut(robot) {
+            f.update(posture == WirePosture::Fallen as u32, time);
+        }
+        if let Some(s) = self.said.get_mut(robot) {
+            *s = (posture, policy);
+        }
+    }
+
+    fn after_step(&mut self, world: &mut SimWorld) -> bool {
+        let Some(ball) = world.ball() else {
+            return false;
+        };
+        let t = world.time();
+        if let Some(every) = self.status_every
+            && self.last_status.elapsed() >= every
+        {
+            self.last_status = Instant::now();
+            eprintln!("{}", self.status_line(t));
+        }
+        match self.referee.observe(&self.field, t, ball.position) {
+            Call::Play | Call::Goal(_) => {}
+            Call::KickOff => {
+                let called = *self.kickoff_called.get_or_insert(t);
+                let someone_down = self.falls.iter().any(FallTracker::is_down);
+                if someone_down && t - called < falls::RECOVERY_LIMIT_S {
+                    self.referee.postpone_kickoff(t + KICKOFF_RETRY_S);
+                } else {
+                    self.kickoff_called = None;
+                    self.kickoffs += 1;
+                    Self::kick_off(world);
+                }
+            }
+            Call::FullTime => return true,
+        }
+        self.referee.is_over()
+    }
+}

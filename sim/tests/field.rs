@@ -1,0 +1,121 @@
+//! The soccer scene: the ball rolls, slows, stays inside the walls, goes into a goal, and every
+//! robot's exteroception agrees with the truth.
+
+mod common;
+
+use tinker_sim::{FieldSpec, GoalSide, Placement, Scene, SimConfig, SimWorld};
+
+fn field_world(robots: Vec<Placement>) -> SimWorld {
+    SimWorld::build(
+        &common::model(),
+        &SimConfig::default(),
+        &Scene {
+            robots,
+            field: Some(FieldSpec::default()),
+        },
+    )
+    .expect("the soccer scene builds")
+}
+
+fn far_robot() -> Placement {
+    // Out of the ball's way: near the north-west corner.
+    Placement {
+        xy: [-2.5, 1.5],
+        ..Placement::default()
+    }
+}
+
+fn roll(world: &mut SimWorld, seconds: f64) {
+    for _ in 0..(seconds / world.config().physics.dt) as usize {
+        world.step();
+    }
+}
+
+#[test]
+fn a_kicked_ball_rolls_slows_and_stops() {
+    let mut w = field_world(vec![far_robot()]);
+    w.place_ball([-1.0, -1.0], [1.0, 0.0]);
+    roll(&mut w, 1.0);
+    let b = w.ball().unwrap();
+    let moved = b.position[0] + 1.0;
+    assert!(moved > 0.5 && moved < 1.0, "rolled {moved:.2} m in 1 s");
+    assert!((b.position[2] - 0.07).abs() < 0.01, "stays on the ground");
+    roll(&mut w, 15.0);
+    let b = w.ball().unwrap();
+    assert!(
+        b.velocity[0].hypot(b.velocity[1]) < 0.05,
+        "{:?}",
+        b.velocity
+    );
+    let total = b.position[0] + 1.0;
+    eprintln!("a 1 m/s ball rolled {total:.2} m");
+    assert!(total > 1.5 && total < 4.0, "rolled {total:.2} m in all");
+}
+
+#[test]
+fn the_walls_keep_the_ball_in_and_the_goal_takes_it() {
+    let spec = FieldSpec::default();
+    // Toward the side wall: it bounces back and stays inside.
+    let mut w = field_world(vec![far_robot()]);
+    w.place_ball([1.0, 1.0], [0.0, 3.0]);
+    roll(&mut w, 3.0);
+    let b = w.ball().unwrap();
+    assert!(spec.contains([b.position[0], b.position[1]], 0.0), "{b:?}");
+    assert!(b.position[1] < 1.95, "bounced back from the wall");
+    // Into the east goal: scored, and stopped by the goal's back wall.
+    w.place_ball([2.0, 0.2], [2.0, 0.0]);
+    let mut scored = None;
+    for _ in 0..300 {
+        w.step();
+        scored = scored.or(spec.goal_containing(w.ball().unwrap().position));
+    }
+    assert_eq!(scored, Some(GoalSide::East));
+    let x = w.ball().unwrap().position[0];
+    assert!(x > 3.0 && x < 3.6, "inside the goal box at {x:.2}");
+}
+
+#[test]
+fn exteroception_matches_the_truth_for_both_robots() {
+    let east_facing = Placement {
+        xy: [-1.0, 0.0],
+        ..Placement::default()
+    };
+    let west_facing = Placement {
+        xy: [1.0, 0.0],
+        yaw: std::f64::consts::PI,
+        ..Placement::default()
+    };
+    let mut w = field_world(vec![east_facing, west_facing]);
+    w.place_ball([0.0, 0.5], [0.0, 0.0]);
+    let e0 = w.robot(0).readings().extero;
+    let e1 = w.robot(1).readings().extero;
+    assert!(e0.ball_valid && e0.opponent_valid && e1.opponent_valid);
+    // Robot 0 at (-1, 0) facing +x: ball 1 m ahead, 0.5 m left; its target 4 m ahead.
+    assert!((e0.ball_position[0] - 1.0).abs() < 0.02 && (e0.ball_position[1] - 0.5).abs() < 0.02);
+    assert!((e0.target_goal[0] - 4.0).abs() < 0.02);
+    assert!((e0.opponent_position[0] - 2.0).abs() < 0.02);
+    // Robot 1 at (1, 0) facing −x: ball 1 m ahead, 0.5 m to its right; its target (west) 4 m ahead.
+    assert!((e1.ball_position[0] - 1.0).abs() < 0.02 && (e1.ball_position[1] + 0.5).abs() < 0.02);
+    assert!((e1.target_goal[0] - 4.0).abs() < 0.02);
+    assert!((e1.own_goal[0] + 2.0).abs() < 0.02);
+    // The wire carries it.
+    let s = tinker_sim::bridge::state_from_readings(w.robot(1).readings(), 1, 0);
+    assert_ne!(
+        s.flags & tinker_shared::messages::state_flags::BALL_VALID,
+        0
+    );
+    assert_eq!(s.target_goal, e1.target_goal);
+}
+
+#[test]
+fn a_scene_holds_one_or_two_robots() {
+    let r = SimWorld::build(
+        &common::model(),
+        &SimConfig::default(),
+        &Scene {
+            robots: vec![],
+            field: None,
+        },
+    );
+    assert!(matches!(r, Err(tinker_sim::SimError::Scene(_))));
+}

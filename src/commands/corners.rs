@@ -1,0 +1,216 @@
+//! `tinker eval corners`: the paper's corner scenario, counted. Per trial the ball lies within
+//! 0.3 m of one corner and the robot stands at a random pose at least 1.5 m from it; the full
+//! runtime stack plays (walk oscillator, posture FSM, BSKN ↔ FRN with the blend, the shipped
+//! ONNX files through the controller's own loader). A **shot** is the ball brought ≥ 1 m closer
+//! to the target goal's centre within 30 s; a **goal** is a score within 60 s.
+//!
+//! The trials run the controller's tick in process against the simulator, in lockstep — the
+//! code `tinker controller --lockstep` runs, without the iceoryx2 hop, which in lockstep changes
+//! nothing the tick sees (`tinker match --lockstep` plays the same stack across processes).
+
+use std::path::PathBuf;
+
+use anyhow::{Context, ensure};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN};
+use tinker_controller::onnx::load_policy;
+use tinker_controller::{Controller, TickConfig};
+use tinker_sim::field::CORNERS;
+use tinker_sim::{FieldSpec, GoalSide, Scene, SimWorld};
+use tinker_train::bskn::{corner_ball, random_robot};
+use tinker_train::env::control;
+
+use super::{SimOptions, default_asset, print_json};
+
+#[derive(clap::Args, Debug)]
+pub struct CornersArgs {
+    #[command(flatten)]
+    sim: SimOptions,
+    /// Trials per corner.
+    #[arg(long, default_value_t = 5)]
+    trials_per_corner: u32,
+    /// Seed of the ball and robot placements.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Ball-seeking-and-kicking policy (default: the shipped one).
+    #[arg(long)]
+    bskn: Option<PathBuf>,
+    /// Fall-recovery policy (default: the shipped one).
+    #[arg(long)]
+    frn: Option<PathBuf>,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The ball must come this much closer to the goal's centre for a shot, m.
+const SHOT_GAIN_M: f64 = 1.0;
+const SHOT_LIMIT_S: f64 = 30.0;
+const GOAL_LIMIT_S: f64 = 60.0;
+
+#[derive(Debug, Clone, Serialize)]
+struct Trial {
+    ball: [f64; 2],
+    robot: [f64; 3],
+    shot_s: Option<f64>,
+    goal_s: Option<f64>,
+    own_goal: bool,
+    /// Posture switches to fallen during the trial.
+    falls: u64,
+}
+
+#[derive(Debug, Serialize)]
+struct CornerSummary {
+    corner: &'static str,
+    trials: usize,
+    shots: usize,
+    goals: usize,
+    mean_shot_time_s: Option<f64>,
+    own_goals: usize,
+    falls: u64,
+    details: Vec<Trial>,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    corners: Vec<CornerSummary>,
+    shot_rate: f64,
+    goal_rate: f64,
+    trials: usize,
+    seed: u64,
+    policies: Vec<String>,
+}
+
+pub fn run(args: CornersArgs) -> anyhow::Result<()> {
+    ensure!(
+        (1..=1000).contains(&args.trials_per_corner),
+        "--trials-per-corner must be in 1..=1000"
+    );
+    let model = args.sim.load_model()?;
+    let config = args.sim.load_config()?;
+    let bskn_path = args
+        .bskn
+        .clone()
+        .unwrap_or_else(|| default_asset(DEFAULT_BSKN));
+    let frn_path = args
+        .frn
+        .clone()
+        .unwrap_or_else(|| default_asset(DEFAULT_FRN));
+    // Load once to fail early with the loader's message; each trial loads its own copy.
+    for p in [&bskn_path, &frn_path] {
+        load_policy(p).with_context(|| format!("loading {}", p.display()))?;
+    }
+    let field = FieldSpec::default();
+    let goal = field.goal_centre(GoalSide::attacked_by(0));
+    let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
+    let mut corners = Vec::new();
+    for (name, sign) in CORNERS {
+        let mut details = Vec::new();
+        for _ in 0..args.trials_per_corner {
+            let ball = corner_ball(&field, &mut rng, sign);
+            let robot = random_robot(&field, &mut rng, ball, 1.5);
+            let mut world = SimWorld::build(
+                &model,
+                &config,
+                &Scene {
+                    robots: vec![robot],
+                    field: Some(field),
+                },
+            )?;
+            world.place_ball(ball, [0.0, 0.0]);
+            let (bskn, _) = load_policy(&bskn_path)?;
+            let (frn, _) = load_policy(&frn_path)?;
+            let mut controller = Controller::new(TickConfig::walking(), bskn, frn);
+            let start = distance(ball, goal);
+            let mut trial = Trial {
+                ball,
+                robot: [robot.xy[0], robot.xy[1], robot.yaw],
+                shot_s: None,
+                goal_s: None,
+                own_goal: false,
+                falls: 0,
+            };
+            let ticks = (GOAL_LIMIT_S / config.physics.dt).round() as u64;
+            let mut was_fallen = false;
+            for tick in 1..=ticks {
+                let cmd = control(&mut controller, &mut world, tick);
+                let fallen = cmd.posture == tinker_shared::messages::WirePosture::Fallen as u32;
+                trial.falls += (fallen && !was_fallen) as u64;
+                was_fallen = fallen;
+                world.step();
+                let t = world.time();
+                let b = world.ball().expect("the scene has a ball").position;
+                if trial.shot_s.is_none()
+                    && t <= SHOT_LIMIT_S
+                    && start - distance([b[0], b[1]], goal) >= SHOT_GAIN_M
+                {
+                    trial.shot_s = Some(t);
+                }
+                match field.goal_containing(b) {
+                    Some(side) if side == GoalSide::attacked_by(0) => {
+                        trial.goal_s = Some(t);
+                        break;
+                    }
+                    Some(_) => {
+                        trial.own_goal = true;
+                        break;
+                    }
+                    None => {}
+                }
+            }
+            details.push(trial);
+        }
+        let shot_times: Vec<f64> = details.iter().filter_map(|t| t.shot_s).collect();
+        corners.push(CornerSummary {
+            corner: name,
+            trials: details.len(),
+            shots: shot_times.len(),
+            goals: details.iter().filter(|t| t.goal_s.is_some()).count(),
+            mean_shot_time_s: (!shot_times.is_empty())
+                .then(|| shot_times.iter().sum::<f64>() / shot_times.len() as f64),
+            own_goals: details.iter().filter(|t| t.own_goal).count(),
+            falls: details.iter().map(|t| t.falls).sum(),
+            details,
+        });
+    }
+    let trials: usize = corners.iter().map(|c| c.trials).sum();
+    let report = Report {
+        shot_rate: corners.iter().map(|c| c.shots).sum::<usize>() as f64 / trials as f64,
+        goal_rate: corners.iter().map(|c| c.goals).sum::<usize>() as f64 / trials as f64,
+        trials,
+        seed: args.seed,
+        policies: vec![
+            format!("bskn: {}", bskn_path.display()),
+            format!("frn: {}", frn_path.display()),
+        ],
+        corners,
+    };
+    if args.json {
+        print_json(&report)
+    } else {
+        for c in &report.corners {
+            println!(
+                "{:<10} {} trials: {} shots, {} goals, mean shot time {}, {} own goals, {} falls",
+                c.corner,
+                c.trials,
+                c.shots,
+                c.goals,
+                c.mean_shot_time_s
+                    .map_or("-".into(), |t| format!("{t:.1} s")),
+                c.own_goals,
+                c.falls
+            );
+        }
+        println!(
+            "shot rate {:.2} (target 0.80), goal rate {:.2}",
+            report.shot_rate, report.goal_rate
+        );
+        Ok(())
+    }
+}
+
+fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}

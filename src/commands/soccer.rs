@@ -1,0 +1,301 @@
+//! `tinker match`: a fully autonomous 1v1 match through the real runtime — the simulator process
+//! (field, ball, two robots, referee) and two controller processes, each with the whole stack
+//! (oscillator, posture FSM, BSKN ↔ FRN with the interpolated switch) — supervised like
+//! `tinker run`: a status line per second, Ctrl-C stops all three cleanly.
+
+use std::process::ExitStatus;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail, ensure};
+use serde::Serialize;
+use serde_json::Value;
+use tinker_controller::app::{DEFAULT_BSKN, stop_flag};
+use tinker_controller::transport;
+use tinker_shared::services::validate_robot_id;
+
+use super::run::{describe, read_report, spawn, terminate};
+use super::sim::match_robot_ids;
+use super::{SimOptions, default_asset, print_json};
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    #[command(flatten)]
+    pub sim: SimOptions,
+    /// Simulated seconds of play (the match also ends when a robot scores --goals-to-win).
+    #[arg(long, default_value_t = 300.0)]
+    pub seconds: f64,
+    /// Goals that win the match.
+    #[arg(long, default_value_t = 3)]
+    pub goals_to_win: u32,
+    /// Lockstep: the sim waits for both controllers each step (deterministic, as fast as the
+    /// machine allows). Default: real time.
+    #[arg(long)]
+    pub lockstep: bool,
+    /// Seed of the kick-off jitter and the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Base robot id: the robots are <robot>-0 and <robot>-1.
+    #[arg(long, default_value = "match")]
+    pub robot: String,
+    /// Ball-seeking-and-kicking policy of both robots (default: the shipped one).
+    #[arg(long)]
+    pub bskn: Option<std::path::PathBuf>,
+    /// Fall-recovery policy of both robots (default: the shipped one).
+    #[arg(long)]
+    pub frn: Option<std::path::PathBuf>,
+    /// No status lines.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Print the result as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl Args {
+    /// What `cargo run --release` plays: a real-time match of up to 5 minutes.
+    pub fn default_match() -> Self {
+        Self {
+            sim: SimOptions {
+                urdf: None,
+                config: None,
+            },
+            seconds: 300.0,
+            goals_to_win: 3,
+            lockstep: false,
+            seed: 1,
+            robot: "match".into(),
+            bskn: None,
+            frn: None,
+            quiet: false,
+            json: false,
+        }
+    }
+}
+
+/// The match result (the documented shape first, then the details).
+#[derive(Serialize)]
+struct MatchReport {
+    sim_seconds: f64,
+    score: Value,
+    goals: Value,
+    falls: u64,
+    recoveries: u64,
+    unrecovered_falls: u64,
+    real_time_factor: f64,
+    /// Falls still going on at the end, younger than the 10 s limit (not judged).
+    falls_pending: u64,
+    /// Mean recovery time of the recovered falls, s.
+    mean_recovery_s: Option<f64>,
+    kickoffs: u64,
+    seed: u64,
+    mode: &'static str,
+    policies: Vec<Value>,
+    wall_s: f64,
+    sim_exit: String,
+    controller_exits: Vec<String>,
+    leftover_services: Vec<String>,
+    /// Per robot: falls, recoveries, recovery times, and the sim's link report.
+    robots: Value,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    ensure!(
+        args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 86_400.0,
+        "--seconds must be in (0, 86400], got {}",
+        args.seconds
+    );
+    ensure!(args.goals_to_win >= 1, "--goals-to-win must be at least 1");
+    validate_robot_id(&args.robot).map_err(anyhow::Error::msg)?;
+    let ids = match_robot_ids(&args.robot);
+    for id in &ids {
+        validate_robot_id(id).map_err(anyhow::Error::msg)?;
+    }
+    let bskn = args
+        .bskn
+        .clone()
+        .unwrap_or_else(|| default_asset(DEFAULT_BSKN));
+    ensure!(
+        bskn.exists(),
+        "no BSKN at {} (train one with `tinker train bskn`)",
+        bskn.display()
+    );
+    let stop = stop_flag().context("installing the signal handler")?;
+    let supervisor = format!("tinker-match-{}", std::process::id());
+    transport::cleanup_dead_nodes(&supervisor)?;
+
+    let mut sim_args: Vec<String> = vec![
+        "sim".into(),
+        "--soccer".into(),
+        "--robot".into(),
+        args.robot.clone(),
+        if args.lockstep {
+            "--lockstep"
+        } else {
+            "--realtime"
+        }
+        .into(),
+        "--seconds".into(),
+        args.seconds.to_string(),
+        "--goals-to-win".into(),
+        args.goals_to_win.to_string(),
+        "--seed".into(),
+        args.seed.to_string(),
+        "--json".into(),
+    ];
+    if !args.quiet {
+        sim_args.push("--status".into());
+    }
+    if let Some(p) = &args.sim.urdf {
+        sim_args.extend(["--urdf".into(), p.display().to_string()]);
+    }
+    if let Some(p) = &args.sim.config {
+        sim_args.extend(["--config".into(), p.display().to_string()]);
+    }
+    let controller_args = |id: &str| {
+        let mut a: Vec<String> = vec![
+            "controller".into(),
+            "--robot".into(),
+            id.into(),
+            "--bskn".into(),
+            bskn.display().to_string(),
+            "--json".into(),
+        ];
+        if let Some(f) = &args.frn {
+            a.extend(["--frn".into(), f.display().to_string()]);
+        }
+        if args.lockstep {
+            a.push("--lockstep".into());
+        }
+        a
+    };
+
+    let started = Instant::now();
+    let mut sim = spawn(&sim_args)?;
+    let mut controllers = Vec::new();
+    for id in &ids {
+        match spawn(&controller_args(id)) {
+            Ok(c) => controllers.push(c),
+            Err(e) => {
+                terminate(&sim);
+                controllers.iter().for_each(terminate);
+                let _ = sim.wait();
+                return Err(e);
+            }
+        }
+    }
+    let mut exited: Vec<Option<ExitStatus>> = vec![None; controllers.len()];
+    let sim_status = loop {
+        if let Some(st) = sim.try_wait()? {
+            break st;
+        }
+        for (i, c) in controllers.iter_mut().enumerate() {
+            if exited[i].is_none()
+                && let Some(st) = c.try_wait()?
+            {
+                eprintln!(
+                    "tinker match: controller {} exited ({}) while the simulator runs",
+                    ids[i],
+                    describe(&st)
+                );
+                exited[i] = Some(st);
+            }
+        }
+        if stop.load(Ordering::Relaxed) {
+            terminate(&sim);
+            controllers.iter().for_each(terminate);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    for (i, c) in controllers.iter().enumerate() {
+        if exited[i].is_none() {
+            terminate(c);
+        }
+    }
+    let sim_report = read_report(&mut sim);
+    let mut policies = Vec::new();
+    let mut controller_exits = Vec::new();
+    for (i, c) in controllers.iter_mut().enumerate() {
+        let report = read_report(c);
+        policies.push(report.get("policies").cloned().unwrap_or(Value::Null));
+        let status = match exited[i] {
+            Some(s) => s,
+            None => c.wait()?,
+        };
+        controller_exits.push(describe(&status));
+    }
+    transport::cleanup_dead_nodes(&supervisor)?;
+    let leftover: Vec<String> = ids
+        .iter()
+        .flat_map(|id| transport::services_of(id))
+        .collect();
+    let wall_s = started.elapsed().as_secs_f64();
+    if sim_report.is_null() {
+        bail!(
+            "the simulator ended ({}) without a report",
+            describe(&sim_status)
+        );
+    }
+    let m = &sim_report["match"];
+    let falls = m["falls"].as_array().cloned().unwrap_or_default();
+    let sum = |key: &str| falls.iter().filter_map(|f| f[key].as_u64()).sum::<u64>();
+    let times: Vec<f64> = falls
+        .iter()
+        .flat_map(|f| {
+            f["recovery_times_s"]
+                .as_array()
+                .cloned()
+                .unwrap_or_default()
+        })
+        .filter_map(|v| v.as_f64())
+        .collect();
+    let sim_seconds = m["sim_seconds"].as_f64().unwrap_or(0.0);
+    let robots: Vec<Value> = falls
+        .iter()
+        .zip(sim_report["robots"].as_array().cloned().unwrap_or_default())
+        .map(|(f, link)| serde_json::json!({ "falls": f, "link": link }))
+        .collect();
+    let report = MatchReport {
+        sim_seconds,
+        score: m["score"].clone(),
+        goals: m["goals"].clone(),
+        falls: sum("falls"),
+        recoveries: sum("recoveries"),
+        unrecovered_falls: sum("unrecovered"),
+        real_time_factor: sim_seconds / wall_s.max(1e-9),
+        falls_pending: m["falls_pending"].as_u64().unwrap_or(0),
+        mean_recovery_s: (!times.is_empty())
+            .then(|| times.iter().sum::<f64>() / times.len() as f64),
+        kickoffs: m["kickoffs"].as_u64().unwrap_or(0),
+        seed: args.seed,
+        mode: if args.lockstep {
+            "lockstep"
+        } else {
+            "realtime"
+        },
+        policies,
+        wall_s,
+        sim_exit: describe(&sim_status),
+        controller_exits,
+        leftover_services: leftover,
+        robots: Value::Array(robots),
+    };
+    if args.json {
+        print_json(&report)?;
+    } else {
+        println!(
+            "match: {:.1} s, score {}, {} falls, {} recovered, {} unrecovered, {} pending; real-time factor {:.2}",
+            report.sim_seconds,
+            report.score,
+            report.falls,
+            report.recoveries,
+            report.unrecovered_falls,
+            report.falls_pending,
+            report.real_time_factor
+        );
+    }
+    if !sim_status.success() {
+        bail!("the simulator failed ({})", report.sim_exit);
+    }
+    Ok(())
+}

@@ -1,0 +1,285 @@
+//! The ball-seeking-and-kicking task (BSKN).
+//!
+//! Episodes (20 s) start on the soccer field with the robot standing at a random point and
+//! heading and the ball anywhere — a third of the time within 0.3 m of a corner, where the walls
+//! are in the way — at least 0.5 m from the robot. The oscillator runs in walk mode
+//! (d_h = 40°, `oscillator::WALK`); the policy fills both slots, and a fall (the controller's own
+//! posture test) ends the episode: in a match the FRN takes over there, which is not this
+//! policy's job. Robot 0 learns and attacks the east (+x) goal.
+//!
+//! Reward per step — the paper's four terms, then the ball terms the task needs, the sum clipped
+//! at ≥ 0 (STACK.md A9: with a fall ending the episode, a step reward that can go negative teaches
+//! the robot to fall early; clipped, the walk was learned in ~0.5 M steps):
+//! - R_progress = α·clamp(v_fwd, −0.3, 0.3), forward speed along the heading, α = 1. Capped at
+//!   the walk's 0.3 m/s: uncapped, the reference probe sped up and fell (A10).
+//! - R_approach = α_goal·(1 − d_goal/d_max), d_goal the ball's distance to the target goal's
+//!   centre, d_max the field's diagonal, α_goal = 1.
+//! - R_stability = −β·(|pitch| + |roll|), rad, β = 1.
+//! - R_efficiency = −γ·Σ|u_i|, γ = 0.02.
+//! - R_alive = 0.5 while up: with the clip, the price of a fall is the reward it forgoes.
+//! - R_seek = 2·clamp(rate of closing on the point 0.25 m behind the ball on the goal line,
+//!   −0.3, 0.3) m/s. Added because nothing in the four terms leads the robot *to* the ball; aimed
+//!   behind it so that walking on from there kicks toward the goal; capped so lunging does not
+//!   pay (A10: "lunging pays" with an uncapped closing rate).
+//! - R_face = 0.3·cos(bearing of the ball). Added because turning was the bottleneck of the
+//!   reference probe (balls at > 40° bearing mostly missed, A10).
+//! - R_kick = 3·clamp(ball velocity toward the goal, 0, 1.5) m/s: what a kick is.
+//! - A goal: +50 and the episode ends (success); an own goal ends it (failure).
+
+use std::f64::consts::PI;
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use tinker_controller::TickConfig;
+use tinker_controller::observation::gravity_in_body;
+use tinker_controller::posture::is_fallen_raw;
+use tinker_shared::NUM_JOINTS;
+use tinker_sim::field::CORNERS;
+use tinker_sim::perception::heading;
+use tinker_sim::{FieldSpec, GoalSide, Placement, SimWorld};
+
+use crate::env::{Outcome, Task};
+
+/// Reward weights (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BsknWeights {
+    pub progress: f64,
+    pub approach: f64,
+    pub stability: f64,
+    pub efficiency: f64,
+    pub alive: f64,
+    pub seek: f64,
+    pub face: f64,
+    pub kick: f64,
+    pub goal: f64,
+}
+
+impl Default for BsknWeights {
+    fn default() -> Self {
+        Self {
+            progress: 1.0,
+            approach: 1.0,
+            stability: 1.0,
+            efficiency: 0.02,
+            alive: 0.5,
+            seek: 2.0,
+            face: 0.3,
+            kick: 3.0,
+            goal: 50.0,
+        }
+    }
+}
+
+/// Speed cap of the progress and seek terms, m/s (the walk's speed, STACK.md A9).
+const SPEED_CAP: f64 = 0.3;
+/// How far behind the ball (away from the goal) the seek term aims, m.
+const BEHIND_BALL: f64 = 0.25;
+
+/// How one episode went, for the curve and the evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct BsknEpisode {
+    /// The ball started within 0.3 m of a corner.
+    pub corner: bool,
+    pub goal: bool,
+    pub own_goal: bool,
+    pub fell: bool,
+    /// The ball ended at least 1 m closer to the goal's centre than it started (a shot).
+    pub shot: bool,
+    /// Ball–goal distance at the start and the least reached, m.
+    pub start_goal_distance: f64,
+    pub best_goal_distance: f64,
+    /// Least torso–ball distance, m.
+    pub closest_ball: f64,
+}
+
+pub struct BsknTask {
+    pub field: FieldSpec,
+    pub weights: BsknWeights,
+    /// Share of episodes with the ball near a corner.
+    pub corner_share: f64,
+    /// Distance to the seek point after the previous step, m.
+    previous_seek: f64,
+    episode: BsknEpisode,
+    /// Episodes ended since last read.
+    pub ended: Vec<BsknEpisode>,
+    dt: f64,
+}
+
+impl BsknTask {
+    pub fn new(field: FieldSpec) -> Self {
+        Self {
+            field,
+            weights: BsknWeights::default(),
+            corner_share: 1.0 / 3.0,
+            previous_seek: 0.0,
+            episode: BsknEpisode::default(),
+            ended: Vec::new(),
+            dt: 0.01,
+        }
+    }
+}
+
+/// A ball within 0.3 m of corner `sign` (one of [`CORNERS`]): its centre 3 cm clear of both
+/// walls up to 0.3 m in from each.
+pub fn corner_ball(field: &FieldSpec, rng: &mut impl Rng, sign: [f64; 2]) -> [f64; 2] {
+    let r = field.ball_radius;
+    let mut inset = || rng.random_range(r + 0.03..0.3);
+    let (ix, iy) = (inset(), inset());
+    [
+        sign[0] * (field.length / 2.0 - ix),
+        sign[1] * (field.width / 2.0 - iy),
+    ]
+}
+
+/// The ball's start: near a random corner or anywhere inside.
+pub fn random_ball(field: &FieldSpec, rng: &mut impl Rng, corner: bool) -> [f64; 2] {
+    let r = field.ball_radius;
+    if corner {
+        let (_, sign) = CORNERS[rng.random_range(0..CORNERS.len())];
+        corner_ball(field, rng, sign)
+    } else {
+        let m = r + 0.05;
+        [
+            rng.random_range(-(field.length / 2.0 - m)..field.length / 2.0 - m),
+            rng.random_range(-(field.width / 2.0 - m)..field.width / 2.0 - m),
+        ]
+    }
+}
+
+/// A standing robot at a random point of the field (0.4 m from the walls) and heading, at least
+/// `min_distance` from `ball`, joints jittered ±0.05 rad around the crouch.
+pub fn random_robot(
+    field: &FieldSpec,
+    rng: &mut impl Rng,
+    ball: [f64; 2],
+    min_distance: f64,
+) -> Placement {
+    let m = 0.4;
+    let mut xy = [0.0; 2];
+    for _ in 0..100 {
+        xy = [
+            rng.random_range(-(field.length / 2.0 - m)..field.length / 2.0 - m),
+            rng.random_range(-(field.width / 2.0 - m)..field.width / 2.0 - m),
+        ];
+        if (xy[0] - ball[0]).hypot(xy[1] - ball[1]) >= min_distance {
+            break;
+        }
+    }
+    let mut joints = tinker_shared::joints::nominal_pose();
+    for (q, j) in joints.iter_mut().zip(tinker_shared::JOINTS.iter()) {
+        *q = j.clamp(*q + rng.random_range(-0.05..0.05));
+    }
+    Placement {
+        joints,
+        xy,
+        yaw: rng.random_range(-PI..PI),
+        ..Placement::default()
+    }
+}
+
+fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// The point `BEHIND_BALL` m behind the ball, on the line from the goal through the ball.
+fn seek_point(ball: [f64; 2], goal: [f64; 2]) -> [f64; 2] {
+    let d = distance(ball, goal).max(1e-6);
+    [
+        ball[0] - BEHIND_BALL * (goal[0] - ball[0]) / d,
+        ball[1] - BEHIND_BALL * (goal[1] - ball[1]) / d,
+    ]
+}
+
+impl Task for BsknTask {
+    fn reset(&mut self, world: &mut SimWorld, rng: &mut ChaCha8Rng) {
+        let corner = rng.random_bool(self.corner_share);
+        let ball = random_ball(&self.field, rng, corner);
+        let robot = random_robot(&self.field, rng, ball, 0.5);
+        world.place_ball(ball, [0.0, 0.0]);
+        world.place(&robot);
+        self.dt = world.config().physics.dt;
+        let goal = self.field.goal_centre(GoalSide::attacked_by(0));
+        self.previous_seek = distance(robot.xy, seek_point(ball, goal));
+        let d_goal = distance(ball, goal);
+        self.episode = BsknEpisode {
+            corner,
+            start_goal_distance: d_goal,
+            best_goal_distance: d_goal,
+            closest_ball: distance(robot.xy, ball),
+            ..BsknEpisode::default()
+        };
+    }
+
+    fn before_step(&mut self, _world: &mut SimWorld, _step: u32) {}
+
+    fn reward(&mut self, world: &SimWorld, u: &[f64; NUM_JOINTS]) -> (f32, Outcome) {
+        let w = self.weights;
+        let r = world.readings();
+        let Some(ball) = world.ball() else {
+            return (0.0, Outcome::Failure);
+        };
+        let q = r.imu.orientation;
+        let [x, y, z] = r.truth.base_position;
+        let me = [x, y];
+        let b = [ball.position[0], ball.position[1]];
+        let target = GoalSide::attacked_by(0);
+        let goal = self.field.goal_centre(target);
+        let e = &mut self.episode;
+        let d_goal = distance(b, goal);
+        e.best_goal_distance = e.best_goal_distance.min(d_goal);
+        e.closest_ball = e.closest_ball.min(distance(me, b));
+        e.shot |= e.start_goal_distance - d_goal >= 1.0;
+
+        match self.field.goal_containing(ball.position) {
+            Some(side) if side == target => {
+                e.goal = true;
+                return (w.goal as f32, Outcome::Success);
+            }
+            Some(_) => {
+                e.own_goal = true;
+                return (0.0, Outcome::Failure);
+            }
+            None => {}
+        }
+        if is_fallen_raw(q, z) {
+            e.fell = true;
+            return (0.0, Outcome::Failure);
+        }
+
+        let yaw = heading(q);
+        let (s, c) = yaw.sin_cos();
+        let v = r.truth.base_linear_velocity;
+        let v_fwd = c * v[0] + s * v[1];
+        let g = gravity_in_body(q);
+        let (pitch, roll) = (g[0].clamp(-1.0, 1.0).asin(), g[1].clamp(-1.0, 1.0).asin());
+        let d_max = self.field.length.hypot(self.field.width);
+
+        let seek = distance(me, seek_point(b, goal));
+        let closing = (self.previous_seek - seek) / self.dt;
+        self.previous_seek = seek;
+        let to_ball = [b[0] - x, b[1] - y];
+        let bearing_cos =
+            (c * to_ball[0] + s * to_ball[1]) / to_ball[0].hypot(to_ball[1]).max(1e-6);
+        let to_goal = [goal[0] - b[0], goal[1] - b[1]];
+        let toward_goal =
+            (ball.velocity[0] * to_goal[0] + ball.velocity[1] * to_goal[1]) / d_goal.max(1e-6);
+
+        let reward = w.progress * v_fwd.clamp(-SPEED_CAP, SPEED_CAP)
+            + w.approach * (1.0 - d_goal / d_max)
+            - w.stability * (pitch.abs() + roll.abs())
+            - w.efficiency * u.iter().map(|a| a.abs()).sum::<f64>()
+            + w.alive
+            + w.seek * closing.clamp(-SPEED_CAP, SPEED_CAP)
+            + w.face * bearing_cos
+            + w.kick * toward_goal.clamp(0.0, 1.5);
+        (reward.max(0.0) as f32, Outcome::Continue)
+    }
+
+    fn tick_config(&self) -> TickConfig {
+        TickConfig::walking()
+    }
+
+    fn episode_end(&mut self, _success: bool) {
+        self.ended.push(self.episode);
+    }
+}
