@@ -1,29 +1,10 @@
 //! Smoke runs of the benchmark commands: the documented JSON shape, the plot and the table.
 //! (The figures themselves are for BENCHMARKS.md, not for assertions: the machines are shared.)
 
-use std::process::Command;
+mod common;
 
+use common::{run_tinker, tinker};
 use serde_json::Value;
-
-/// Runs `tinker ARGS` from the source tree; it must succeed.
-fn run_tinker(args: &[&str]) -> std::process::Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_tinker"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the tinker binary runs");
-    assert!(
-        out.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-/// Runs `tinker ARGS`, which must succeed and print one JSON object.
-fn tinker(args: &[&str]) -> Value {
-    serde_json::from_slice(&run_tinker(args).stdout).expect("one JSON object")
-}
 
 fn assert_h(h: &Value, what: &str) {
     for key in ["p50", "p90", "p99", "p999", "max", "count"] {

@@ -52,6 +52,11 @@ pub struct ControllerArgs {
     /// Policy switch interpolation window, ticks.
     #[arg(long, default_value_t = 20)]
     pub blend_ticks: u32,
+    /// States older than this when read are stale and rejected, ms (default 2 control
+    /// periods). `tinker match --lockstep` widens it with the simulator's answer timeout, so a
+    /// loaded machine's stall does not change a replay.
+    #[arg(long)]
+    pub max_state_age_ms: Option<f64>,
     /// Lockstep: exit after this long without a new state, s.
     #[arg(long, default_value_t = 2.0)]
     pub idle_timeout: f64,
@@ -210,10 +215,19 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
     } else {
         TickConfig::default()
     };
-    let config = TickConfig {
+    let mut config = TickConfig {
         blend_ticks: args.blend_ticks,
         ..base
     };
+    if let Some(ms) = args.max_state_age_ms {
+        if !(ms.is_finite() && ms > 0.0 && ms <= 60_000.0) {
+            return Err(AppError::Option {
+                option: "--max-state-age-ms",
+                reason: format!("must be in (0, 60000], got {ms}"),
+            });
+        }
+        config.max_state_age_ns = (ms * 1e6) as u64;
+    }
     let (bskn, bskn_name) = policy_slot(&args.bskn, None)?;
     let (frn, frn_name) = policy_slot(&args.frn, Some(DEFAULT_FRN))?;
     let mut controller = Controller::new(config, bskn, frn);

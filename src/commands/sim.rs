@@ -36,6 +36,11 @@ pub struct Args {
     /// Lockstep: how long to wait for the controller's first answer, s.
     #[arg(long, default_value_t = 10.0)]
     pub startup_timeout: f64,
+    /// Lockstep: how long to wait for each answer after the first, s (default 3 control
+    /// periods: a silent controller then meets the servo watchdog, as on a real bus). A match
+    /// that must replay exactly on a loaded machine waits longer.
+    #[arg(long)]
+    pub answer_timeout: Option<f64>,
     /// Request SCHED_FIFO, mlockall and CPU affinity for the simulator (warns if refused).
     #[arg(long)]
     pub rt: bool,
@@ -240,6 +245,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.startup_timeout.is_finite() && args.startup_timeout > 0.0,
         "--startup-timeout must be positive"
     );
+    if let Some(t) = args.answer_timeout {
+        ensure!(
+            t.is_finite() && t > 0.0 && t <= 60.0,
+            "--answer-timeout must be in (0, 60] s, got {t}"
+        );
+    }
     let mut pushes = args
         .push
         .iter()
@@ -284,7 +295,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         },
         max_steps: max_steps.map(|s| (s / dt).round() as u64),
         startup_timeout: Duration::from_secs_f64(args.startup_timeout),
-        answer_timeout: Duration::from_secs_f64(3.0 * dt),
+        answer_timeout: Duration::from_secs_f64(args.answer_timeout.unwrap_or(3.0 * dt)),
         pushes,
         poll_ns: args.poll_us.max(1) * 1000,
         spin_window_ns: args.spin_window_us * 1000,

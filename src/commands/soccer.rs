@@ -85,6 +85,8 @@ struct MatchReport {
     real_time_factor: f64,
     /// Falls still going on at the end, younger than the 10 s limit (not judged).
     falls_pending: u64,
+    /// States the simulator stepped past without an answer, both robots (0 in lockstep).
+    unanswered_states: u64,
     /// Mean recovery time of the recovered falls, s.
     mean_recovery_s: Option<f64>,
     kickoffs: u64,
@@ -95,7 +97,8 @@ struct MatchReport {
     sim_exit: String,
     controller_exits: Vec<String>,
     leftover_services: Vec<String>,
-    /// Per robot: falls, recoveries, recovery times, and the sim's link report.
+    /// Per robot: falls, recoveries, recovery times, its controller's counts, and the sim's
+    /// link report.
     robots: Value,
 }
 
@@ -146,6 +149,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !args.quiet {
         sim_args.push("--status".into());
     }
+    if args.lockstep {
+        // Lockstep is for exact replay: wait out a loaded machine's stalls instead of stepping
+        // past a late answer (which the default 30 ms would, changing the match).
+        sim_args.extend(["--answer-timeout".into(), "1".into()]);
+    }
     if let Some(p) = &args.sim.urdf {
         sim_args.extend(["--urdf".into(), p.display().to_string()]);
     }
@@ -165,7 +173,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             a.extend(["--frn".into(), f.display().to_string()]);
         }
         if args.lockstep {
-            a.push("--lockstep".into());
+            // As the simulator's answer timeout: a stall of the machine is not a stale state.
+            a.extend([
+                "--lockstep".into(),
+                "--max-state-age-ms".into(),
+                "1000".into(),
+            ]);
         }
         a
     };
@@ -215,9 +228,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let sim_report = read_report(&mut sim);
     let mut policies = Vec::new();
     let mut controller_exits = Vec::new();
+    let mut controller_counts = Vec::new();
     for (i, c) in controllers.iter_mut().enumerate() {
         let report = read_report(c);
         policies.push(report.get("policies").cloned().unwrap_or(Value::Null));
+        controller_counts.push(serde_json::json!({
+            "ticks": report.get("ticks"),
+            "rejected_states": report.get("rejected_states"),
+            "damping_ticks": report.get("damping_ticks"),
+            "posture_switches": report.get("posture_switches"),
+            "nonfinite_actions": report.get("nonfinite_actions"),
+        }));
         let status = match exited[i] {
             Some(s) => s,
             None => c.wait()?,
@@ -253,7 +274,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let robots: Vec<Value> = falls
         .iter()
         .zip(sim_report["robots"].as_array().cloned().unwrap_or_default())
-        .map(|(f, link)| serde_json::json!({ "falls": f, "link": link }))
+        .zip(&controller_counts)
+        .map(|((f, link), ctl)| serde_json::json!({ "falls": f, "controller": ctl, "link": link }))
         .collect();
     let report = MatchReport {
         sim_seconds,
@@ -264,6 +286,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         unrecovered_falls: sum("unrecovered"),
         real_time_factor: sim_seconds / wall_s.max(1e-9),
         falls_pending: m["falls_pending"].as_u64().unwrap_or(0),
+        unanswered_states: sim_report["robots"]
+            .as_array()
+            .map(|r| {
+                r.iter()
+                    .filter_map(|l| l["unanswered_states"].as_u64())
+                    .sum()
+            })
+            .unwrap_or(0),
         mean_recovery_s: (!times.is_empty())
             .then(|| times.iter().sum::<f64>() / times.len() as f64),
         kickoffs: m["kickoffs"].as_u64().unwrap_or(0),

@@ -1,0 +1,126 @@
+//! The soccer commands end to end: the match through the real processes (documented JSON,
+//! determinism in lockstep, clean shutdown), the corner evaluation, and the BSKN trainer's smoke
+//! run. The figures (goals, shot rate) are for BENCHMARKS.md; here: shapes, invariants, and that
+//! the shipped policies load and play.
+
+mod common;
+
+use common::{run_tinker, scratch, tinker};
+
+#[test]
+fn a_lockstep_match_prints_the_documented_json_and_repeats_exactly() {
+    let args = [
+        "match",
+        "--seconds",
+        "20",
+        "--lockstep",
+        "--seed",
+        "1",
+        "--json",
+        "--robot",
+        "soccer-test",
+    ];
+    let v = tinker(&args);
+    assert_eq!(v["sim_seconds"].as_f64(), Some(20.0), "{v}");
+    let score = v["score"].as_array().expect("score");
+    assert_eq!(score.len(), 2);
+    let goals = v["goals"].as_array().expect("goals");
+    let total: u64 = score.iter().map(|s| s.as_u64().unwrap()).sum();
+    assert_eq!(goals.len() as u64, total, "one entry per goal: {v}");
+    for g in goals {
+        assert!(g["t"].is_f64() && g["by"].as_u64().unwrap() <= 1, "{g}");
+    }
+    for key in ["falls", "recoveries", "unrecovered_falls", "falls_pending"] {
+        assert!(v[key].is_u64(), "{key}: {v}");
+    }
+    // Every fall is recovered, judged, or still within its 10 s at the end.
+    assert_eq!(
+        v["falls"].as_u64().unwrap(),
+        v["recoveries"].as_u64().unwrap()
+            + v["unrecovered_falls"].as_u64().unwrap()
+            + v["falls_pending"].as_u64().unwrap(),
+        "{v}"
+    );
+    assert!(v["real_time_factor"].as_f64().unwrap() > 0.0);
+    assert_eq!(
+        v["unanswered_states"], 0,
+        "lockstep answers every state: {v}"
+    );
+    assert_eq!(v["sim_exit"], "ok");
+    assert_eq!(v["controller_exits"], serde_json::json!(["ok", "ok"]));
+    assert_eq!(v["leftover_services"], serde_json::json!([]));
+    // Both controllers ran the shipped networks on the allocation-free path.
+    for p in v["policies"].as_array().unwrap() {
+        let p = p.to_string();
+        assert!(
+            p.contains("bskn.onnx (FastMlp)") && p.contains("frn.onnx (FastMlp)"),
+            "{p}"
+        );
+    }
+    // Nothing unsafe reached a motor.
+    for r in v["robots"].as_array().unwrap() {
+        assert_eq!(r["link"]["nonfinite_commands"], 0, "{r}");
+        assert_eq!(r["link"]["limit_violations"], 0, "{r}");
+        assert_eq!(r["link"]["commands_applied"], 2000, "{r}");
+    }
+    // Lockstep is deterministic across processes: the same match again.
+    let again = tinker(&args);
+    for key in ["score", "goals", "falls", "recoveries", "unrecovered_falls"] {
+        assert_eq!(
+            v[key], again[key],
+            "{key} differs between two lockstep runs"
+        );
+    }
+    assert_eq!(v["robots"][0]["falls"], again["robots"][0]["falls"]);
+}
+
+#[test]
+fn eval_corners_prints_the_documented_json() {
+    let v = tinker(&[
+        "eval",
+        "corners",
+        "--trials-per-corner",
+        "1",
+        "--seed",
+        "1",
+        "--json",
+    ]);
+    let corners = v["corners"].as_array().expect("corners");
+    assert_eq!(corners.len(), 4);
+    for c in corners {
+        assert!(c["corner"].is_string());
+        assert_eq!(c["trials"], 1);
+        let (shots, goals) = (c["shots"].as_u64().unwrap(), c["goals"].as_u64().unwrap());
+        assert!(shots <= 1 && goals <= 1, "{c}");
+        assert!(c.get("mean_shot_time_s").is_some());
+    }
+    let rate = v["shot_rate"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&rate));
+    assert!((0.0..=1.0).contains(&v["goal_rate"].as_f64().unwrap()));
+}
+
+#[test]
+fn train_bskn_smoke_writes_a_loadable_policy_and_its_curve() {
+    let dir = scratch("bskn-smoke");
+    let out = dir.join("bskn.onnx");
+    run_tinker(&[
+        "train",
+        "bskn",
+        "--steps",
+        "2000",
+        "--envs",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (_, runtime) =
+        tinker_controller::onnx::load_policy(&out).expect("the exported policy loads");
+    assert_eq!(runtime, tinker_controller::onnx::Runtime::FastMlp);
+    let csv = std::fs::read_to_string(dir.join("bskn_curve.csv")).unwrap();
+    assert!(csv.starts_with("iteration,env_steps"), "{csv}");
+    assert!(csv.lines().count() >= 2, "{csv}");
+    assert!(csv.lines().next().unwrap().contains("goal_rate"));
+    let png = std::fs::read(dir.join("bskn_curve.png")).expect("the curve PNG is written");
+    assert_eq!(&png[1..4], b"PNG");
+    let _ = std::fs::remove_dir_all(&dir);
+}
