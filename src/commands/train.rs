@@ -22,7 +22,7 @@ pub enum Train {
     Frn(FrnArgs),
     /// The ball-seeking-and-kicking network (BSKN).
     Bskn(BsknArgs),
-    /// Redraw a training curve PNG from its CSV (e.g. after trimming or merging runs).
+    /// Redraw a training curve PNG from its CSV (FRN or BSKN; e.g. after trimming or merging runs).
     Curve {
         /// The curve CSV `tinker train frn` wrote.
         csv: PathBuf,
@@ -104,7 +104,13 @@ pub fn run(cmd: Train) -> anyhow::Result<()> {
         Train::Bskn(args) => bskn(args),
         Train::Curve { csv, png } => {
             let png = png.unwrap_or_else(|| csv.with_extension("png"));
-            plot_curve(&csv, &png)?;
+            let header = std::fs::read_to_string(&csv)
+                .with_context(|| format!("reading {}", csv.display()))?;
+            if header.starts_with(BSKN_HEADER) {
+                plot_bskn_curve(&csv, &png)?;
+            } else {
+                plot_curve(&csv, &png)?;
+            }
             eprintln!("wrote {}", png.display());
             Ok(())
         }
