@@ -1,8 +1,9 @@
 //! `tinker eval`: the policies measured through the real two-process runtime, the way they will
 //! run on the robot — not in the trainer's in-process environment.
 //!
-//! `eval recovery`: per trial a fresh simulator and controller in lockstep; the robot stands (the
-//! standing policy: BSKN if shipped, else the zero-residual stand), a push drawn from the seed
+//! `eval recovery`: per trial a fresh simulator and controller in lockstep; the robot stands on
+//! the zero-residual stand (a BSKN needs a ball to play with; on open ground the controller
+//! stands, as it does here), a push drawn from the seed
 //! knocks it down, the posture FSM hands over to the FRN, and the trial measures the ticks from
 //! the FSM entering fallen to the FSM returning to standing — counted only if the robot then
 //! stays standing for 1 s, and failed if that has not happened within 10 s.

@@ -486,48 +486,47 @@ fn bskn(args: BsknArgs) -> anyhow::Result<()> {
 
 /// The paper's Fig. 6 from the BSKN curve CSV: reward per step and the goal rate.
 pub fn plot_bskn_curve(csv: &Path, png: &Path) -> anyhow::Result<()> {
-    let text =
-        std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
-    let mut reward = Vec::new();
-    let mut goals = Vec::new();
-    for line in text.lines().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
-        if let (Some(steps), Some(r), Some(g)) = (num(1), num(4), num(7)) {
-            reward.push((steps, r));
-            goals.push((steps, g));
-        }
-    }
-    crate::plot::training_curve(
+    plot_csv(
+        csv,
         png,
         "BSKN training: mean reward per step and goal rate",
         "mean reward per step",
-        &reward,
-        Some(("share of episodes scoring", &goals)),
+        (7, "share of episodes scoring"),
     )
-    .with_context(|| format!("writing {}", png.display()))
 }
 
 /// The paper's Fig. 5 from the curve CSV: reward per step and the assist force over env steps.
 pub fn plot_curve(csv: &Path, png: &Path) -> anyhow::Result<()> {
-    let text =
-        std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
-    let mut reward = Vec::new();
-    let mut assist = Vec::new();
-    for line in text.lines().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
-        if let (Some(steps), Some(r), Some(a)) = (num(1), num(4), num(8)) {
-            reward.push((steps, r));
-            assist.push((steps, a));
-        }
-    }
-    crate::plot::training_curve(
+    plot_csv(
+        csv,
         png,
         "FRN training: mean reward per policy action and assist force",
         "mean reward per action",
-        &reward,
-        Some(("assist force (N)", &assist)),
+        (8, "assist force (N)"),
     )
-    .with_context(|| format!("writing {}", png.display()))
+}
+
+/// A training curve PNG from its CSV: the reward (column 4) and one secondary column (index,
+/// label) over env steps (column 1).
+fn plot_csv(
+    csv: &Path,
+    png: &Path,
+    title: &str,
+    y_desc: &str,
+    (column, label): (usize, &str),
+) -> anyhow::Result<()> {
+    let text =
+        std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
+    let mut reward = Vec::new();
+    let mut secondary = Vec::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
+        if let (Some(steps), Some(r), Some(y)) = (num(1), num(4), num(column)) {
+            reward.push((steps, r));
+            secondary.push((steps, y));
+        }
+    }
+    crate::plot::training_curve(png, title, y_desc, &reward, Some((label, &secondary)))
+        .with_context(|| format!("writing {}", png.display()))
 }
