@@ -38,7 +38,8 @@ enum Command {
     Controller(tinker_controller::app::ControllerArgs),
     /// Fault injection on the real processes: every fault detected, the robot kept safe.
     Faults(commands::faults::Args),
-    /// Measure the policies through the real two-process runtime.
+    /// Measure the policies: fall recovery through the real two-process runtime, the corner
+    /// scenario over the runtime's tick in process.
     #[command(subcommand)]
     Eval(commands::eval::Eval),
     /// Train a policy with PPO over the in-process simulator.

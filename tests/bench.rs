@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{run_tinker, tinker};
+use common::{run_tinker, scratch, tinker};
 use serde_json::Value;
 
 fn assert_h(h: &Value, what: &str) {
@@ -19,8 +19,7 @@ fn assert_h(h: &Value, what: &str) {
 
 #[test]
 fn latency_bench_reports_every_hop_and_baseline() {
-    let dir = std::env::temp_dir().join(format!("tinker-bench-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("bench-test");
     let png = dir.join("cdf.png");
     let md = dir.join("table.md");
     let v = tinker(&[
@@ -102,8 +101,7 @@ fn physics_bench_prints_its_figures() {
 
 #[test]
 fn train_frn_smoke_writes_a_loadable_policy() {
-    let dir = std::env::temp_dir().join(format!("tinker-train-smoke-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("train-smoke");
     let out = dir.join("frn.onnx");
     let out_arg = out.to_str().unwrap();
     run_tinker(&[
@@ -129,8 +127,7 @@ fn train_frn_smoke_writes_a_loadable_policy() {
 
 #[test]
 fn eval_recovery_prints_the_documented_json_and_the_shipped_frn_gets_up() {
-    let dir = std::env::temp_dir().join(format!("tinker-eval-smoke-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("eval-smoke");
     let png = dir.join("recovery.png");
     let v = tinker(&[
         "eval",

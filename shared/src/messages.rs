@@ -57,6 +57,17 @@ pub enum WirePosture {
     Fallen = 1,
 }
 
+impl WirePosture {
+    /// The name a status line shows for a posture code (any code but `Fallen` stands).
+    pub fn name_of(code: u32) -> &'static str {
+        if code == Self::Fallen as u32 {
+            "fallen"
+        } else {
+            "standing"
+        }
+    }
+}
+
 /// Policy codes, as carried in `JointCommand::active_policy`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u32)]
@@ -65,6 +76,17 @@ pub enum WirePolicy {
     Bskn = 0,
     /// Fall recovery (fallen).
     Frn = 1,
+}
+
+impl WirePolicy {
+    /// The name a status line shows for a policy code (any code but `Frn` is the BSKN slot).
+    pub fn name_of(code: u32) -> &'static str {
+        if code == Self::Frn as u32 {
+            "FRN"
+        } else {
+            "BSKN"
+        }
+    }
 }
 
 /// What the robot (simulator or hardware bridge) reports every physics step or control period.

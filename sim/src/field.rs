@@ -181,6 +181,11 @@ impl FieldSpec {
     }
 }
 
+/// Distance between two ground points, m.
+pub fn ground_distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
 /// Wall thickness, m.
 const WALL: f64 = 0.1;
 

@@ -374,7 +374,6 @@ struct Link<'a> {
     seq: u64,
     ever_answered: bool,
     sampled_at: Box<[(u64, u64); RING]>,
-    fell: bool,
     wire_faults: WireFaults,
     frozen_encoder: Option<f64>,
     report: SimReport,
@@ -393,7 +392,6 @@ impl<'a> Link<'a> {
             seq: 0,
             ever_answered: false,
             sampled_at: Box::new([(0u64, 0u64); RING]),
-            fell: false,
             wire_faults: WireFaults::new(
                 run.wire_faults,
                 run.fault_seed.wrapping_add(index as u64),
@@ -406,11 +404,12 @@ impl<'a> Link<'a> {
         }
     }
 
-    /// Publishes robot `index`'s state for this step (through the wire faults).
+    /// Publishes robot `index`'s state for physics step `step` (through the wire faults).
     fn publish(
         &mut self,
         world: &SimWorld,
         index: usize,
+        step: u64,
         run: &SimRun,
     ) -> Result<(), TransportError> {
         self.seq += 1;
@@ -427,10 +426,8 @@ impl<'a> Link<'a> {
         state.commands_rejected = self.report.commands_rejected;
         state.session = run.session;
         if tinker_controller::posture::is_fallen_raw(state.imu_orientation, state.base_height) {
-            self.fell = true;
-            self.report
-                .first_fallen_step
-                .get_or_insert(self.report.steps);
+            self.report.fell = true;
+            self.report.first_fallen_step.get_or_insert(step);
         }
         run.sensor_faults
             .apply(&mut state, world.time(), &mut self.frozen_encoder);
@@ -557,8 +554,16 @@ impl<'a> Link<'a> {
         }
     }
 
-    fn finish(mut self, world: &SimWorld, index: usize, run: &SimRun, stop: bool) -> SimReport {
+    fn finish(
+        mut self,
+        world: &SimWorld,
+        index: usize,
+        run: &SimRun,
+        steps: u64,
+        stop: bool,
+    ) -> SimReport {
         let report = &mut self.report;
+        report.steps = steps;
         report.watchdog_trips = self.watchdog.trips;
         report.injected = self.wire_faults.counts;
         report.session = run.session;
@@ -571,7 +576,6 @@ impl<'a> Link<'a> {
         if run.hop_samples {
             report.hop_samples = Some(self.intake.hops.samples());
         }
-        report.fell = self.fell;
         let last = hw.readings();
         report.final_tilt_deg = tinker_controller::posture::tilt_deg(last.imu.orientation);
         report.final_base_height_m = last.truth.base_position[2];
@@ -612,8 +616,7 @@ pub fn run_scene(
 
     while !stop.load(Ordering::Relaxed) && run.max_steps.is_none_or(|m| steps < m) {
         for (i, link) in links.iter_mut().enumerate() {
-            link.report.steps = steps;
-            link.publish(world, i, run)?;
+            link.publish(world, i, steps, run)?;
         }
         // Realtime: wait for this step's deadline, then take whatever command is newest.
         // Lockstep: wait for the answer to this state.
@@ -670,11 +673,10 @@ pub fn run_scene(
         .into_iter()
         .enumerate()
         .map(|(i, mut link)| {
-            link.report.steps = steps;
             if i == 0 {
-                link.report.pushes_applied = pushes_applied.clone();
+                link.report.pushes_applied = std::mem::take(&mut pushes_applied);
             }
-            link.finish(world, i, run, stopped)
+            link.finish(world, i, run, steps, stopped)
         })
         .collect())
 }

@@ -64,17 +64,8 @@ impl MatchHook {
     pub fn status_line(&self, t: f64) -> String {
         let [a, b] = self.referee.score();
         let mut line = format!("t={t:7.2} s  score {a}:{b}");
-        for (i, (posture, policy)) in self.said.iter().enumerate() {
-            let posture = if *posture == WirePosture::Fallen as u32 {
-                "fallen"
-            } else {
-                "standing"
-            };
-            let policy = if *policy == WirePolicy::Frn as u32 {
-                "FRN"
-            } else {
-                "BSKN"
-            };
+        for (i, &(posture, policy)) in self.said.iter().enumerate() {
+            let (posture, policy) = (WirePosture::name_of(posture), WirePolicy::name_of(policy));
             line.push_str(&format!("  robot {i} {posture:<8} {policy:<4}"));
         }
         line

@@ -17,9 +17,9 @@ use serde::Serialize;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN};
 use tinker_controller::onnx::load_policy;
 use tinker_controller::{Controller, TickConfig};
-use tinker_sim::field::CORNERS;
+use tinker_sim::field::{CORNERS, ground_distance};
 use tinker_sim::{FieldSpec, GoalSide, Scene, SimWorld};
-use tinker_train::bskn::{corner_ball, random_robot};
+use tinker_train::bskn::{SHOT_GAIN_M, corner_ball, random_robot};
 use tinker_train::env::control;
 
 use super::{SimOptions, default_asset, print_json};
@@ -45,8 +45,6 @@ pub struct CornersArgs {
     json: bool,
 }
 
-/// The ball must come this much closer to the goal's centre for a shot, m.
-const SHOT_GAIN_M: f64 = 1.0;
 const SHOT_LIMIT_S: f64 = 30.0;
 const GOAL_LIMIT_S: f64 = 60.0;
 
@@ -123,7 +121,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
             let (bskn, _) = load_policy(&bskn_path)?;
             let (frn, _) = load_policy(&frn_path)?;
             let mut controller = Controller::new(TickConfig::walking(), bskn, frn);
-            let start = distance(ball, goal);
+            let start = ground_distance(ball, goal);
             let mut trial = Trial {
                 ball,
                 robot: [robot.xy[0], robot.xy[1], robot.yaw],
@@ -144,7 +142,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                 let b = world.ball().expect("the scene has a ball").position;
                 if trial.shot_s.is_none()
                     && t <= SHOT_LIMIT_S
-                    && start - distance([b[0], b[1]], goal) >= SHOT_GAIN_M
+                    && start - ground_distance([b[0], b[1]], goal) >= SHOT_GAIN_M
                 {
                     trial.shot_s = Some(t);
                 }
@@ -209,8 +207,4 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
         );
         Ok(())
     }
-}
-
-fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
 }

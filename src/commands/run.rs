@@ -289,16 +289,8 @@ pub fn supervise(
             });
         }
         if !args.quiet && last_print.elapsed() >= Duration::from_secs(1) {
-            let posture = if status.posture == WirePosture::Fallen as u32 {
-                "fallen"
-            } else {
-                "standing"
-            };
-            let policy = if status.policy == WirePolicy::Frn as u32 {
-                "FRN"
-            } else {
-                "BSKN"
-            };
+            let posture = WirePosture::name_of(status.posture);
+            let policy = WirePolicy::name_of(status.policy);
             let p99 = if rtt_window.is_empty() {
                 0.0
             } else {

@@ -264,10 +264,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     config.sensors.joint_position_noise += args.faults.encoder_noise;
     config.sensors.seed ^= args.faults.fault_seed;
     let dt = config.physics.dt;
-    if args.soccer {
-        config.sensors.seed ^= args.seed;
-    }
     let mut world = if args.soccer {
+        config.sensors.seed ^= args.seed;
         SimWorld::build(&model, &config, &match_scene(args.seed))?
     } else {
         SimWorld::new(&model, &config)?

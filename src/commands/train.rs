@@ -6,6 +6,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, ensure};
+use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN};
 use tinker_sim::{FieldSpec, Scene, SimWorld};
 use tinker_train::bskn::BsknTask;
 use tinker_train::curriculum::{Assist, AssistCurriculum};
@@ -395,7 +396,7 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
     let out = common
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("assets/policies/frn.onnx"));
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_FRN));
     train_loop(trainer, run, common, steps, &out)
 }
 
@@ -480,7 +481,7 @@ fn bskn(args: BsknArgs) -> anyhow::Result<()> {
     let out = common
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("assets/policies/bskn.onnx"));
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_BSKN));
     train_loop(trainer, BsknRun, common, steps, &out)
 }
 

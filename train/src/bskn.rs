@@ -34,7 +34,7 @@ use tinker_controller::TickConfig;
 use tinker_controller::observation::gravity_in_body;
 use tinker_controller::posture::is_fallen_raw;
 use tinker_shared::NUM_JOINTS;
-use tinker_sim::field::CORNERS;
+use tinker_sim::field::{CORNERS, ground_distance};
 use tinker_sim::perception::heading;
 use tinker_sim::{FieldSpec, GoalSide, Placement, SimWorld};
 
@@ -72,6 +72,9 @@ impl Default for BsknWeights {
 
 /// Speed cap of the progress and seek terms, m/s (the walk's speed, STACK.md A9).
 const SPEED_CAP: f64 = 0.3;
+/// A shot: the ball brought this much closer to the target goal's centre, m (the corner
+/// scenario's definition; training counts the same).
+pub const SHOT_GAIN_M: f64 = 1.0;
 /// How far behind the ball (away from the goal) the seek term aims, m.
 const BEHIND_BALL: f64 = 0.25;
 
@@ -83,7 +86,7 @@ pub struct BsknEpisode {
     pub goal: bool,
     pub own_goal: bool,
     pub fell: bool,
-    /// The ball ended at least 1 m closer to the goal's centre than it started (a shot).
+    /// The ball came at least [`SHOT_GAIN_M`] closer to the goal's centre than it started (a shot).
     pub shot: bool,
     /// Ball–goal distance at the start and the least reached, m.
     pub start_goal_distance: f64,
@@ -161,7 +164,7 @@ pub fn random_robot(
             rng.random_range(-(field.length / 2.0 - m)..field.length / 2.0 - m),
             rng.random_range(-(field.width / 2.0 - m)..field.width / 2.0 - m),
         ];
-        if (xy[0] - ball[0]).hypot(xy[1] - ball[1]) >= min_distance {
+        if ground_distance(xy, ball) >= min_distance {
             break;
         }
     }
@@ -177,13 +180,9 @@ pub fn random_robot(
     }
 }
 
-fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
-}
-
 /// The point `BEHIND_BALL` m behind the ball, on the line from the goal through the ball.
 fn seek_point(ball: [f64; 2], goal: [f64; 2]) -> [f64; 2] {
-    let d = distance(ball, goal).max(1e-6);
+    let d = ground_distance(ball, goal).max(1e-6);
     [
         ball[0] - BEHIND_BALL * (goal[0] - ball[0]) / d,
         ball[1] - BEHIND_BALL * (goal[1] - ball[1]) / d,
@@ -199,13 +198,13 @@ impl Task for BsknTask {
         world.place(&robot);
         self.dt = world.config().physics.dt;
         let goal = self.field.goal_centre(GoalSide::attacked_by(0));
-        self.previous_seek = distance(robot.xy, seek_point(ball, goal));
-        let d_goal = distance(ball, goal);
+        self.previous_seek = ground_distance(robot.xy, seek_point(ball, goal));
+        let d_goal = ground_distance(ball, goal);
         self.episode = BsknEpisode {
             corner,
             start_goal_distance: d_goal,
             best_goal_distance: d_goal,
-            closest_ball: distance(robot.xy, ball),
+            closest_ball: ground_distance(robot.xy, ball),
             ..BsknEpisode::default()
         };
     }
@@ -225,10 +224,10 @@ impl Task for BsknTask {
         let target = GoalSide::attacked_by(0);
         let goal = self.field.goal_centre(target);
         let e = &mut self.episode;
-        let d_goal = distance(b, goal);
+        let d_goal = ground_distance(b, goal);
         e.best_goal_distance = e.best_goal_distance.min(d_goal);
-        e.closest_ball = e.closest_ball.min(distance(me, b));
-        e.shot |= e.start_goal_distance - d_goal >= 1.0;
+        e.closest_ball = e.closest_ball.min(ground_distance(me, b));
+        e.shot |= e.start_goal_distance - d_goal >= SHOT_GAIN_M;
 
         match self.field.goal_containing(ball.position) {
             Some(side) if side == target => {
@@ -254,7 +253,7 @@ impl Task for BsknTask {
         let (pitch, roll) = (g[0].clamp(-1.0, 1.0).asin(), g[1].clamp(-1.0, 1.0).asin());
         let d_max = self.field.length.hypot(self.field.width);
 
-        let seek = distance(me, seek_point(b, goal));
+        let seek = ground_distance(me, seek_point(b, goal));
         let closing = (self.previous_seek - seek) / self.dt;
         self.previous_seek = seek;
         let to_ball = [b[0] - x, b[1] - y];
