@@ -48,6 +48,8 @@ enum Command {
     /// Benchmarks.
     #[command(subcommand)]
     Bench(commands::bench::Bench),
+    /// Replay a `.tlog` recording through the controller's tick and compare every command.
+    Replay(commands::replay::Args),
 }
 
 fn main() -> ExitCode {
@@ -71,6 +73,7 @@ fn main() -> ExitCode {
         Some(Command::Faults(args)) => commands::faults::run(args),
         Some(Command::Train(cmd)) => commands::train::run(cmd),
         Some(Command::Bench(bench)) => commands::bench::run(bench),
+        Some(Command::Replay(args)) => commands::replay::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

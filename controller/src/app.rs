@@ -13,10 +13,12 @@ use tinker_shared::services::DEFAULT_ROBOT_ID;
 use std::path::PathBuf;
 
 use crate::clock;
-use crate::onnx::{PolicyError, load_policy};
+use crate::onnx::{PolicyError, load_policy_bytes, read_policy_file};
+use crate::recorder::Recorder;
 use crate::runner::{self, Pacing, RunLimits, RunReport};
 use crate::safety::RejectionCounts;
 use crate::tick::{Controller, TickConfig};
+use crate::tlog::{PolicyRecord, StreamHeader, TickRecord, TlogError};
 use crate::transport::{ControllerPorts, TransportError};
 use crate::{Policy, ZeroPolicy};
 
@@ -70,6 +72,10 @@ pub struct ControllerArgs {
     /// default) it stands on the zero residual: a BSKN with no ball in sight has nothing to do.
     #[arg(long)]
     pub bskn: Option<PathBuf>,
+    /// Record every tick's input and command (and the configuration and networks) to this
+    /// `.tlog` file, off the real-time path; `tinker replay` checks it.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
     /// Print the final report as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -79,23 +85,68 @@ pub struct ControllerArgs {
 pub const DEFAULT_FRN: &str = "assets/policies/frn.onnx";
 pub const DEFAULT_BSKN: &str = "assets/policies/bskn.onnx";
 
+/// A loaded policy slot: the policy, what it is, and (for a file) its path and bytes, which a
+/// recording embeds.
+struct Slot {
+    policy: Box<dyn Policy>,
+    name: String,
+    file: Option<(PathBuf, Vec<u8>)>,
+}
+
 /// The policy for a slot: the given file, else the default file if there is one and it exists,
 /// else zero.
-fn policy_slot(
-    given: &Option<PathBuf>,
-    default: Option<&str>,
-) -> Result<(Box<dyn Policy>, String), AppError> {
+fn policy_slot(given: &Option<PathBuf>, default: Option<&str>) -> Result<Slot, AppError> {
     let path = match given {
         Some(p) => Some(p.clone()),
         None => default.map(PathBuf::from).filter(|p| p.exists()),
     };
     match path {
         Some(p) => {
-            let (policy, runtime) = load_policy(&p)?;
-            Ok((policy, format!("{} ({runtime:?})", p.display())))
+            let bytes = read_policy_file(&p)?;
+            let (policy, runtime) = load_policy_bytes(&p, &bytes)?;
+            Ok(Slot {
+                policy,
+                name: format!("{} ({runtime:?})", p.display()),
+                file: Some((p, bytes)),
+            })
         }
-        None => Ok((Box::new(ZeroPolicy), "zero residual".to_string())),
+        None => Ok(Slot {
+            policy: Box::new(ZeroPolicy),
+            name: "zero residual".to_string(),
+            file: None,
+        }),
     }
+}
+
+/// The stream header and blobs of a recording of this run.
+fn stream_header(
+    args: &ControllerArgs,
+    config: &TickConfig,
+    session: u32,
+    slots: [(&str, &Slot); 2],
+) -> (StreamHeader, Vec<Vec<u8>>) {
+    let mut blobs = Vec::new();
+    let policies = slots
+        .iter()
+        .map(|(slot, s)| PolicyRecord {
+            slot: slot.to_string(),
+            name: s.name.clone(),
+            path: s.file.as_ref().map(|(p, _)| p.clone()),
+            blob: s.file.as_ref().map(|(_, bytes)| {
+                blobs.push(bytes.clone());
+                blobs.len() - 1
+            }),
+        })
+        .collect();
+    let header = StreamHeader {
+        robot: args.robot.clone(),
+        session,
+        lockstep: args.lockstep,
+        tick_config: config.clone(),
+        policies,
+        command_line: std::env::args().collect(),
+    };
+    (header, blobs)
 }
 
 /// Why the controller could not run.
@@ -113,6 +164,8 @@ pub enum AppError {
     Signal(std::io::Error),
     #[error(transparent)]
     Policy(#[from] PolicyError),
+    #[error("recording: {0}")]
+    Record(#[from] TlogError),
 }
 
 /// The final report of a controller run.
@@ -138,6 +191,10 @@ pub struct ControllerReport {
     pub realtime: Vec<String>,
     /// The policy in each slot and how it runs.
     pub policies: Vec<String>,
+    /// Tick records written to the recording (with --record).
+    pub recorded_ticks: Option<u64>,
+    /// Tick records the recorder had to drop (its ring was full).
+    pub dropped_records: u64,
     pub stopped_by_signal: bool,
 }
 
@@ -161,6 +218,8 @@ impl ControllerReport {
             cleaned_dead_nodes,
             realtime,
             policies: Vec::new(),
+            recorded_ticks: None,
+            dropped_records: 0,
             stopped_by_signal: r.stopped_by_signal,
         }
     }
@@ -228,10 +287,20 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
         }
         config.max_state_age_ns = (ms * 1e6) as u64;
     }
-    let (bskn, bskn_name) = policy_slot(&args.bskn, None)?;
-    let (frn, frn_name) = policy_slot(&args.frn, Some(DEFAULT_FRN))?;
-    let mut controller = Controller::new(config, bskn, frn);
-    controller.set_session((std::process::id() ^ (clock::monotonic_ns() as u32)) | 1);
+    let bskn = policy_slot(&args.bskn, None)?;
+    let frn = policy_slot(&args.frn, Some(DEFAULT_FRN))?;
+    let session = (std::process::id() ^ (clock::monotonic_ns() as u32)) | 1;
+    let mut recorder = match &args.record {
+        Some(path) => {
+            let (header, blobs) =
+                stream_header(args, &config, session, [("bskn", &bskn), ("frn", &frn)]);
+            Some(Recorder::create(path, header, blobs)?)
+        }
+        None => None,
+    };
+    let policies = vec![format!("bskn: {}", bskn.name), format!("frn: {}", frn.name)];
+    let mut controller = Controller::new(config, bskn.policy, frn.policy);
+    controller.set_session(session);
     let node_name = format!("tinker-controller-{}", std::process::id());
     let mut ports = ControllerPorts::open(&args.robot, &node_name)?;
     let pacing = if args.lockstep {
@@ -248,8 +317,17 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
         max_ticks,
         first_state_timeout: Duration::from_secs_f64(args.idle_timeout.max(5.0)),
     };
-    let report = runner::run(&mut controller, &mut ports, pacing, limits, &stop, |_| {})?;
+    let report = runner::run(&mut controller, &mut ports, pacing, limits, &stop, |t| {
+        if let Some(r) = recorder.as_mut() {
+            r.push(TickRecord::of(t));
+        }
+    })?;
     let mut r = ControllerReport::new(&report, realtime, ports.cleaned_dead_nodes);
-    r.policies = vec![format!("bskn: {bskn_name}"), format!("frn: {frn_name}")];
+    r.policies = policies;
+    if let Some(rec) = recorder {
+        let end = rec.finish()?;
+        r.recorded_ticks = Some(end.ticks);
+        r.dropped_records = end.dropped;
+    }
     Ok(r)
 }

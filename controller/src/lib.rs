@@ -13,9 +13,12 @@ pub mod onnx;
 pub mod oscillator;
 pub mod policy;
 pub mod posture;
+pub mod recorder;
+pub mod replay;
 pub mod runner;
 pub mod safety;
 pub mod tick;
+pub mod tlog;
 pub mod transport;
 
 pub use policy::{Policy, ZeroPolicy};

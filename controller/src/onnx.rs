@@ -245,21 +245,30 @@ impl Policy for TractPolicy {
 }
 
 /// Reads and decodes an ONNX file.
-fn read_model(path: &Path) -> Result<(Vec<u8>, pb::ModelProto), PolicyError> {
-    let bytes = std::fs::read(path).map_err(|source| PolicyError::Read {
+/// The file's bytes (a recording embeds them, so a replay loads the very network that ran).
+pub fn read_policy_file(path: &Path) -> Result<Vec<u8>, PolicyError> {
+    std::fs::read(path).map_err(|source| PolicyError::Read {
         path: path.to_path_buf(),
         source,
-    })?;
-    let proto = pb::ModelProto::decode(bytes.as_slice()).map_err(|e| PolicyError::Parse {
+    })
+}
+
+/// Decodes an ONNX model; `path` names it in errors.
+fn decode_model(path: &Path, bytes: &[u8]) -> Result<pb::ModelProto, PolicyError> {
+    pb::ModelProto::decode(bytes).map_err(|e| PolicyError::Parse {
         path: path.to_path_buf(),
         message: e.to_string(),
-    })?;
-    Ok((bytes, proto))
+    })
 }
 
 /// Loads the file through tract, checking the [1, 58] → [1, 10] shape.
 pub fn load_tract(path: &Path) -> Result<TractPolicy, PolicyError> {
-    let (bytes, proto) = read_model(path)?;
+    load_tract_bytes(path, &read_policy_file(path)?)
+}
+
+/// [`load_tract`] on a model already in memory; `path` names it.
+pub fn load_tract_bytes(path: &Path, bytes: &[u8]) -> Result<TractPolicy, PolicyError> {
+    let proto = decode_model(path, bytes)?;
     let graph = proto.graph.as_ref().ok_or_else(|| PolicyError::Parse {
         path: path.to_path_buf(),
         message: "no graph".into(),
@@ -273,7 +282,7 @@ pub fn load_tract(path: &Path) -> Result<TractPolicy, PolicyError> {
         message: format!("{e:#}"),
     };
     let model = tract_onnx::onnx()
-        .model_for_read(&mut bytes.as_slice())
+        .model_for_read(&mut &bytes[..])
         .map_err(terr)?
         .with_input_fact(0, f32::fact([1, OBS_DIM]).into())
         .map_err(terr)?;
@@ -306,7 +315,12 @@ pub fn load_tract(path: &Path) -> Result<TractPolicy, PolicyError> {
 
 /// The graph as an allocation-free MLP, if it is a plain one (None: it needs tract).
 pub fn load_mlp(path: &Path) -> Result<Option<Mlp>, PolicyError> {
-    let (_, proto) = read_model(path)?;
+    load_mlp_bytes(path, &read_policy_file(path)?)
+}
+
+/// [`load_mlp`] on a model already in memory; `path` names it.
+pub fn load_mlp_bytes(path: &Path, bytes: &[u8]) -> Result<Option<Mlp>, PolicyError> {
+    let proto = decode_model(path, bytes)?;
     let graph = proto.graph.as_ref().ok_or_else(|| PolicyError::Parse {
         path: path.to_path_buf(),
         message: "no graph".into(),
@@ -316,13 +330,21 @@ pub fn load_mlp(path: &Path) -> Result<Option<Mlp>, PolicyError> {
 
 /// Loads a policy: the allocation-free MLP when the graph is one, tract otherwise (warned).
 pub fn load_policy(path: &Path) -> Result<(Box<dyn Policy>, Runtime), PolicyError> {
-    if let Some(mlp) = load_mlp(path)? {
+    load_policy_bytes(path, &read_policy_file(path)?)
+}
+
+/// [`load_policy`] on a model already in memory; `path` names it.
+pub fn load_policy_bytes(
+    path: &Path,
+    bytes: &[u8],
+) -> Result<(Box<dyn Policy>, Runtime), PolicyError> {
+    if let Some(mlp) = load_mlp_bytes(path, bytes)? {
         return Ok((
             Box::new(MlpPolicy::new(path.display().to_string(), mlp)),
             Runtime::FastMlp,
         ));
     }
-    let tract = load_tract(path)?;
+    let tract = load_tract_bytes(path, bytes)?;
     eprintln!(
         "warning: policy {} is not a plain MLP; it runs through tract-onnx, which allocates on every tick",
         path.display()

@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 use tinker_shared::{JOINTS, NUM_JOINTS, Side};
 
 /// Parameters of one oscillator mode.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OscillatorMode {
     /// Swing amplitude d_h, rad (scaled per joint by the crouch gain).
     pub swing: f64,

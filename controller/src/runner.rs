@@ -9,7 +9,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use tinker_shared::RobotState;
+use tinker_shared::{JointCommand, RobotState};
 
 use crate::clock;
 use crate::io::RobotIo;
@@ -81,20 +81,34 @@ struct Wake {
     lateness_ns: u64,
 }
 
-/// One tick on `state` and its command sent with its timings.
+/// What one tick was given and what it said: for a recorder watching the loop.
+#[derive(Debug, Clone, Copy)]
+pub struct Ticked<'a> {
+    pub report: &'a RunReport,
+    pub input: &'a TickInput<'a>,
+    /// The command as the tick returned it.
+    pub produced: &'a JointCommand,
+    /// The command as sent: `produced` with the runner's timing stamps.
+    pub sent: &'a JointCommand,
+}
+
+/// One tick on `state` and its command sent with its timings; `on_tick` sees it all.
 fn answer<Io: RobotIo>(
     controller: &mut Controller,
     io: &mut Io,
     state: Option<&RobotState>,
     wake: Wake,
     report: &mut RunReport,
+    on_tick: &mut impl FnMut(&Ticked<'_>),
 ) -> Result<(), TransportError> {
-    let mut cmd = controller.tick(&TickInput {
+    let input = TickInput {
         state,
         now_ns: clock::monotonic_ns(),
         tick: wake.tick,
         missed_ticks: wake.missed_ticks,
-    });
+    };
+    let produced = controller.tick(&input);
+    let mut cmd = produced;
     cmd.publish_time_ns = clock::monotonic_ns();
     cmd.compute_ns = cmd.publish_time_ns.saturating_sub(wake.at_ns);
     cmd.wake_lateness_ns = wake.lateness_ns;
@@ -108,6 +122,12 @@ fn answer<Io: RobotIo>(
         report.posture_switch_ticks[switches as usize - 1] = wake.tick;
     }
     report.tick = *controller.stats();
+    on_tick(&Ticked {
+        report,
+        input: &input,
+        produced: &produced,
+        sent: &cmd,
+    });
     Ok(())
 }
 
@@ -118,7 +138,7 @@ pub fn run<Io: RobotIo>(
     pacing: Pacing,
     limits: RunLimits,
     stop: &AtomicBool,
-    mut on_tick: impl FnMut(&RunReport),
+    mut on_tick: impl FnMut(&Ticked<'_>),
 ) -> Result<RunReport, TransportError> {
     let mut report = RunReport::default();
     let period = controller.config().period_ns;
@@ -158,9 +178,15 @@ pub fn run<Io: RobotIo>(
                     missed_ticks: report.missed_ticks,
                     lateness_ns: late,
                 };
-                answer(controller, io, newest.as_ref(), wake, &mut report)?;
+                answer(
+                    controller,
+                    io,
+                    newest.as_ref(),
+                    wake,
+                    &mut report,
+                    &mut on_tick,
+                )?;
                 k += 1;
-                on_tick(&report);
             }
         }
         Pacing::Lockstep { idle_timeout } => {
@@ -201,9 +227,15 @@ pub fn run<Io: RobotIo>(
                     missed_ticks: 0,
                     lateness_ns: 0,
                 };
-                answer(controller, io, newest.as_ref(), wake, &mut report)?;
+                answer(
+                    controller,
+                    io,
+                    newest.as_ref(),
+                    wake,
+                    &mut report,
+                    &mut on_tick,
+                )?;
                 k += 1;
-                on_tick(&report);
             }
         }
     }

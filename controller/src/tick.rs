@@ -15,8 +15,9 @@ use crate::policy::Policy;
 use crate::posture::{self, Posture, PostureFsm};
 use crate::safety::{self, Rejection, RejectionCounts};
 
-/// Tunable figures of the tick.
-#[derive(Debug, Clone, PartialEq)]
+/// Tunable figures of the tick (serialisable: a recording's header carries them, so a replay
+/// rebuilds the very tick that ran).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TickConfig {
     /// Control period, ns (10 ms = 100 Hz).
     pub period_ns: u64,

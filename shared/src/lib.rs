@@ -4,6 +4,7 @@
 //! crate on the real robot. It holds the joint table, the two wire messages and the service names.
 
 pub mod joints;
+pub mod layout;
 pub mod messages;
 pub mod services;
 

@@ -8,6 +8,7 @@
 //! rejected and counted at read time. Timestamps are CLOCK_MONOTONIC nanoseconds, so every hop
 //! can be timed by subtraction on one machine.
 
+use bytemuck::{Pod, Zeroable};
 use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
@@ -91,7 +92,9 @@ impl WirePolicy {
 
 /// What the robot (simulator or hardware bridge) reports every physics step or control period.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+// `Pod` proves at compile time that there is no padding, so a state is its bytes: the
+// recorder writes them and the replay compares them (`layout.rs` names every field).
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
 #[type_name("tinker::RobotState/v4")]
 pub struct RobotState {
     pub layout_version: u32,
@@ -149,7 +152,7 @@ pub struct RobotState {
 
 /// What the controller sends back: one MIT-mode command per joint plus telemetry.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
 #[type_name("tinker::JointCommand/v4")]
 pub struct JointCommand {
     pub layout_version: u32,

@@ -20,6 +20,7 @@ use tinker_train::frn::knock_down_impulse;
 
 use super::faults::{Harness, finish, n};
 use super::print_json;
+use super::record::Recording;
 
 #[derive(clap::Subcommand, Debug)]
 pub enum Eval {
@@ -46,6 +47,10 @@ pub struct RecoveryArgs {
     /// Write a histogram of the recovery times (PNG).
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Record every trial's controller into this `.tlog` (a stream per attempt, including
+    /// pushes that did not knock the robot down); `tinker replay` checks it.
+    #[arg(long)]
+    record: Option<PathBuf>,
 }
 
 /// Control ticks per second (lockstep: one tick per 10 ms physics step).
@@ -190,6 +195,7 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
     let mut policies = Vec::new();
     let (mut nonfinite, mut violations) = (0u64, 0u64);
     let mut attempt = 0u32;
+    let recording = args.record.as_deref().map(Recording::new).transpose()?;
     while trials.len() < args.trials as usize {
         ensure!(
             attempt < 3 * args.trials,
@@ -199,7 +205,7 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
         attempt += 1;
         let push_time_s = rng.random_range(1.0..1.5);
         let push = knock_down_impulse(&mut rng, 0.0);
-        let (sim, ctl) = run_trial(&args, attempt, push_time_s, push)?;
+        let (sim, ctl) = run_trial(&args, recording.as_ref(), attempt, push_time_s, push)?;
         nonfinite += n(&sim, &["nonfinite_commands"]);
         violations += n(&sim, &["limit_violations"]);
         if policies.is_empty()
@@ -244,6 +250,9 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
             );
         }
         trials.push(trial);
+    }
+    if let Some(r) = recording {
+        r.finish()?;
     }
     let mut times: Vec<f64> = trials.iter().filter_map(|t| t.recovery_s).collect();
     let recovered = times.len();
@@ -311,11 +320,12 @@ fn fmt(v: Option<f64>) -> String {
 /// One knock-down on fresh processes: the sim's and the controller's reports.
 fn run_trial(
     args: &RecoveryArgs,
+    recording: Option<&Recording>,
     attempt: u32,
     push_time_s: f64,
     push: [f64; 3],
 ) -> anyhow::Result<(Value, Value)> {
-    let h = Harness::new(&format!("eval{attempt}"), args.seed);
+    let h = Harness::new(&format!("eval{attempt}"), args.seed, recording);
     let mut ctl_flags = vec!["--lockstep".to_string()];
     if let Some(f) = &args.frn {
         ctl_flags.push("--frn".into());

@@ -18,6 +18,7 @@ use tinker_controller::transport::MonitorPorts;
 
 use super::fault_scenarios::SCENARIOS;
 use super::print_json;
+use super::record::Recording;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -30,6 +31,10 @@ pub struct Args {
     /// List the scenarios and exit.
     #[arg(long)]
     list: bool,
+    /// Record every controller the drills start into this `.tlog` (a stream per controller
+    /// run; a controller the drill kills is kept up to the cut).
+    #[arg(long)]
+    record: Option<std::path::PathBuf>,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -83,11 +88,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             names.join(", ")
         );
     }
+    let recording = args.record.as_deref().map(Recording::new).transpose()?;
     let mut results = Vec::new();
     for (name, _, f) in selected {
         eprintln!("faults: {name}…");
         let started = Instant::now();
-        let mut r = match f(&Harness::new(name, args.seed)) {
+        let mut r = match f(&Harness::new(name, args.seed, recording.as_ref())) {
             Ok(r) => r,
             Err(e) => ScenarioResult {
                 name: name.to_string(),
@@ -106,6 +112,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let passed = results.iter().filter(|r| r.passed).count();
     let failed = results.len() - passed;
+    if let Some(r) = recording {
+        r.finish()?;
+    }
     let report = Report {
         seed: args.seed,
         scenarios: results,
@@ -162,16 +171,19 @@ pub struct SeenCommand {
 }
 
 /// Processes, signals and a monitor for one scenario.
-pub struct Harness {
+pub struct Harness<'r> {
     pub robot: String,
     pub seed: u64,
+    /// Every controller started records a part of this (`--record`).
+    pub recording: Option<&'r Recording>,
 }
 
-impl Harness {
-    pub fn new(name: &str, seed: u64) -> Self {
+impl<'r> Harness<'r> {
+    pub fn new(name: &str, seed: u64, recording: Option<&'r Recording>) -> Self {
         Self {
             robot: format!("f{}-{}", std::process::id(), name.replace('_', "-")),
             seed,
+            recording,
         }
     }
 
@@ -212,6 +224,9 @@ impl Harness {
             "--json".into(),
         ];
         args.extend(extra.iter().map(|s| s.to_string()));
+        if let Some(r) = self.recording {
+            args.extend(r.flags());
+        }
         self.spawn(&args)
     }
 

@@ -9,6 +9,8 @@ pub mod faults;
 pub mod latency;
 pub mod model;
 pub mod pingpong;
+pub mod record;
+pub mod replay;
 pub mod run;
 pub mod sim;
 pub mod soccer;

@@ -49,6 +49,10 @@ pub struct Args {
     /// Fault drill: SIGKILL the controller after this many wall seconds.
     #[arg(long)]
     pub kill_controller_after: Option<f64>,
+    /// Record the controller's every tick (states, commands, configuration, networks) to this
+    /// `.tlog`; `tinker replay` checks it.
+    #[arg(long)]
+    pub record: Option<std::path::PathBuf>,
     /// No status lines on stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -74,6 +78,7 @@ impl Args {
             rt: false,
             spin: false,
             kill_controller_after: None,
+            record: None,
             quiet: false,
             json: false,
         }
@@ -227,6 +232,9 @@ pub fn supervise(
         if on {
             ctl_args.push(flag.into());
         }
+    }
+    if let Some(p) = &args.record {
+        ctl_args.extend(["--record".into(), p.display().to_string()]);
     }
     ctl_args.extend(extra_controller.iter().cloned());
 

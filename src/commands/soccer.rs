@@ -14,6 +14,7 @@ use tinker_controller::app::{DEFAULT_BSKN, stop_flag};
 use tinker_controller::transport;
 use tinker_shared::services::validate_robot_id;
 
+use super::record::Recording;
 use super::run::{describe, read_report, spawn, terminate};
 use super::sim::match_robot_ids;
 use super::{SimOptions, default_asset, print_json};
@@ -44,6 +45,10 @@ pub struct Args {
     /// Fall-recovery policy of both robots (default: the shipped one).
     #[arg(long)]
     pub frn: Option<std::path::PathBuf>,
+    /// Record both controllers' every tick into this `.tlog` (a stream per robot);
+    /// `tinker replay` checks it.
+    #[arg(long)]
+    pub record: Option<std::path::PathBuf>,
     /// No status lines.
     #[arg(long)]
     pub quiet: bool,
@@ -67,6 +72,7 @@ impl Args {
             robot: "match".into(),
             bskn: None,
             frn: None,
+            record: None,
             quiet: false,
             json: false,
         }
@@ -160,6 +166,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(p) = &args.sim.config {
         sim_args.extend(["--config".into(), p.display().to_string()]);
     }
+    let recording = args.record.as_deref().map(Recording::new).transpose()?;
     let controller_args = |id: &str| {
         let mut a: Vec<String> = vec![
             "controller".into(),
@@ -179,6 +186,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 "--max-state-age-ms".into(),
                 "1000".into(),
             ]);
+        }
+        if let Some(r) = &recording {
+            a.extend(r.flags());
         }
         a
     };
@@ -246,6 +256,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         controller_exits.push(describe(&status));
     }
     transport::cleanup_dead_nodes(&supervisor)?;
+    if let Some(r) = recording {
+        r.finish()?;
+    }
     let leftover: Vec<String> = ids
         .iter()
         .flat_map(|id| transport::services_of(id))

@@ -7,15 +7,18 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, ensure};
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN};
-use tinker_sim::{FieldSpec, Scene, SimWorld};
+use tinker_controller::mlp::MlpPolicy;
+use tinker_controller::onnx::load_mlp;
+use tinker_sim::{FieldSpec, Placement, Scene, SimWorld};
 use tinker_train::bskn::BsknTask;
 use tinker_train::curriculum::{Assist, AssistCurriculum};
 use tinker_train::env::{Env, Task};
 use tinker_train::export::mlp_to_onnx;
 use tinker_train::frn::{FrnTask, Start};
+use tinker_train::opponent::Opponent;
 use tinker_train::ppo::{IterationStats, PpoConfig, Trainer};
 
-use super::SimOptions;
+use super::{SimOptions, default_asset};
 
 #[derive(clap::Subcommand, Debug)]
 pub enum Train {
@@ -97,6 +100,16 @@ pub struct BsknArgs {
     /// Share of episodes with the ball within 0.3 m of a corner.
     #[arg(long, default_value_t = 1.0 / 3.0)]
     corner_share: f64,
+    /// Share of the environments with an opponent robot on the field (the frozen runtime stack
+    /// of --opponent-bskn and --opponent-frn, attacking the other goal).
+    #[arg(long, default_value_t = 1.0 / 3.0)]
+    opponent_share: f64,
+    /// The opponent's ball-seeking policy (default: the shipped BSKN; a plain-MLP ONNX).
+    #[arg(long)]
+    opponent_bskn: Option<PathBuf>,
+    /// The opponent's fall-recovery policy (default: the shipped FRN; a plain-MLP ONNX).
+    #[arg(long)]
+    opponent_frn: Option<PathBuf>,
 }
 
 pub fn run(cmd: Train) -> anyhow::Result<()> {
@@ -120,7 +133,7 @@ pub fn run(cmd: Train) -> anyhow::Result<()> {
 
 const FRN_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_action,mean_episode_return,episodes,standing_share,assist_n,mean_std,success_rate,assist_knock_down,assist_roll_pos,assist_roll_neg,assist_pitch_pos,assist_pitch_neg";
 
-const BSKN_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_step,mean_episode_return,episodes,goal_rate,shot_rate,fall_rate,own_goal_rate,corner_goal_rate,mean_closest_ball_m,mean_std";
+const BSKN_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_step,mean_episode_return,episodes,goal_rate,shot_rate,fall_rate,own_goal_rate,corner_goal_rate,mean_closest_ball_m,mean_std,opponent_fall_rate";
 
 /// `dir/<stem of out><suffix>`.
 fn beside(out: &Path, suffix: &str) -> PathBuf {
@@ -434,9 +447,12 @@ impl Run<BsknTask> for BsknRun {
         let corner_goal =
             episodes.iter().filter(|e| e.corner && e.goal).count() as f64 / corners.max(1) as f64;
         let closest = episodes.iter().map(|e| e.closest_ball).sum::<f64>() / n;
+        let contested = episodes.iter().filter(|e| e.opponent).count();
+        let contested_fell = episodes.iter().filter(|e| e.opponent && e.fell).count() as f64
+            / contested.max(1) as f64;
         (
             format!(
-                "{goal:.3},{shot:.3},{fell:.3},{own:.3},{corner_goal:.3},{closest:.3},{:.3}",
+                "{goal:.3},{shot:.3},{fell:.3},{own:.3},{corner_goal:.3},{closest:.3},{:.3},{contested_fell:.3}",
                 stats.mean_std
             ),
             format!(
@@ -465,17 +481,46 @@ fn bskn(args: BsknArgs) -> anyhow::Result<()> {
     let common = &args.common;
     let model = common.sim.load_model()?;
     let config = common.sim.load_config()?;
+    ensure!(
+        (0.0..=1.0).contains(&args.opponent_share),
+        "--opponent-share must be in [0, 1]"
+    );
     let field = FieldSpec::default();
-    let scene = Scene {
-        field: Some(field),
-        ..Scene::default()
+    let with_opponent = (common.envs as f64 * args.opponent_share).round() as usize;
+    let opponent = if with_opponent > 0 {
+        let load = |given: &Option<PathBuf>, default: &str| -> anyhow::Result<MlpPolicy> {
+            let path = given.clone().unwrap_or_else(|| default_asset(default));
+            let mlp = load_mlp(&path)
+                .with_context(|| format!("loading the opponent's {}", path.display()))?
+                .with_context(|| {
+                    format!("{}: the opponent needs a plain-MLP ONNX", path.display())
+                })?;
+            Ok(MlpPolicy::new(path.display().to_string(), mlp))
+        };
+        Some((
+            load(&args.opponent_bskn, DEFAULT_BSKN)?,
+            load(&args.opponent_frn, DEFAULT_FRN)?,
+        ))
+    } else {
+        None
     };
     // std 0.61 as the reference walk and ball probes (STACK.md A9, A10).
     let (trainer, steps) = trainer(common, 30_000_000, -0.5, |i, sampler| {
+        // The first environments have the opponent: robot 1 of a two-robot scene.
+        let opponent = opponent
+            .as_ref()
+            .filter(|_| i < with_opponent)
+            .map(|(bskn, frn)| Opponent::new(bskn.clone(), frn.clone()));
+        let robots = if opponent.is_some() { 2 } else { 1 };
+        let scene = Scene {
+            robots: vec![Placement::default(); robots],
+            field: Some(field),
+        };
         let world =
             SimWorld::build(&model, &config, &scene).expect("world builds from a validated model");
         let mut task = BsknTask::new(field);
         task.corner_share = args.corner_share;
+        task.opponent = opponent;
         Env::new(world, task, sampler, 2000, common.seed * 7919 + i as u64)
     })?;
     let out = common

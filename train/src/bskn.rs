@@ -24,7 +24,13 @@
 //! - R_face = 0.3·cos(bearing of the ball). Added because turning was the bottleneck of the
 //!   reference probe (balls at > 40° bearing mostly missed, A10).
 //! - R_kick = 3·clamp(ball velocity toward the goal, 0, 1.5) m/s: what a kick is.
-//! - A goal: +50 and the episode ends (success); an own goal ends it (failure).
+//! - A goal: +50 and the episode ends (success); a ball in the own goal ends it (failure).
+//! - A fall: −20 and the episode ends. Not a per-step cost (that would teach falling early, A9)
+//!   but a price on the fall itself: with γ = 0.99 at 100 Hz the critic sees ~1 s ahead, and
+//!   the forgone alive reward alone left the first policy falling every ~5 s in matches.
+//!
+//! In part of the environments a second robot plays ([`crate::opponent`]): the frozen runtime
+//! stack attacking the other goal, so that bumps, blocks and pushes are seen in training.
 
 use std::f64::consts::PI;
 
@@ -39,6 +45,7 @@ use tinker_sim::perception::heading;
 use tinker_sim::{FieldSpec, GoalSide, Placement, SimWorld};
 
 use crate::env::{Outcome, Task};
+use crate::opponent::Opponent;
 
 /// Reward weights (see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,6 +59,8 @@ pub struct BsknWeights {
     pub face: f64,
     pub kick: f64,
     pub goal: f64,
+    /// Paid (negative) on the step that ends the episode with a fall.
+    pub fall: f64,
 }
 
 impl Default for BsknWeights {
@@ -66,6 +75,7 @@ impl Default for BsknWeights {
             face: 0.3,
             kick: 3.0,
             goal: 50.0,
+            fall: 20.0,
         }
     }
 }
@@ -83,7 +93,10 @@ const BEHIND_BALL: f64 = 0.25;
 pub struct BsknEpisode {
     /// The ball started within 0.3 m of a corner.
     pub corner: bool,
+    /// An opponent robot was on the field.
+    pub opponent: bool,
     pub goal: bool,
+    /// The ball went into the goal robot 0 defends (kicked there by either robot).
     pub own_goal: bool,
     pub fell: bool,
     /// The ball came at least [`SHOT_GAIN_M`] closer to the goal's centre than it started (a shot).
@@ -100,6 +113,8 @@ pub struct BsknTask {
     pub weights: BsknWeights,
     /// Share of episodes with the ball near a corner.
     pub corner_share: f64,
+    /// The second robot, when this environment's scene has one.
+    pub opponent: Option<Opponent>,
     /// Distance to the seek point after the previous step, m.
     previous_seek: f64,
     episode: BsknEpisode,
@@ -114,6 +129,7 @@ impl BsknTask {
             field,
             weights: BsknWeights::default(),
             corner_share: 1.0 / 3.0,
+            opponent: None,
             previous_seek: 0.0,
             episode: BsknEpisode::default(),
             ended: Vec::new(),
@@ -196,12 +212,16 @@ impl Task for BsknTask {
         let robot = random_robot(&self.field, rng, ball, 0.5);
         world.place_ball(ball, [0.0, 0.0]);
         world.place(&robot);
+        if let Some(o) = &mut self.opponent {
+            o.reset(world, &self.field, rng, ball, robot.xy);
+        }
         self.dt = world.config().physics.dt;
         let goal = self.field.goal_centre(GoalSide::attacked_by(0));
         self.previous_seek = ground_distance(robot.xy, seek_point(ball, goal));
         let d_goal = ground_distance(ball, goal);
         self.episode = BsknEpisode {
             corner,
+            opponent: self.opponent.is_some(),
             start_goal_distance: d_goal,
             best_goal_distance: d_goal,
             closest_ball: ground_distance(robot.xy, ball),
@@ -209,7 +229,11 @@ impl Task for BsknTask {
         };
     }
 
-    fn before_step(&mut self, _world: &mut SimWorld, _step: u32) {}
+    fn before_step(&mut self, world: &mut SimWorld, _step: u32) {
+        if let Some(o) = &mut self.opponent {
+            o.control(world);
+        }
+    }
 
     fn reward(&mut self, world: &SimWorld, u: &[f64; NUM_JOINTS]) -> (f32, Outcome) {
         let w = self.weights;
@@ -242,7 +266,7 @@ impl Task for BsknTask {
         }
         if is_fallen_raw(q, z) {
             e.fell = true;
-            return (0.0, Outcome::Failure);
+            return (-w.fall as f32, Outcome::Failure);
         }
 
         let yaw = heading(q);

@@ -307,8 +307,18 @@ impl<T: Task> Env<T> {
 /// One control period as the runtime runs it: the state (stamped `tick` periods in, fresh), the
 /// controller's tick, the commands applied to the servos. The physics step is the caller's.
 pub fn control(controller: &mut Controller, world: &mut SimWorld, tick: u64) -> JointCommand {
+    control_robot(controller, world, 0, tick)
+}
+
+/// [`control`] for robot `index` of the scene (an opponent's controller, say).
+pub fn control_robot(
+    controller: &mut Controller,
+    world: &mut SimWorld,
+    index: usize,
+    tick: u64,
+) -> JointCommand {
     let now = tick * 10_000_000;
-    let mut state = bridge::state_from_readings(world.readings(), tick, now);
+    let mut state = bridge::state_from_readings(world.robot(index).readings(), tick, now);
     state.publish_time_ns = now;
     let cmd = controller.tick(&TickInput {
         state: Some(&state),
@@ -317,7 +327,7 @@ pub fn control(controller: &mut Controller, world: &mut SimWorld, tick: u64) -> 
         missed_ticks: 0,
     });
     if let Ok((mode, servo)) = bridge::servo_commands(&cmd) {
-        let _ = world.set_commands(mode, &servo);
+        let _ = world.robot_mut(index).set_commands(mode, &servo);
     }
     cmd
 }

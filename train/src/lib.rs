@@ -8,4 +8,5 @@ pub mod env;
 pub mod export;
 pub mod frn;
 pub mod net;
+pub mod opponent;
 pub mod ppo;
