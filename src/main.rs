@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod commands;
+mod live_view;
 mod plot;
 
 #[derive(Parser)]

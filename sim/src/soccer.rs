@@ -11,6 +11,7 @@ use tinker_shared::messages::{WirePolicy, WirePosture};
 
 use crate::falls::{self, FallTracker};
 use crate::field::FieldSpec;
+use crate::perception::heading;
 use crate::process::SceneHook;
 use crate::referee::{Call, Goal, MatchRules, Referee, kickoff_placement};
 use crate::world::SimWorld;
@@ -31,6 +32,36 @@ pub struct MatchHook {
     /// Print a status line on stderr this often (wall clock), if set.
     pub status_every: Option<Duration>,
     last_status: Instant,
+    /// Print a [`ViewSnapshot`] line (`view {json}`) on stderr this often, if set: what a
+    /// live view (`tinker match` in a terminal) draws.
+    pub view_every: Option<Duration>,
+    last_view: Instant,
+}
+
+/// Prefix of a view line on stderr.
+pub const VIEW_PREFIX: &str = "view ";
+
+/// One robot as a top-down view shows it.
+#[derive(Debug, Clone, Copy, Serialize, serde::Deserialize, PartialEq)]
+pub struct RobotView {
+    /// Torso position on the field, m (x toward the goal robot 0 attacks).
+    pub xy: [f64; 2],
+    /// Heading, rad.
+    pub yaw: f64,
+    /// The posture and policy codes its controller last sent.
+    pub posture: u32,
+    pub policy: u32,
+    pub falls: u32,
+}
+
+/// What the match looks like now: for a live view.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct ViewSnapshot {
+    pub t: f64,
+    pub score: [u32; 2],
+    pub ball: [f64; 2],
+    pub robots: Vec<RobotView>,
+    pub field: [f64; 2],
 }
 
 /// The match's result, as the simulator reports it.
@@ -57,6 +88,35 @@ impl MatchHook {
             said: vec![(WirePosture::Standing as u32, WirePolicy::Bskn as u32); robots],
             status_every: None,
             last_status: Instant::now(),
+            view_every: None,
+            last_view: Instant::now(),
+        }
+    }
+
+    /// The match as a top-down view would draw it.
+    pub fn snapshot(&self, world: &SimWorld) -> ViewSnapshot {
+        let ball = world
+            .ball()
+            .map_or([0.0; 2], |b| [b.position[0], b.position[1]]);
+        let robots = (0..world.robot_count())
+            .map(|i| {
+                let truth = &world.robot(i).readings().truth;
+                let (posture, policy) = self.said.get(i).copied().unwrap_or_default();
+                RobotView {
+                    xy: [truth.base_position[0], truth.base_position[1]],
+                    yaw: heading(world.robot(i).readings().imu.orientation),
+                    posture,
+                    policy,
+                    falls: self.falls.get(i).map_or(0, |f| f.falls),
+                }
+            })
+            .collect();
+        ViewSnapshot {
+            t: world.time(),
+            score: self.referee.score(),
+            ball,
+            robots,
+            field: [self.field.length, self.field.width],
         }
     }
 
@@ -111,6 +171,14 @@ impl SceneHook for MatchHook {
         {
             self.last_status = Instant::now();
             eprintln!("{}", self.status_line(t));
+        }
+        if let Some(every) = self.view_every
+            && self.last_view.elapsed() >= every
+        {
+            self.last_view = Instant::now();
+            if let Ok(json) = serde_json::to_string(&self.snapshot(world)) {
+                eprintln!("{VIEW_PREFIX}{json}");
+            }
         }
         match self.referee.observe(&self.field, t, ball.position) {
             Call::Play | Call::Goal(_) => {}

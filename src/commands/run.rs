@@ -123,12 +123,17 @@ pub(crate) fn describe(status: &ExitStatus) -> String {
 }
 
 pub(crate) fn spawn(args: &[String]) -> anyhow::Result<Child> {
+    spawn_with_stderr(args, Stdio::inherit())
+}
+
+/// [`spawn`] with the child's stderr going to `stderr` (piped for the live view).
+pub(crate) fn spawn_with_stderr(args: &[String], stderr: Stdio) -> anyhow::Result<Child> {
     let exe = std::env::current_exe().context("locating the tinker binary")?;
     Command::new(exe)
         .args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
+        .stderr(stderr)
         .spawn()
         .with_context(|| format!("starting tinker {}", args.join(" ")))
 }

@@ -71,6 +71,10 @@ pub struct Args {
     /// network).
     #[arg(long)]
     pub status: bool,
+    /// Soccer: a `view {json}` line on stderr this often, ms (robots, ball, score): what the
+    /// live view of `tinker match` draws.
+    #[arg(long)]
+    pub view_every_ms: Option<u64>,
     /// Soccer: seed of the kick-off jitter (±5 cm, ±3°) and the sensor noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -320,6 +324,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if args.status {
             hook.status_every = Some(Duration::from_secs(1));
         }
+        hook.view_every = args.view_every_ms.map(Duration::from_millis);
         let reports = process::run_scene(
             &mut world,
             ports.iter_mut().collect(),

@@ -3,8 +3,10 @@
 //! (oscillator, posture FSM, BSKN ↔ FRN with the interpolated switch) — supervised like
 //! `tinker run`: a status line per second, Ctrl-C stops all three cleanly.
 
-use std::process::ExitStatus;
+use std::io::IsTerminal;
+use std::process::{Child, ExitStatus, Stdio};
 use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail, ensure};
@@ -15,9 +17,10 @@ use tinker_controller::transport;
 use tinker_shared::services::validate_robot_id;
 
 use super::record::Recording;
-use super::run::{describe, read_report, spawn, terminate};
+use super::run::{describe, read_report, spawn, spawn_with_stderr, terminate};
 use super::sim::match_robot_ids;
 use super::{SimOptions, default_asset, print_json};
+use crate::live_view::{Feed, LiveView, follow};
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
@@ -152,7 +155,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.seed.to_string(),
         "--json".into(),
     ];
-    if !args.quiet {
+    // In a terminal the match is drawn (ratatui); otherwise a status line per second.
+    let live = !args.quiet && !args.json && std::io::stdout().is_terminal();
+    if live {
+        sim_args.extend(["--view-every-ms".into(), "200".into()]);
+    } else if !args.quiet {
         sim_args.push("--status".into());
     }
     if args.lockstep {
@@ -194,10 +201,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
 
     let started = Instant::now();
-    let mut sim = spawn(&sim_args)?;
+    let feed = Arc::new(Mutex::new(Feed::default()));
+    let start = |a: &[String]| -> anyhow::Result<Child> {
+        if !live {
+            return spawn(a);
+        }
+        let mut child = spawn_with_stderr(a, Stdio::piped())?;
+        if let Some(err) = child.stderr.take() {
+            follow(err, Arc::clone(&feed));
+        }
+        Ok(child)
+    };
+    let mut sim = start(&sim_args)?;
     let mut controllers = Vec::new();
     for id in &ids {
-        match spawn(&controller_args(id)) {
+        match start(&controller_args(id)) {
             Ok(c) => controllers.push(c),
             Err(e) => {
                 terminate(&sim);
@@ -208,6 +226,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     let mut exited: Vec<Option<ExitStatus>> = vec![None; controllers.len()];
+    let mut view = if live { LiveView::start().ok() } else { None };
+    let mut last_frame = Instant::now() - Duration::from_secs(1);
     let sim_status = loop {
         if let Some(st) = sim.try_wait()? {
             break st;
@@ -224,12 +244,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 exited[i] = Some(st);
             }
         }
+        if let Some(v) = view.as_mut()
+            && last_frame.elapsed() >= Duration::from_millis(100)
+        {
+            last_frame = Instant::now();
+            if v.frame(&feed).unwrap_or(false) {
+                stop.store(true, Ordering::Relaxed);
+            }
+        }
         if stop.load(Ordering::Relaxed) {
             terminate(&sim);
             controllers.iter().for_each(terminate);
         }
         std::thread::sleep(Duration::from_millis(10));
     };
+    drop(view);
     for (i, c) in controllers.iter().enumerate() {
         if exited[i].is_none() {
             terminate(c);
