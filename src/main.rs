@@ -10,6 +10,8 @@ use clap::{Parser, Subcommand};
 mod commands;
 mod live_view;
 mod plot;
+#[cfg(feature = "rerun")]
+mod rrd;
 
 #[derive(Parser)]
 #[command(

@@ -13,7 +13,7 @@ use crate::ZeroPolicy;
 use crate::onnx::{PolicyError, load_policy_bytes};
 use crate::policy::Policy;
 use crate::tick::{Controller, TickInput};
-use crate::tlog::{KIND_END, KIND_TICK, StreamHeader, TlogError, TlogReader};
+use crate::tlog::{KIND_END, KIND_EVENT, KIND_TICK, StreamHeader, TlogError, TlogReader};
 
 /// Why a replay could not run.
 #[derive(Debug, thiserror::Error)]
@@ -149,6 +149,7 @@ pub fn replay_file(path: &Path) -> Result<ReplayReport, ReplayError> {
                     });
                 }
             }
+            KIND_EVENT => {}
             KIND_END => {
                 let end = frame.end()?;
                 ended[stream] = true;

@@ -30,6 +30,9 @@ pub const FORMAT_VERSION: u32 = 1;
 /// Frame kinds.
 pub const KIND_TICK: u8 = 1;
 pub const KIND_END: u8 = 2;
+/// A JSON event of the run the controllers could not see (a match's goals), appended by the
+/// command that ran it; a replay skips it.
+pub const KIND_EVENT: u8 = 3;
 /// A header larger than this is not a header (a corrupted length).
 const MAX_HEADER: u32 = 1 << 20;
 /// An `End` payload larger than this is corrupt.
@@ -573,7 +576,7 @@ impl<R: Read> TlogReader<R> {
             });
         }
         let (kind, stream) = (tag[0], tag[1]);
-        if kind != KIND_TICK && kind != KIND_END {
+        if !matches!(kind, KIND_TICK | KIND_END | KIND_EVENT) {
             return Err(TlogError::Corrupt {
                 offset,
                 what: format!("unknown frame kind {kind}"),
@@ -621,6 +624,27 @@ impl<R: Read> TlogReader<R> {
         let b = self.take(4, what)?;
         Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
     }
+}
+
+/// Appends an event frame (JSON) to a finished recording.
+pub fn append_event(path: &Path, event: &serde_json::Value) -> Result<(), TlogError> {
+    let io = |source| TlogError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let json = serde_json::to_vec(event).map_err(|e| io(std::io::Error::other(e)))?;
+    if json.len() as u32 > MAX_END {
+        return Err(TlogError::Header(format!(
+            "an event of {} bytes",
+            json.len()
+        )));
+    }
+    let mut out = std::fs::OpenOptions::new()
+        .append(true)
+        .open(path)
+        .map_err(io)?;
+    write_frame(&mut out, KIND_EVENT, 0, &json).map_err(io)?;
+    out.flush().map_err(io)
 }
 
 /// Merges recordings into one file, their streams in order (a match's two controllers, an

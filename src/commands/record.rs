@@ -62,3 +62,55 @@ impl Recording {
         Ok(parts.len())
     }
 }
+
+/// Converts a recording into a Rerun `.rrd` (needs the `rerun` feature).
+pub fn to_rrd(tlog: &Path, rrd: &Path, sim: &super::SimOptions) -> anyhow::Result<()> {
+    #[cfg(feature = "rerun")]
+    {
+        let model = sim.load_model()?;
+        let summary = crate::rrd::convert(tlog, rrd, &model, &tinker_sim::FieldSpec::default())?;
+        eprintln!(
+            "wrote {} ({} streams, {} ticks): open it with `rerun {}`",
+            rrd.display(),
+            summary.streams,
+            summary.ticks,
+            rrd.display()
+        );
+        Ok(())
+    }
+    #[cfg(not(feature = "rerun"))]
+    {
+        let _ = (tlog, sim);
+        anyhow::bail!(
+            "cannot write {}: this tinker was built without Rerun; build it with \
+             `cargo build --release --features rerun`",
+            rrd.display()
+        )
+    }
+}
+
+/// Where a run asked for `--rrd` (and maybe `--record`) records: the `--record` file, else a
+/// scratch `.tlog` beside the `.rrd`, removed after the conversion (the bool).
+pub fn tlog_for(record: &Option<PathBuf>, rrd: &Option<PathBuf>) -> Option<(PathBuf, bool)> {
+    match (record, rrd) {
+        (Some(r), _) => Some((r.clone(), false)),
+        (None, Some(rrd)) => Some((rrd.with_extension("rrd.tlog"), true)),
+        (None, None) => None,
+    }
+}
+
+/// After a run: the `.rrd`, if asked for, and the scratch recording removed.
+pub fn finish_rrd(
+    tlog: Option<(PathBuf, bool)>,
+    rrd: &Option<PathBuf>,
+    sim: &super::SimOptions,
+) -> anyhow::Result<()> {
+    if let (Some((tlog, scratch)), Some(rrd)) = (tlog, rrd) {
+        let result = to_rrd(&tlog, rrd, sim);
+        if scratch {
+            std::fs::remove_file(&tlog).ok();
+        }
+        result?;
+    }
+    Ok(())
+}

@@ -13,6 +13,11 @@ use super::print_json;
 pub struct Args {
     /// The recording (`--record` of run, match, faults, eval, controller).
     pub file: PathBuf,
+    /// Also convert the recording into a Rerun `.rrd` (needs the `rerun` feature).
+    #[arg(long)]
+    pub rrd: Option<PathBuf>,
+    #[command(flatten)]
+    pub sim: super::SimOptions,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -21,6 +26,9 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let report =
         replay_file(&args.file).with_context(|| format!("replaying {}", args.file.display()))?;
+    if let Some(rrd) = &args.rrd {
+        super::record::to_rrd(&args.file, rrd, &args.sim)?;
+    }
     if args.json {
         print_json(&report)?;
     } else {

@@ -53,6 +53,10 @@ pub struct Args {
     /// `.tlog`; `tinker replay` checks it.
     #[arg(long)]
     pub record: Option<std::path::PathBuf>,
+    /// Write a Rerun recording of the run (robot, timelines, latency hops) to this `.rrd`
+    /// (needs the `rerun` feature); open it with `rerun FILE`.
+    #[arg(long)]
+    pub rrd: Option<std::path::PathBuf>,
     /// No status lines on stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -79,6 +83,7 @@ impl Args {
             spin: false,
             kill_controller_after: None,
             record: None,
+            rrd: None,
             quiet: false,
             json: false,
         }
@@ -342,7 +347,9 @@ pub fn supervise(
     })
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
+pub fn run(mut args: Args) -> anyhow::Result<()> {
+    let tlog = super::record::tlog_for(&args.record, &args.rrd);
+    args.record = tlog.as_ref().map(|(p, _)| p.clone());
     let Supervised {
         sim_report,
         controller_report: ctl_report,
@@ -388,6 +395,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         sim: sim_report,
         controller: ctl_report,
     };
+    super::record::finish_rrd(tlog, &args.rrd, &args.sim)?;
     if args.json {
         print_json(&report)?;
     } else {

@@ -52,6 +52,10 @@ pub struct Args {
     /// `tinker replay` checks it.
     #[arg(long)]
     pub record: Option<std::path::PathBuf>,
+    /// Write a Rerun recording of the match (robots, ball, field and goals; posture, network,
+    /// blend, score and latency timelines) to this `.rrd` (needs the `rerun` feature).
+    #[arg(long)]
+    pub rrd: Option<std::path::PathBuf>,
     /// No status lines.
     #[arg(long)]
     pub quiet: bool,
@@ -76,6 +80,7 @@ impl Args {
             bskn: None,
             frn: None,
             record: None,
+            rrd: None,
             quiet: false,
             json: false,
         }
@@ -173,7 +178,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(p) = &args.sim.config {
         sim_args.extend(["--config".into(), p.display().to_string()]);
     }
-    let recording = args.record.as_deref().map(Recording::new).transpose()?;
+    let tlog = super::record::tlog_for(&args.record, &args.rrd);
+    let recording = tlog.as_ref().map(|(p, _)| Recording::new(p)).transpose()?;
     let controller_args = |id: &str| {
         let mut a: Vec<String> = vec![
             "controller".into(),
@@ -300,6 +306,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     let m = &sim_report["match"];
+    if let Some((path, _)) = &tlog {
+        // The goals are the referee's, which no controller saw: the recording gets them as an
+        // event (the score timeline of the .rrd).
+        tinker_controller::tlog::append_event(
+            path,
+            &serde_json::json!({ "goals": m["goals"], "score": m["score"] }),
+        )?;
+    }
+    super::record::finish_rrd(tlog.clone(), &args.rrd, &args.sim)?;
     let falls = m["falls"].as_array().cloned().unwrap_or_default();
     let sum = |key: &str| falls.iter().filter_map(|f| f[key].as_u64()).sum::<u64>();
     let times: Vec<f64> = falls
