@@ -115,7 +115,7 @@ pub fn replay_file(path: &Path) -> Result<ReplayReport, ReplayError> {
     let mut ended = vec![false; controllers.len()];
     while let Some(frame) = reader.next_frame()? {
         let stream = frame.stream as usize;
-        if ended[stream] {
+        if ended[stream] && frame.kind != KIND_EVENT {
             return Err(ReplayError::Stream {
                 stream,
                 what: format!("a frame at byte {} after the stream's end", frame.offset),
