@@ -17,6 +17,7 @@ use serde::Serialize;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN};
 use tinker_controller::onnx::load_policy;
 use tinker_controller::{Controller, TickConfig};
+use tinker_sim::falls::FallTracker;
 use tinker_sim::field::{CORNERS, ground_distance};
 use tinker_sim::{FieldSpec, GoalSide, Scene, SimWorld};
 use tinker_train::bskn::{SHOT_GAIN_M, corner_ball, random_robot};
@@ -55,8 +56,11 @@ struct Trial {
     shot_s: Option<f64>,
     goal_s: Option<f64>,
     own_goal: bool,
-    /// Posture switches to fallen during the trial.
+    /// Falls during the trial, counted as the match counts them (`falls::FallTracker`: a
+    /// fall, then back up within 10 s and held 1 s; chattering at the threshold is one fall).
     falls: u64,
+    /// Of those, not recovered within 10 s.
+    unrecovered_falls: u64,
 }
 
 #[derive(Debug, Serialize)]
@@ -68,6 +72,7 @@ struct CornerSummary {
     mean_shot_time_s: Option<f64>,
     own_goals: usize,
     falls: u64,
+    unrecovered_falls: u64,
     details: Vec<Trial>,
 }
 
@@ -129,14 +134,14 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                 goal_s: None,
                 own_goal: false,
                 falls: 0,
+                unrecovered_falls: 0,
             };
             let ticks = (GOAL_LIMIT_S / config.physics.dt).round() as u64;
-            let mut was_fallen = false;
+            let mut falls = FallTracker::default();
             for tick in 1..=ticks {
                 let cmd = control(&mut controller, &mut world, tick);
                 let fallen = cmd.posture == tinker_shared::messages::WirePosture::Fallen as u32;
-                trial.falls += (fallen && !was_fallen) as u64;
-                was_fallen = fallen;
+                falls.update(fallen, world.time());
                 world.step();
                 let t = world.time();
                 let b = world.ball().expect("the scene has a ball").position;
@@ -158,6 +163,8 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                     None => {}
                 }
             }
+            trial.falls = falls.falls as u64;
+            trial.unrecovered_falls = falls.unrecovered as u64;
             details.push(trial);
         }
         let shot_times: Vec<f64> = details.iter().filter_map(|t| t.shot_s).collect();
@@ -170,6 +177,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                 .then(|| shot_times.iter().sum::<f64>() / shot_times.len() as f64),
             own_goals: details.iter().filter(|t| t.own_goal).count(),
             falls: details.iter().map(|t| t.falls).sum(),
+            unrecovered_falls: details.iter().map(|t| t.unrecovered_falls).sum(),
             details,
         });
     }
@@ -190,7 +198,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
     } else {
         for c in &report.corners {
             println!(
-                "{:<10} {} trials: {} shots, {} goals, mean shot time {}, {} own goals, {} falls",
+                "{:<10} {} trials: {} shots, {} goals, mean shot time {}, {} own goals, {} falls ({} unrecovered)",
                 c.corner,
                 c.trials,
                 c.shots,
@@ -198,7 +206,8 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                 c.mean_shot_time_s
                     .map_or("-".into(), |t| format!("{t:.1} s")),
                 c.own_goals,
-                c.falls
+                c.falls,
+                c.unrecovered_falls
             );
         }
         println!(
