@@ -15,14 +15,18 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN};
-use tinker_controller::onnx::load_policy;
+use tinker_controller::onnx::{load_policy, load_policy_bytes, read_policy_file};
+use tinker_controller::recorder::Recorder;
+use tinker_controller::runner::{RunReport, Ticked};
+use tinker_controller::tlog::{PolicyRecord, StreamHeader, TickRecord};
 use tinker_controller::{Controller, TickConfig};
 use tinker_sim::falls::FallTracker;
 use tinker_sim::field::{CORNERS, ground_distance};
 use tinker_sim::{FieldSpec, GoalSide, Scene, SimWorld};
 use tinker_train::bskn::{SHOT_GAIN_M, corner_ball, random_robot};
-use tinker_train::env::control;
+use tinker_train::env::control_traced;
 
+use super::record::Recording;
 use super::{SimOptions, default_asset, print_json};
 
 #[derive(clap::Args, Debug)]
@@ -41,6 +45,10 @@ pub struct CornersArgs {
     /// Fall-recovery policy (default: the shipped one).
     #[arg(long)]
     frn: Option<PathBuf>,
+    /// Record every trial's tick (the in-process controller's input and command) into this
+    /// `.tlog`, a stream per trial; `tinker replay` checks it.
+    #[arg(long)]
+    record: Option<PathBuf>,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -108,6 +116,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
     let field = FieldSpec::default();
     let goal = field.goal_centre(GoalSide::attacked_by(0));
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
+    let recording = args.record.as_deref().map(Recording::new).transpose()?;
     let mut corners = Vec::new();
     for (name, sign) in CORNERS {
         let mut details = Vec::new();
@@ -123,9 +132,37 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                 },
             )?;
             world.place_ball(ball, [0.0, 0.0]);
-            let (bskn, _) = load_policy(&bskn_path)?;
-            let (frn, _) = load_policy(&frn_path)?;
+            let bskn_bytes = read_policy_file(&bskn_path)?;
+            let frn_bytes = read_policy_file(&frn_path)?;
+            let (bskn, _) = load_policy_bytes(&bskn_path, &bskn_bytes)?;
+            let (frn, _) = load_policy_bytes(&frn_path, &frn_bytes)?;
             let mut controller = Controller::new(TickConfig::walking(), bskn, frn);
+            controller.set_session(1);
+            let mut recorder = match &recording {
+                Some(r) => {
+                    let policy = |slot: &str, path: &PathBuf, blob| PolicyRecord {
+                        slot: slot.into(),
+                        name: path.display().to_string(),
+                        path: Some(path.clone()),
+                        blob: Some(blob),
+                    };
+                    let header = StreamHeader {
+                        robot: format!("corners-{name}"),
+                        session: 1,
+                        lockstep: true,
+                        tick_config: controller.config().clone(),
+                        policies: vec![policy("bskn", &bskn_path, 0), policy("frn", &frn_path, 1)],
+                        command_line: std::env::args().collect(),
+                    };
+                    Some(Recorder::create(
+                        &r.part(),
+                        header,
+                        vec![bskn_bytes, frn_bytes],
+                    )?)
+                }
+                None => None,
+            };
+            let report = RunReport::default();
             let start = ground_distance(ball, goal);
             let mut trial = Trial {
                 ball,
@@ -139,7 +176,16 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
             let ticks = (GOAL_LIMIT_S / config.physics.dt).round() as u64;
             let mut falls = FallTracker::default();
             for tick in 1..=ticks {
-                let cmd = control(&mut controller, &mut world, tick);
+                let cmd = control_traced(&mut controller, &mut world, 0, tick, |input, cmd| {
+                    if let Some(r) = recorder.as_mut() {
+                        r.push(TickRecord::of(&Ticked {
+                            report: &report,
+                            input,
+                            produced: cmd,
+                            sent: cmd,
+                        }));
+                    }
+                });
                 let fallen = cmd.posture == tinker_shared::messages::WirePosture::Fallen as u32;
                 falls.update(fallen, world.time());
                 world.step();
@@ -163,6 +209,9 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                     None => {}
                 }
             }
+            if let Some(r) = recorder {
+                r.finish()?;
+            }
             trial.falls = falls.falls as u64;
             trial.unrecovered_falls = falls.unrecovered as u64;
             details.push(trial);
@@ -180,6 +229,9 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
             unrecovered_falls: details.iter().map(|t| t.unrecovered_falls).sum(),
             details,
         });
+    }
+    if let Some(r) = recording {
+        r.finish()?;
     }
     let trials: usize = corners.iter().map(|c| c.trials).sum();
     let report = Report {

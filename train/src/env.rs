@@ -317,15 +317,28 @@ pub fn control_robot(
     index: usize,
     tick: u64,
 ) -> JointCommand {
+    control_traced(controller, world, index, tick, |_, _| {})
+}
+
+/// [`control_robot`], showing `trace` the tick's input and command (a recorder, say).
+pub fn control_traced(
+    controller: &mut Controller,
+    world: &mut SimWorld,
+    index: usize,
+    tick: u64,
+    mut trace: impl FnMut(&TickInput<'_>, &JointCommand),
+) -> JointCommand {
     let now = tick * 10_000_000;
     let mut state = bridge::state_from_readings(world.robot(index).readings(), tick, now);
     state.publish_time_ns = now;
-    let cmd = controller.tick(&TickInput {
+    let input = TickInput {
         state: Some(&state),
         now_ns: now,
         tick,
         missed_ticks: 0,
-    });
+    };
+    let cmd = controller.tick(&input);
+    trace(&input, &cmd);
     if let Ok((mode, servo)) = bridge::servo_commands(&cmd) {
         let _ = world.robot_mut(index).set_commands(mode, &servo);
     }
