@@ -15,7 +15,7 @@ use crate::tlog::{
     self, Header, KIND_END, KIND_TICK, StreamEnd, StreamHeader, TickRecord, TlogError,
 };
 
-/// Ring capacity: 10 s of ticks at 100 Hz (~13 MB), ample for a writer that wakes every 5 ms.
+/// Ring capacity: 10 s of ticks at 100 Hz (~1.1 MB), ample for a writer that wakes every 5 ms.
 pub const RING_TICKS: usize = 1000;
 /// How long the writer sleeps when the ring is empty.
 const WRITER_NAP: Duration = Duration::from_millis(5);
