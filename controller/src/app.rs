@@ -18,7 +18,7 @@ use crate::recorder::Recorder;
 use crate::runner::{self, Pacing, RunLimits, RunReport};
 use crate::safety::RejectionCounts;
 use crate::tick::{Controller, TickConfig};
-use crate::tlog::{PolicyRecord, StreamHeader, TickRecord, TlogError};
+use crate::tlog::{PolicySource, StreamHeader, TickRecord, TlogError};
 use crate::transport::{ControllerPorts, TransportError};
 use crate::{Policy, ZeroPolicy};
 
@@ -118,35 +118,15 @@ fn policy_slot(given: &Option<PathBuf>, default: Option<&str>) -> Result<Slot, A
     }
 }
 
-/// The stream header and blobs of a recording of this run.
-fn stream_header(
-    args: &ControllerArgs,
-    config: &TickConfig,
-    session: u32,
-    slots: [(&str, &Slot); 2],
-) -> (StreamHeader, Vec<Vec<u8>>) {
-    let mut blobs = Vec::new();
-    let policies = slots
-        .iter()
-        .map(|(slot, s)| PolicyRecord {
-            slot: slot.to_string(),
-            name: s.name.clone(),
-            path: s.file.as_ref().map(|(p, _)| p.clone()),
-            blob: s.file.as_ref().map(|(_, bytes)| {
-                blobs.push(bytes.clone());
-                blobs.len() - 1
-            }),
-        })
-        .collect();
-    let header = StreamHeader {
-        robot: args.robot.clone(),
-        session,
-        lockstep: args.lockstep,
-        tick_config: config.clone(),
-        policies,
-        command_line: std::env::args().collect(),
-    };
-    (header, blobs)
+impl Slot {
+    /// The slot as a recording names it.
+    fn source<'a>(&'a self, slot: &'a str) -> PolicySource<'a> {
+        PolicySource {
+            slot,
+            name: &self.name,
+            file: self.file.as_ref().map(|(p, b)| (p.as_path(), b.as_slice())),
+        }
+    }
 }
 
 /// Why the controller could not run.
@@ -292,8 +272,13 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
     let session = (std::process::id() ^ (clock::monotonic_ns() as u32)) | 1;
     let mut recorder = match &args.record {
         Some(path) => {
-            let (header, blobs) =
-                stream_header(args, &config, session, [("bskn", &bskn), ("frn", &frn)]);
+            let (header, blobs) = StreamHeader::new(
+                &args.robot,
+                session,
+                args.lockstep,
+                &config,
+                &[bskn.source("bskn"), frn.source("frn")],
+            );
             Some(Recorder::create(path, header, blobs)?)
         }
         None => None,

@@ -84,7 +84,6 @@ struct Wake {
 /// What one tick was given and what it said: for a recorder watching the loop.
 #[derive(Debug, Clone, Copy)]
 pub struct Ticked<'a> {
-    pub report: &'a RunReport,
     pub input: &'a TickInput<'a>,
     /// The command as the tick returned it.
     pub produced: &'a JointCommand,
@@ -123,7 +122,6 @@ fn answer<Io: RobotIo>(
     }
     report.tick = *controller.stats();
     on_tick(&Ticked {
-        report,
         input: &input,
         produced: &produced,
         sent: &cmd,

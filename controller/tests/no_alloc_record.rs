@@ -8,7 +8,7 @@ use std::sync::atomic::Ordering;
 
 use common::ALLOCATIONS;
 use tinker_controller::recorder::Recorder;
-use tinker_controller::runner::{RunReport, Ticked};
+use tinker_controller::runner::Ticked;
 use tinker_controller::tlog::{StreamHeader, TickRecord};
 use tinker_controller::{TickConfig, TickInput};
 
@@ -29,7 +29,6 @@ fn recording_a_tick_allocates_nothing() {
     let mut rec = Recorder::create(&path, header, Vec::new()).unwrap();
     let mut c = common::controller();
     let states: Vec<_> = (1..=3000u64).map(common::standing).collect();
-    let report = RunReport::default();
     let step = |c: &mut tinker_controller::Controller, rec: &mut Recorder, s| {
         let input = TickInput {
             state: Some(s),
@@ -39,7 +38,6 @@ fn recording_a_tick_allocates_nothing() {
         };
         let produced = c.tick(&input);
         rec.push(TickRecord::of(&Ticked {
-            report: &report,
             input: &input,
             produced: &produced,
             sent: &produced,

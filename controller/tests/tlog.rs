@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use proptest::prelude::*;
 use tinker_controller::recorder::Recorder;
 use tinker_controller::replay::replay_file;
-use tinker_controller::runner::{RunReport, Ticked};
+use tinker_controller::runner::Ticked;
 use tinker_controller::tlog::{
     self, KIND_END, KIND_TICK, PolicyRecord, StreamHeader, TickRecord, TlogError, TlogReader,
 };
@@ -52,7 +52,6 @@ fn record(path: &Path, ticks: u64) -> Vec<TickRecord> {
     c.set_session(7);
     let mut rec = Recorder::create(path, stream(), Vec::new()).unwrap();
     let mut written = Vec::new();
-    let report = RunReport::default();
     for k in 1..=ticks {
         let state = if (ticks / 3..2 * ticks / 3).contains(&k) {
             common::tilted(k, 60.0)
@@ -70,7 +69,6 @@ fn record(path: &Path, ticks: u64) -> Vec<TickRecord> {
         sent.publish_time_ns = input.now_ns + 50_000;
         sent.compute_ns = 40_000 + k;
         let r = TickRecord::of(&Ticked {
-            report: &report,
             input: &input,
             produced: &produced,
             sent: &sent,

@@ -15,10 +15,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN};
-use tinker_controller::onnx::{load_policy, load_policy_bytes, read_policy_file};
+use tinker_controller::onnx::{load_policy_bytes, read_policy_file};
 use tinker_controller::recorder::Recorder;
-use tinker_controller::runner::{RunReport, Ticked};
-use tinker_controller::tlog::{PolicyRecord, StreamHeader, TickRecord};
+use tinker_controller::tlog::{PolicySource, StreamHeader, TickRecord};
 use tinker_controller::{Controller, TickConfig};
 use tinker_sim::falls::FallTracker;
 use tinker_sim::field::{CORNERS, ground_distance};
@@ -109,10 +108,18 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
         .frn
         .clone()
         .unwrap_or_else(|| default_asset(DEFAULT_FRN));
-    // Load once to fail early with the loader's message; each trial loads its own copy.
-    for p in [&bskn_path, &frn_path] {
-        load_policy(p).with_context(|| format!("loading {}", p.display()))?;
-    }
+    // Read and load once to fail early with the loader's message; each trial loads its own
+    // copy from these bytes (a fresh policy per trial), and a recording embeds them.
+    let read = |p: &PathBuf| -> anyhow::Result<Vec<u8>> {
+        let bytes = read_policy_file(p)?;
+        load_policy_bytes(p, &bytes).with_context(|| format!("loading {}", p.display()))?;
+        Ok(bytes)
+    };
+    let (bskn_bytes, frn_bytes) = (read(&bskn_path)?, read(&frn_path)?);
+    let (bskn_name, frn_name) = (
+        bskn_path.display().to_string(),
+        frn_path.display().to_string(),
+    );
     let field = FieldSpec::default();
     let goal = field.goal_centre(GoalSide::attacked_by(0));
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
@@ -132,37 +139,34 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                 },
             )?;
             world.place_ball(ball, [0.0, 0.0]);
-            let bskn_bytes = read_policy_file(&bskn_path)?;
-            let frn_bytes = read_policy_file(&frn_path)?;
             let (bskn, _) = load_policy_bytes(&bskn_path, &bskn_bytes)?;
             let (frn, _) = load_policy_bytes(&frn_path, &frn_bytes)?;
             let mut controller = Controller::new(TickConfig::walking(), bskn, frn);
             controller.set_session(1);
             let mut recorder = match &recording {
                 Some(r) => {
-                    let policy = |slot: &str, path: &PathBuf, blob| PolicyRecord {
-                        slot: slot.into(),
-                        name: path.display().to_string(),
-                        path: Some(path.clone()),
-                        blob: Some(blob),
-                    };
-                    let header = StreamHeader {
-                        robot: format!("corners-{name}"),
-                        session: 1,
-                        lockstep: true,
-                        tick_config: controller.config().clone(),
-                        policies: vec![policy("bskn", &bskn_path, 0), policy("frn", &frn_path, 1)],
-                        command_line: std::env::args().collect(),
-                    };
-                    Some(Recorder::create(
-                        &r.part(),
-                        header,
-                        vec![bskn_bytes, frn_bytes],
-                    )?)
+                    let (header, blobs) = StreamHeader::new(
+                        &format!("corners-{name}"),
+                        1,
+                        true,
+                        controller.config(),
+                        &[
+                            PolicySource {
+                                slot: "bskn",
+                                name: &bskn_name,
+                                file: Some((&bskn_path, &bskn_bytes)),
+                            },
+                            PolicySource {
+                                slot: "frn",
+                                name: &frn_name,
+                                file: Some((&frn_path, &frn_bytes)),
+                            },
+                        ],
+                    );
+                    Some(Recorder::create(&r.part(), header, blobs)?)
                 }
                 None => None,
             };
-            let report = RunReport::default();
             let start = ground_distance(ball, goal);
             let mut trial = Trial {
                 ball,
@@ -178,12 +182,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
             for tick in 1..=ticks {
                 let cmd = control_traced(&mut controller, &mut world, 0, tick, |input, cmd| {
                     if let Some(r) = recorder.as_mut() {
-                        r.push(TickRecord::of(&Ticked {
-                            report: &report,
-                            input,
-                            produced: cmd,
-                            sent: cmd,
-                        }));
+                        r.push(TickRecord::new(input, cmd, cmd));
                     }
                 });
                 let fallen = cmd.posture == tinker_shared::messages::WirePosture::Fallen as u32;

@@ -29,7 +29,7 @@ pub use record::{
 };
 pub use write::{append_event, merge, write_frame, write_header};
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -76,6 +76,50 @@ pub struct StreamHeader {
     pub policies: Vec<PolicyRecord>,
     /// The controller's command line, for the curious.
     pub command_line: Vec<String>,
+}
+
+/// A policy slot to record: its slot name ("bskn", "frn"), what was loaded, and the file (path
+/// and bytes) it came from, if any.
+#[derive(Debug, Clone, Copy)]
+pub struct PolicySource<'a> {
+    pub slot: &'a str,
+    pub name: &'a str,
+    pub file: Option<(&'a Path, &'a [u8])>,
+}
+
+impl StreamHeader {
+    /// The header of one controller run and the blobs it names (the policy files, in slot
+    /// order); the command line is this process's.
+    pub fn new(
+        robot: &str,
+        session: u32,
+        lockstep: bool,
+        tick_config: &TickConfig,
+        policies: &[PolicySource<'_>],
+    ) -> (Self, Vec<Vec<u8>>) {
+        let mut blobs = Vec::new();
+        let policies = policies
+            .iter()
+            .map(|p| PolicyRecord {
+                slot: p.slot.to_string(),
+                name: p.name.to_string(),
+                path: p.file.map(|(path, _)| path.to_path_buf()),
+                blob: p.file.map(|(_, bytes)| {
+                    blobs.push(bytes.to_vec());
+                    blobs.len() - 1
+                }),
+            })
+            .collect();
+        let header = Self {
+            robot: robot.to_string(),
+            session,
+            lockstep,
+            tick_config: tick_config.clone(),
+            policies,
+            command_line: std::env::args().collect(),
+        };
+        (header, blobs)
+    }
 }
 
 /// A blob's name and length in the header.

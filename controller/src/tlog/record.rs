@@ -6,6 +6,7 @@ use tinker_shared::layout::{self, Layout};
 use tinker_shared::{JointCommand, RobotState};
 
 use super::FORMAT_VERSION;
+use crate::tick::TickInput;
 
 /// One tick: the tick's whole input and its output, plus the runner's timing stamps.
 ///
@@ -114,16 +115,22 @@ impl TickRecord {
 
     /// The record of one tick as the loop saw it.
     pub fn of(t: &crate::runner::Ticked<'_>) -> Self {
+        Self::new(t.input, t.produced, t.sent)
+    }
+
+    /// The record of one tick: its input, the command it returned, and the command as sent
+    /// (whose timing stamps are kept; equal to `produced` where nothing stamps it).
+    pub fn new(input: &TickInput<'_>, produced: &JointCommand, sent: &JointCommand) -> Self {
         Self {
-            tick: t.input.tick,
-            now_ns: t.input.now_ns,
-            missed_ticks: t.input.missed_ticks,
-            has_state: t.input.state.is_some() as u64,
-            state: t.input.state.copied().unwrap_or_else(RobotState::zeroed),
-            command: *t.produced,
-            publish_time_ns: t.sent.publish_time_ns,
-            compute_ns: t.sent.compute_ns,
-            wake_lateness_ns: t.sent.wake_lateness_ns,
+            tick: input.tick,
+            now_ns: input.now_ns,
+            missed_ticks: input.missed_ticks,
+            has_state: input.state.is_some() as u64,
+            state: input.state.copied().unwrap_or_else(RobotState::zeroed),
+            command: *produced,
+            publish_time_ns: sent.publish_time_ns,
+            compute_ns: sent.compute_ns,
+            wake_lateness_ns: sent.wake_lateness_ns,
         }
     }
 
