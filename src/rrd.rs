@@ -16,6 +16,7 @@ use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use rerun::RecordingStream;
 use tinker_controller::tlog::{KIND_EVENT, KIND_TICK, TlogReader};
 use tinker_shared::messages::state_flags;
+use tinker_sim::perception::heading;
 use tinker_sim::{FieldSpec, GoalSide, RobotModel};
 
 /// What was converted.
@@ -266,7 +267,7 @@ pub fn convert(
             log_field(&rec, field)?;
             field_drawn = true;
         }
-        let (xy, heading) = match on_field {
+        let (xy, yaw) = match on_field {
             true => pose_from_goals(field, robot_of[s], state.target_goal, state.own_goal),
             false => {
                 // Dead reckoning on the torso velocity (ground truth in the simulator).
@@ -275,14 +276,13 @@ pub fn convert(
                     dead_reckoned[s][0] += state.base_linear_velocity[0] * dt;
                     dead_reckoned[s][1] += state.base_linear_velocity[1] * dt;
                 }
-                (dead_reckoned[s], attitude.euler_angles().2)
+                (dead_reckoned[s], heading(state.imu_orientation))
             }
         };
         last_time[s] = Some(time);
         // Keep the IMU's roll and pitch; take the heading from the goals on the field.
-        let (roll, pitch, yaw) = attitude.euler_angles();
-        let _ = yaw;
-        let attitude = UnitQuaternion::from_euler_angles(roll, pitch, heading);
+        let (roll, pitch, _) = attitude.euler_angles();
+        let attitude = UnitQuaternion::from_euler_angles(roll, pitch, yaw);
         let torso =
             Isometry3::from_parts(Translation3::new(xy[0], xy[1], state.base_height), attitude);
         for (link, at) in link_poses(&root, &joints, torso, &state.joint_q) {
@@ -300,7 +300,7 @@ pub fn convert(
             )?;
         }
         if on_field && robot_of[s] == 0 {
-            let (sn, cs) = heading.sin_cos();
+            let (sn, cs) = yaw.sin_cos();
             let b = state.ball_position;
             let world = [xy[0] + cs * b[0] - sn * b[1], xy[1] + sn * b[0] + cs * b[1]];
             let r = field.ball_radius as f32;

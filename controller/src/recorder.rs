@@ -4,7 +4,7 @@
 //! record is dropped and counted — the tick never waits for the disk — and the count is written
 //! in the stream's end frame, so a replay knows the file is incomplete.
 
-use std::io::Write;
+use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -25,7 +25,8 @@ pub struct Recorder {
     ring: rtrb::Producer<TickRecord>,
     dropped: u64,
     done: Arc<AtomicBool>,
-    writer: Option<JoinHandle<Result<u64, TlogError>>>,
+    /// The writer thread; it hands back its count and its (flushed) file when done.
+    writer: Option<JoinHandle<Result<(u64, File), TlogError>>>,
     path: PathBuf,
 }
 
@@ -61,7 +62,7 @@ impl Recorder {
         let file = path.to_path_buf();
         let writer = std::thread::Builder::new()
             .name("tlog-writer".into())
-            .spawn(move || -> Result<u64, TlogError> {
+            .spawn(move || -> Result<(u64, File), TlogError> {
                 let io = |source| TlogError::Io {
                     path: file.clone(),
                     source,
@@ -76,8 +77,8 @@ impl Recorder {
                         written += 1;
                     }
                     if last {
-                        out.flush().map_err(io)?;
-                        return Ok(written);
+                        let file = out.into_inner().map_err(|e| io(e.into_error()))?;
+                        return Ok((written, file));
                     }
                     std::thread::sleep(WRITER_NAP);
                 }
@@ -107,7 +108,7 @@ impl Recorder {
     /// Drains the ring, writes the end frame and closes the file.
     pub fn finish(mut self) -> Result<StreamEnd, TlogError> {
         self.done.store(true, Ordering::Release);
-        let written = match self.writer.take().map(JoinHandle::join) {
+        let (written, mut out) = match self.writer.take().map(JoinHandle::join) {
             Some(Ok(r)) => r?,
             Some(Err(_)) | None => {
                 return Err(TlogError::Corrupt {
@@ -121,17 +122,10 @@ impl Recorder {
             dropped: self.dropped,
             cut: false,
         };
-        let io = |source| TlogError::Io {
+        tlog::write_json_frame(&mut out, KIND_END, 0, &end).map_err(|source| TlogError::Io {
             path: self.path.clone(),
             source,
-        };
-        let mut out = std::fs::OpenOptions::new()
-            .append(true)
-            .open(&self.path)
-            .map_err(io)?;
-        let json = serde_json::to_vec(&end).map_err(|e| io(std::io::Error::other(e)))?;
-        tlog::write_frame(&mut out, KIND_END, 0, &json).map_err(io)?;
-        out.flush().map_err(io)?;
+        })?;
         Ok(end)
     }
 }

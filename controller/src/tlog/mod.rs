@@ -27,7 +27,7 @@ pub use record::{
     CLOCK_STAMPS_SIZE, ClockStamps, FieldRecord, LayoutRecord, TICK_PAYLOAD_SIZE, TICK_RECORD_SIZE,
     TickRecord, layouts,
 };
-pub use write::{append_event, merge, write_frame, write_header};
+pub use write::{append_event, merge, write_frame, write_header, write_json_frame};
 
 use std::path::{Path, PathBuf};
 

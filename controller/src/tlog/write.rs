@@ -43,6 +43,17 @@ pub fn write_frame(
     out.write_all(&crc.finalize().to_le_bytes())
 }
 
+/// Writes one frame whose payload is `value` as JSON (end frames, events).
+pub fn write_json_frame(
+    out: &mut impl Write,
+    kind: u8,
+    stream: u8,
+    value: &impl serde::Serialize,
+) -> std::io::Result<()> {
+    let json = serde_json::to_vec(value).map_err(std::io::Error::other)?;
+    write_frame(out, kind, stream, &json)
+}
+
 /// Appends an event frame (JSON) to a finished recording.
 pub fn append_event(path: &Path, event: &serde_json::Value) -> Result<(), TlogError> {
     let io = |source| TlogError::Io {
@@ -128,8 +139,7 @@ pub fn merge(inputs: &[PathBuf], output: &Path) -> Result<(), TlogError> {
                 dropped: 0,
                 cut: true,
             };
-            let json = serde_json::to_vec(&end).map_err(|e| io(std::io::Error::other(e)))?;
-            write_frame(&mut out, KIND_END, (base + s) as u8, &json).map_err(io)?;
+            write_json_frame(&mut out, KIND_END, (base + s) as u8, &end).map_err(io)?;
         }
         base += streams;
     }
