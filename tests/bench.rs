@@ -157,8 +157,13 @@ fn eval_recovery_prints_the_documented_json_and_the_shipped_frn_gets_up() {
         v["policies"].to_string().contains("frn.onnx"),
         "the shipped FRN is loaded: {v}"
     );
+    assert!(
+        v["policies"].to_string().contains("bskn.onnx"),
+        "the robot stands on the shipped BSKN: {v}"
+    );
     // Lockstep and seeded: the same four knock-downs every run (the first four of the
-    // 100-trial evaluation in BENCHMARKS.md, where the shipped FRN recovered 100 of 100).
+    // 100-trial evaluation in BENCHMARKS.md, where the shipped FRN recovered 100 of 100 with
+    // the BSKN standing).
     // Three is the bar, so one marginal trial on another CPU does not decide it.
     assert!(v["recovered"].as_u64().unwrap() >= 3, "{v}");
     assert_eq!(

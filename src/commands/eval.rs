@@ -2,11 +2,13 @@
 //! run on the robot — not in the trainer's in-process environment.
 //!
 //! `eval recovery`: per trial a fresh simulator and controller in lockstep; the robot stands on
-//! the zero-residual stand (a BSKN needs a ball to play with; on open ground the controller
-//! stands, as it does here), a push drawn from the seed
-//! knocks it down, the posture FSM hands over to the FRN, and the trial measures the ticks from
-//! the FSM entering fallen to the FSM returning to standing — counted only if the robot then
-//! stays standing for 1 s, and failed if that has not happened within 10 s.
+//! its standing network — the shipped BSKN on the walk oscillator, as in a match (on open ground
+//! it sees no ball and walks in place), or with `--zero-stand` the zero-residual stand — a push
+//! drawn from the seed knocks it down, the posture FSM hands over to the FRN, and the trial
+//! measures the ticks from the FSM entering fallen to the FSM returning to standing — counted
+//! only if the robot then stays standing for 1 s, and failed if that has not happened within
+//! 10 s. The stand that takes the robot back matters: the zero stand holds a fixed pose and
+//! cannot balance, so a robot handed over still tilting topples again; the BSKN balances.
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -41,6 +43,13 @@ pub struct RecoveryArgs {
     /// Fall-recovery policy. Default: the shipped assets/policies/frn.onnx.
     #[arg(long)]
     frn: Option<PathBuf>,
+    /// Standing policy. Default: the shipped assets/policies/bskn.onnx.
+    #[arg(long, conflicts_with = "zero_stand")]
+    bskn: Option<PathBuf>,
+    /// Stand on the zero-residual stand instead of a BSKN (a fixed pose, no balance feedback:
+    /// how the FRN was measured before the BSKN shipped).
+    #[arg(long)]
+    zero_stand: bool,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -163,6 +172,26 @@ impl Switches {
     }
 }
 
+/// The policy file given, which must exist, or else the shipped one (from the working
+/// directory or the source tree) if there is one; without either the slot runs the zero
+/// residual, with a warning.
+fn policy_or_shipped(
+    given: &Option<PathBuf>,
+    shipped: &str,
+    name: &str,
+) -> anyhow::Result<Option<PathBuf>> {
+    if let Some(f) = given {
+        ensure!(f.exists(), "no policy at {}", f.display());
+        return Ok(Some(f.clone()));
+    }
+    let shipped = super::default_asset(shipped);
+    if shipped.exists() {
+        return Ok(Some(shipped));
+    }
+    eprintln!("warning: no {name} found: its slot runs the zero residual");
+    Ok(None)
+}
+
 fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
     if sorted.is_empty() {
         return None;
@@ -177,17 +206,9 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
         "--trials must be in 1..=10000"
     );
     let mut args = args;
-    match &args.frn {
-        Some(f) => ensure!(f.exists(), "no policy at {}", f.display()),
-        None => {
-            // The shipped policy, from the working directory or the source tree.
-            let shipped = super::default_asset(tinker_controller::app::DEFAULT_FRN);
-            if shipped.exists() {
-                args.frn = Some(shipped);
-            } else {
-                eprintln!("warning: no FRN found: the fallen slot runs the zero residual");
-            }
-        }
+    args.frn = policy_or_shipped(&args.frn, tinker_controller::app::DEFAULT_FRN, "FRN")?;
+    if !args.zero_stand {
+        args.bskn = policy_or_shipped(&args.bskn, tinker_controller::app::DEFAULT_BSKN, "BSKN")?;
     }
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let mut trials = Vec::new();
@@ -329,6 +350,10 @@ fn run_trial(
     let mut ctl_flags = vec!["--lockstep".to_string()];
     if let Some(f) = &args.frn {
         ctl_flags.push("--frn".into());
+        ctl_flags.push(f.display().to_string());
+    }
+    if let Some(f) = &args.bskn {
+        ctl_flags.push("--bskn".into());
         ctl_flags.push(f.display().to_string());
     }
     let ctl_refs: Vec<&str> = ctl_flags.iter().map(String::as_str).collect();
