@@ -110,6 +110,14 @@ pub struct BsknArgs {
     /// The opponent's fall-recovery policy (default: the shipped FRN; a plain-MLP ONNX).
     #[arg(long)]
     opponent_frn: Option<PathBuf>,
+    /// Share of episodes that start lying: the frozen --frn gets the robot up and hands it over
+    /// as the runtime does, and the episode begins there (see train/src/bskn.rs).
+    #[arg(long, default_value_t = 0.25)]
+    getup_share: f64,
+    /// The fall-recovery policy of the get-up starts (default: the shipped FRN; a plain-MLP
+    /// ONNX).
+    #[arg(long)]
+    frn: Option<PathBuf>,
 }
 
 pub fn run(cmd: Train) -> anyhow::Result<()> {
@@ -485,22 +493,34 @@ fn bskn(args: BsknArgs) -> anyhow::Result<()> {
         (0.0..=1.0).contains(&args.opponent_share),
         "--opponent-share must be in [0, 1]"
     );
+    ensure!(
+        (0.0..=1.0).contains(&args.getup_share),
+        "--getup-share must be in [0, 1]"
+    );
     let field = FieldSpec::default();
+    let load = |given: &Option<PathBuf>, default: &str| -> anyhow::Result<MlpPolicy> {
+        let path = given.clone().unwrap_or_else(|| default_asset(default));
+        let mlp = load_mlp(&path)
+            .with_context(|| format!("loading {}", path.display()))?
+            .with_context(|| {
+                format!(
+                    "{}: a frozen policy must be a plain-MLP ONNX",
+                    path.display()
+                )
+            })?;
+        Ok(MlpPolicy::new(path.display().to_string(), mlp))
+    };
     let with_opponent = (common.envs as f64 * args.opponent_share).round() as usize;
     let opponent = if with_opponent > 0 {
-        let load = |given: &Option<PathBuf>, default: &str| -> anyhow::Result<MlpPolicy> {
-            let path = given.clone().unwrap_or_else(|| default_asset(default));
-            let mlp = load_mlp(&path)
-                .with_context(|| format!("loading the opponent's {}", path.display()))?
-                .with_context(|| {
-                    format!("{}: the opponent needs a plain-MLP ONNX", path.display())
-                })?;
-            Ok(MlpPolicy::new(path.display().to_string(), mlp))
-        };
         Some((
             load(&args.opponent_bskn, DEFAULT_BSKN)?,
             load(&args.opponent_frn, DEFAULT_FRN)?,
         ))
+    } else {
+        None
+    };
+    let getup_frn = if args.getup_share > 0.0 {
+        Some(load(&args.frn, DEFAULT_FRN)?)
     } else {
         None
     };
@@ -521,6 +541,7 @@ fn bskn(args: BsknArgs) -> anyhow::Result<()> {
         let mut task = BsknTask::new(field);
         task.corner_share = args.corner_share;
         task.opponent = opponent;
+        task.getup = getup_frn.clone().map(|frn| (frn, args.getup_share));
         Env::new(world, task, sampler, 2000, common.seed * 7919 + i as u64)
     })?;
     let out = common

@@ -31,20 +31,30 @@
 //!
 //! In part of the environments a second robot plays ([`crate::opponent`]): the frozen runtime
 //! stack attacking the other goal, so that bumps, blocks and pushes are seen in training.
+//!
+//! Get-up starts (`getup_share` of the episodes, with a frozen FRN in the fallen slot): the
+//! robot starts lying, the FRN gets it up as in the runtime, and the episode proper — rewards,
+//! the fall test — begins on the tick the posture FSM hands the robot over, the blend included.
+//! Added because in matches most falls not recovered were not the FRN failing: the FRN got the
+//! robot up, the BSKN was handed a crouched, still-moving robot (torso 0.22–0.27 m) it had never
+//! seen in training, and it fell again within the second the recovery must hold, over and over
+//! (traced in the seed-1 300 s match: 7 of 7 long downs were such chains).
 
 use std::f64::consts::PI;
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use tinker_controller::TickConfig;
+use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::observation::gravity_in_body;
-use tinker_controller::posture::is_fallen_raw;
+use tinker_controller::posture::{DEBOUNCE_TICKS, is_fallen_raw};
+use tinker_controller::{Policy, TickConfig};
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::field::{CORNERS, ground_distance};
 use tinker_sim::perception::heading;
 use tinker_sim::{FieldSpec, GoalSide, Placement, SimWorld};
 
 use crate::env::{Outcome, Task};
+use crate::frn::lying;
 use crate::opponent::Opponent;
 
 /// Reward weights (see the module doc).
@@ -106,7 +116,13 @@ pub struct BsknEpisode {
     pub best_goal_distance: f64,
     /// Least torso–ball distance, m.
     pub closest_ball: f64,
+    /// The episode started lying (a get-up start).
+    pub getup: bool,
 }
+
+/// Steps a get-up start waits for the FRN to hand the robot over before it gives up (the
+/// recovery evaluation's 10 s).
+const GETUP_LIMIT_STEPS: u32 = 1000;
 
 pub struct BsknTask {
     pub field: FieldSpec,
@@ -115,6 +131,12 @@ pub struct BsknTask {
     pub corner_share: f64,
     /// The second robot, when this environment's scene has one.
     pub opponent: Option<Opponent>,
+    /// The frozen FRN in the fallen slot, and the share of episodes that start lying.
+    pub getup: Option<(MlpPolicy, f64)>,
+    /// Get-up start: consecutive steps the posture test has passed (None once handed over, and
+    /// in standing starts). Mirrors the controller's FSM: the same test, the same debounce.
+    getting_up: Option<u32>,
+    steps: u32,
     /// Distance to the seek point after the previous step, m.
     previous_seek: f64,
     episode: BsknEpisode,
@@ -130,6 +152,9 @@ impl BsknTask {
             weights: BsknWeights::default(),
             corner_share: 1.0 / 3.0,
             opponent: None,
+            getup: None,
+            getting_up: None,
+            steps: 0,
             previous_seek: 0.0,
             episode: BsknEpisode::default(),
             ended: Vec::new(),
@@ -211,7 +236,17 @@ impl Task for BsknTask {
         let ball = random_ball(&self.field, rng, corner);
         let robot = random_robot(&self.field, rng, ball, 0.5);
         world.place_ball(ball, [0.0, 0.0]);
-        world.place(&robot);
+        let getup = self
+            .getup
+            .as_ref()
+            .is_some_and(|(_, share)| rng.random_bool(*share));
+        if getup {
+            world.place(&lying(rng, robot.xy, robot.yaw).0);
+        } else {
+            world.place(&robot);
+        }
+        self.getting_up = getup.then_some(0);
+        self.steps = 0;
         if let Some(o) = &mut self.opponent {
             o.reset(world, &self.field, rng, ball, robot.xy);
         }
@@ -225,6 +260,7 @@ impl Task for BsknTask {
             start_goal_distance: d_goal,
             best_goal_distance: d_goal,
             closest_ball: ground_distance(robot.xy, ball),
+            getup,
             ..BsknEpisode::default()
         };
     }
@@ -247,6 +283,25 @@ impl Task for BsknTask {
         let b = [ball.position[0], ball.position[1]];
         let target = GoalSide::attacked_by(0);
         let goal = self.field.goal_centre(target);
+        self.steps += 1;
+        if let Some(up) = self.getting_up {
+            // The FRN's part: nothing is rewarded or judged until the FSM hands over.
+            let up = if is_fallen_raw(q, z) { 0 } else { up + 1 };
+            if up < DEBOUNCE_TICKS {
+                self.getting_up = Some(up);
+                let gave_up = self.steps >= GETUP_LIMIT_STEPS;
+                return (
+                    0.0,
+                    if gave_up {
+                        Outcome::Failure
+                    } else {
+                        Outcome::Continue
+                    },
+                );
+            }
+            self.getting_up = None;
+            self.previous_seek = ground_distance(me, seek_point(b, goal));
+        }
         let e = &mut self.episode;
         let d_goal = ground_distance(b, goal);
         e.best_goal_distance = e.best_goal_distance.min(d_goal);
@@ -300,6 +355,12 @@ impl Task for BsknTask {
 
     fn tick_config(&self) -> TickConfig {
         TickConfig::walking()
+    }
+
+    fn frozen_fallen_policy(&self) -> Option<Box<dyn Policy>> {
+        self.getup
+            .as_ref()
+            .map(|(frn, _)| Box::new(frn.clone()) as Box<dyn Policy>)
     }
 
     fn episode_end(&mut self, _success: bool) {

@@ -145,6 +145,12 @@ pub trait Task: Send {
     fn fallen_slot_only(&self) -> bool {
         false
     }
+    /// The runtime's hand-over the other way: a frozen policy in the fallen slot (the FRN), the
+    /// policy under training in the standing slot, with the runtime's blend — so the policy is
+    /// handed the robot the FRN got up, as in a match. None: the policy fills both slots.
+    fn frozen_fallen_policy(&self) -> Option<Box<dyn Policy>> {
+        None
+    }
     /// Success: the episode ends (terminal) once the posture FSM has said standing this many
     /// ticks in a row.
     fn success_hold_ticks(&self) -> Option<u32> {
@@ -181,6 +187,9 @@ fn controller_for<T: Task>(task: &T, sampler: &Arc<Mutex<Sampler>>) -> Controlle
     let policy = || Box::new(SamplingPolicy(Arc::clone(sampler)));
     if task.fallen_slot_only() {
         return Controller::new(task.tick_config(), Box::new(ZeroPolicy), policy());
+    }
+    if let Some(frn) = task.frozen_fallen_policy() {
+        return Controller::new(task.tick_config(), policy(), frn);
     }
     // Both slots hold the sampler and the blend window is 1 tick, so exactly one action is drawn
     // per tick whatever the posture does: the action recorded is the action applied.

@@ -137,6 +137,31 @@ pub fn knock_down_impulse(rng: &mut impl Rng, yaw: f64) -> [f64; 3] {
     [c * bx - s * by, s * bx + c * by, 0.0]
 }
 
+/// Lying at `xy` facing `yaw`: on a side (rotated about body x) or on the front or back (about
+/// y) by 90° ± 14°, joints ±0.3 rad around the crouch. Also the BSKN's get-up starts.
+pub fn lying(rng: &mut impl Rng, xy: [f64; 2], yaw: f64) -> (Placement, Start) {
+    let mut joints = tinker_shared::joints::nominal_pose();
+    for (q, j) in joints.iter_mut().zip(tinker_shared::JOINTS.iter()) {
+        *q = j.clamp(*q + rng.random_range(-0.3..0.3));
+    }
+    let tilt = FRAC_PI_2 + rng.random_range(-0.25..0.25);
+    let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+    let (roll, pitch, start) = if rng.random_bool(0.5) {
+        (side * tilt, 0.0, Start::LyingRoll(side as i8))
+    } else {
+        (0.0, side * tilt, Start::LyingPitch(side as i8))
+    };
+    let placement = Placement {
+        joints,
+        xy,
+        yaw,
+        roll,
+        pitch,
+        clearance: 0.02,
+    };
+    (placement, start)
+}
+
 /// R_up = torso up axis · world up.
 pub fn uprightness(r: &SensorReadings) -> f64 {
     -gravity_in_body(r.imu.orientation)[2]
@@ -160,26 +185,9 @@ impl Task for FrnTask {
             self.knock_down = Some(knock_down_impulse(rng, yaw));
             self.start = Start::KnockDown;
         } else {
-            for (q, j) in joints.iter_mut().zip(tinker_shared::JOINTS.iter()) {
-                *q = j.clamp(*q + rng.random_range(-0.3..0.3));
-            }
-            let tilt = FRAC_PI_2 + rng.random_range(-0.25..0.25);
-            let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-            let (roll, pitch) = if rng.random_bool(0.5) {
-                self.start = Start::LyingRoll(side as i8);
-                (side * tilt, 0.0)
-            } else {
-                self.start = Start::LyingPitch(side as i8);
-                (0.0, side * tilt)
-            };
-            world.place(&Placement {
-                joints,
-                yaw,
-                roll,
-                pitch,
-                clearance: 0.02,
-                ..Placement::default()
-            });
+            let (placement, start) = lying(rng, [0.0; 2], yaw);
+            world.place(&placement);
+            self.start = start;
             self.knock_down = None;
         }
     }
