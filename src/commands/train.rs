@@ -91,6 +91,9 @@ pub struct FrnArgs {
     /// height and standing terms; see train/src/frn.rs).
     #[arg(long, default_value_t = 0.0)]
     fallen_cost: f32,
+    /// Share of episodes on weakened motors (effort uniform in [0.5, 1) of rated).
+    #[arg(long, default_value_t = 0.0)]
+    weak_share: f64,
 }
 
 #[derive(clap::Args, Debug)]
@@ -395,6 +398,10 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
         args.fallen_cost.is_finite() && (0.0..=10.0).contains(&args.fallen_cost),
         "--fallen-cost must be in [0, 10]"
     );
+    ensure!(
+        (0.0..=1.0).contains(&args.weak_share),
+        "--weak-share must be in [0, 1]"
+    );
     let common = &args.common;
     let model = common.sim.load_model()?;
     let config = common.sim.load_config()?;
@@ -403,6 +410,7 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
         let world = SimWorld::new(&model, &config).expect("world builds from a validated model");
         let mut task = FrnTask::new(assist.clone());
         task.fallen_cost = args.fallen_cost;
+        task.weak_share = args.weak_share;
         Env::new(world, task, sampler, 1000, common.seed * 7919 + i as u64)
     })?;
     let run = FrnRun {

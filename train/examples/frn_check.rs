@@ -3,7 +3,8 @@
 //! or y): success (the zero stand held it 1 s after the hand-over) and the episode's ticks, or
 //! the last tilt and torso height.
 //!
-//! `cargo run --release -p tinker-train --example frn_check -- runs/frn/frn.onnx 48`
+//! `cargo run --release -p tinker-train --example frn_check -- runs/frn/frn.onnx 48 [EFFORT]`
+//! (EFFORT: the share of rated motor effort, 1 by default; 0.5 is the weak-motors fault).
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
@@ -23,8 +24,9 @@ fn main() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
     let path = args
         .next()
-        .ok_or("usage: frn_check POLICY.onnx [EPISODES]")?;
+        .ok_or("usage: frn_check POLICY.onnx [EPISODES] [EFFORT]")?;
     let episodes: usize = args.next().and_then(|v| v.parse().ok()).unwrap_or(48);
+    let effort: f64 = args.next().and_then(|v| v.parse().ok()).unwrap_or(1.0);
     let mlp = load_mlp(std::path::Path::new(&path))
         .map_err(|e| e.to_string())?
         .ok_or("not a plain MLP")?;
@@ -40,7 +42,8 @@ fn main() -> Result<(), String> {
                 i as u64,
             );
             s.deterministic = true;
-            let world = SimWorld::new(&model, &config).expect("world");
+            let mut world = SimWorld::new(&model, &config).expect("world");
+            world.set_effort_scale(effort);
             Env::new(
                 world,
                 FrnTask::new(Assist::new(0.0)),

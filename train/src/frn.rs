@@ -66,6 +66,10 @@ pub struct FrnTask {
     pub fallen_cost: f32,
     /// Train with the runtime's hand-over (see the module doc); false: the policy in both slots.
     pub runtime_handover: bool,
+    /// Share of episodes played on weakened motors, effort uniform in [0.5, 1) of rated (the
+    /// fault suite's weak-motors scenario runs at 0.5; the shipped policy, trained at full
+    /// effort only, got up from 7 of 48 training starts at 0.5).
+    pub weak_share: f64,
     /// Whether the last state passed the posture test (the assist is off while it does).
     standing_now: bool,
     /// Episodes ended since the curriculum last read them: start and success.
@@ -89,6 +93,7 @@ impl FrnTask {
             standing_weight: 1.0,
             fallen_cost: 0.0,
             runtime_handover: true,
+            weak_share: 0.0,
             standing_now: false,
             ended: Vec::new(),
         }
@@ -190,6 +195,13 @@ impl Task for FrnTask {
             self.start = start;
             self.knock_down = None;
         }
+        // Drawn last and only when asked for, so that runs without it draw as before.
+        let weak = self.weak_share > 0.0 && rng.random_bool(self.weak_share);
+        world.set_effort_scale(if weak {
+            rng.random_range(0.5..1.0)
+        } else {
+            1.0
+        });
     }
 
     fn prelude(&self) -> Option<Prelude> {
