@@ -121,6 +121,19 @@ pub fn histogram(path: &Path, title: &str, x_desc: &str, values: &[f64]) -> anyh
 
 /// A training curve: a reward (`y_desc`) against environment steps, and a second quantity
 /// (the assist force) on the right axis — the paper's Fig. 5.
+/// A moving average over ±10 iterations, the line to read.
+fn moving_average(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    (0..points.len())
+        .map(|i| {
+            let w = &points[i.saturating_sub(10)..(i + 11).min(points.len())];
+            (
+                points[i].0,
+                w.iter().map(|p| p.1).sum::<f64>() / w.len() as f64,
+            )
+        })
+        .collect()
+}
+
 pub fn training_curve(
     path: &Path,
     title: &str,
@@ -163,19 +176,12 @@ pub fn training_curve(
         .draw()?;
     let raw = Palette99::pick(0).mix(0.25);
     chart.draw_series(LineSeries::new(points.iter().copied(), raw.stroke_width(1)))?;
-    // A moving average over ±10 iterations, the line to read.
-    let smooth: Vec<(f64, f64)> = (0..points.len())
-        .map(|i| {
-            let w = &points[i.saturating_sub(10)..(i + 11).min(points.len())];
-            (
-                points[i].0,
-                w.iter().map(|p| p.1).sum::<f64>() / w.len() as f64,
-            )
-        })
-        .collect();
     let line = Palette99::pick(0).to_rgba();
     chart
-        .draw_series(LineSeries::new(smooth, line.stroke_width(3)))?
+        .draw_series(LineSeries::new(
+            moving_average(points),
+            line.stroke_width(3),
+        ))?
         .label(format!("{y_desc} (moving average of 21 iterations)"))
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line.stroke_width(3)));
     if let Some((name, s)) = secondary {
@@ -185,9 +191,10 @@ pub fn training_curve(
             .label_style(("sans-serif", 18))
             .draw()?;
         let c = Palette99::pick(1).to_rgba();
+        // Smoothed like the reward: a per-iteration rate over a handful of episodes is noise.
         chart
-            .draw_secondary_series(LineSeries::new(s.iter().copied(), c.stroke_width(3)))?
-            .label(name.to_string())
+            .draw_secondary_series(LineSeries::new(moving_average(s), c.stroke_width(3)))?
+            .label(format!("{name} (moving average of 21 iterations)"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
     }
     legend(&mut chart, SeriesLabelPosition::LowerRight)?;
