@@ -38,7 +38,7 @@
 //! Added because in matches most falls not recovered were not the FRN failing: the FRN got the
 //! robot up, the BSKN was handed a crouched, still-moving robot (torso 0.22–0.27 m) it had never
 //! seen in training, and it fell again within the second the recovery must hold, over and over
-//! (traced in the seed-1 300 s match: 7 of 7 long downs were such chains).
+//! (traced in the seed-1 300 s match: 6 of the 7 downs longer than 8 s were such chains).
 
 use std::f64::consts::PI;
 
