@@ -119,8 +119,6 @@ pub fn histogram(path: &Path, title: &str, x_desc: &str, values: &[f64]) -> anyh
     Ok(())
 }
 
-/// A training curve: a reward (`y_desc`) against environment steps, and a second quantity
-/// (the assist force) on the right axis — the paper's Fig. 5.
 /// A moving average over ±10 iterations, the line to read.
 fn moving_average(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     (0..points.len())
@@ -134,6 +132,9 @@ fn moving_average(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// A training curve: a reward (`y_desc`) against environment steps, and a second quantity
+/// (the assist force, the goal rate) on the right axis — the paper's Fig. 5 and 6. Both are
+/// drawn as moving averages, the reward over its raw line.
 pub fn training_curve(
     path: &Path,
     title: &str,
