@@ -10,7 +10,7 @@ use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN};
 use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::onnx::load_mlp;
 use tinker_sim::{FieldSpec, Placement, Scene, SimWorld};
-use tinker_train::bskn::BsknTask;
+use tinker_train::bskn::{BsknTask, BsknWeights};
 use tinker_train::curriculum::{Assist, AssistCurriculum};
 use tinker_train::env::{Env, Task};
 use tinker_train::export::mlp_to_onnx;
@@ -67,6 +67,10 @@ pub struct CommonArgs {
     /// Initial log-std of the Gaussian policy (0 = std 1.0, as the reference setup).
     #[arg(long, allow_hyphen_values = true)]
     init_log_std: Option<f32>,
+    /// Ceiling on the policy's std, applied before every rollout (also to a resumed run's):
+    /// a late fine-tune with less exploration noise, closer to the mean the runtime acts on.
+    #[arg(long)]
+    max_std: Option<f32>,
     /// Write the ONNX, the curve and the checkpoint every this many iterations.
     #[arg(long, default_value_t = 10)]
     save_every: usize,
@@ -121,6 +125,10 @@ pub struct BsknArgs {
     /// ONNX).
     #[arg(long)]
     frn: Option<PathBuf>,
+    /// Price of a fall, paid on the step that ends the episode (default: BsknWeights'; see
+    /// train/src/bskn.rs).
+    #[arg(long)]
+    fall_penalty: Option<f64>,
 }
 
 pub fn run(cmd: Train) -> anyhow::Result<()> {
@@ -191,11 +199,18 @@ fn trainer<T: Task>(
         init_log_std.is_finite() && (-5.0..=2.0).contains(&init_log_std),
         "--init-log-std must be in [-5, 2]"
     );
+    if let Some(max_std) = common.max_std {
+        ensure!(
+            max_std.is_finite() && (0.01..=5.0).contains(&max_std),
+            "--max-std must be in [0.01, 5], got {max_std}"
+        );
+    }
     let mut ppo = PpoConfig {
         envs: common.envs,
         seed: common.seed,
         entropy_coef: common.entropy,
         init_log_std,
+        max_std: common.max_std,
         ..PpoConfig::default()
     };
     if steps < (ppo.envs * ppo.horizon) as u64 {
@@ -505,6 +520,14 @@ fn bskn(args: BsknArgs) -> anyhow::Result<()> {
         (0.0..=1.0).contains(&args.getup_share),
         "--getup-share must be in [0, 1]"
     );
+    let mut weights = BsknWeights::default();
+    if let Some(fall) = args.fall_penalty {
+        ensure!(
+            fall.is_finite() && (0.0..=200.0).contains(&fall),
+            "--fall-penalty must be in [0, 200], got {fall}"
+        );
+        weights.fall = fall;
+    }
     let field = FieldSpec::default();
     let load = |given: &Option<PathBuf>, default: &str| -> anyhow::Result<MlpPolicy> {
         let path = given.clone().unwrap_or_else(|| default_asset(default));
@@ -548,6 +571,7 @@ fn bskn(args: BsknArgs) -> anyhow::Result<()> {
             SimWorld::build(&model, &config, &scene).expect("world builds from a validated model");
         let mut task = BsknTask::new(field);
         task.corner_share = args.corner_share;
+        task.weights = weights;
         task.opponent = opponent;
         task.getup = getup_frn.clone().map(|frn| (frn, args.getup_share));
         Env::new(world, task, sampler, 2000, common.seed * 7919 + i as u64)

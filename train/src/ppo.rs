@@ -36,6 +36,10 @@ pub struct PpoConfig {
     pub reward_scale: f32,
     pub hidden: usize,
     pub init_log_std: f32,
+    /// Ceiling on the policy's std, enforced before every rollout (None: free). For a late
+    /// fine-tune with less exploration noise: the runtime acts on the mean, and a policy
+    /// trained under large noise is judged on a distribution it never saw.
+    pub max_std: Option<f32>,
     pub threads: usize,
     pub seed: u64,
 }
@@ -57,6 +61,7 @@ impl Default for PpoConfig {
             reward_scale: 0.1,
             hidden: 128,
             init_log_std: 0.0,
+            max_std: None,
             threads: std::thread::available_parallelism()
                 .map(|n| n.get())
                 .unwrap_or(2),
@@ -162,6 +167,15 @@ impl<T: Task> Trainer<T> {
 
     /// Pushes the current actor, log-std and normaliser into every environment's sampler.
     fn sync_samplers(&mut self) -> Result<(), String> {
+        if let Some(max_std) = self.config.max_std {
+            let capped = self
+                .net
+                .log_std
+                .as_tensor()
+                .clamp(f32::MIN, max_std.ln())
+                .map_err(err)?;
+            self.net.log_std.set(&capped).map_err(err)?;
+        }
         let mlp = self.net.runtime_mlp(&self.norm).map_err(err)?;
         let ls = self.net.log_std_values().map_err(err)?;
         let mut log_std = [0.0f32; NUM_JOINTS];

@@ -1,5 +1,6 @@
 //! A checkpoint restores what the policy is: weights, log-std, normaliser, counters and the
-//! caller's curriculum state; a damaged one is refused with the file named.
+//! caller's curriculum state; a damaged one is refused with the file named. A std ceiling
+//! (`--max-std`, the late low-noise fine-tune) holds on a resumed run's policy too.
 
 use tinker_sim::{RobotModel, SimConfig, SimWorld};
 use tinker_train::curriculum::Assist;
@@ -8,6 +9,10 @@ use tinker_train::frn::FrnTask;
 use tinker_train::ppo::{PpoConfig, Trainer};
 
 fn trainer(seed: u64) -> Trainer<FrnTask> {
+    trainer_with(seed, None)
+}
+
+fn trainer_with(seed: u64, max_std: Option<f32>) -> Trainer<FrnTask> {
     let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
     let model = RobotModel::load(&urdf).unwrap();
     let config = SimConfig::default();
@@ -17,6 +22,7 @@ fn trainer(seed: u64) -> Trainer<FrnTask> {
         hidden: 32,
         seed,
         threads: 1,
+        max_std,
         ..PpoConfig::default()
     };
     Trainer::new(ppo, |i, sampler| {
@@ -75,5 +81,32 @@ fn checkpoint_round_trip_restores_the_policy() {
     std::fs::write(dir.join("state.json"), "{ not json").unwrap();
     let e = trainer(3).load_checkpoint(&dir).unwrap_err().to_string();
     assert!(e.contains("state.json"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_std_ceiling_caps_a_resumed_policy() {
+    let dir = std::env::temp_dir().join(format!("tinker-ckpt-std-{}", std::process::id()));
+    // Saved at std 1.0 (log-std 0, the default start).
+    let mut a = trainer(1);
+    a.iterate().unwrap();
+    a.save_checkpoint(&dir, serde_json::json!({})).unwrap();
+    assert!(
+        a.net
+            .log_std_values()
+            .unwrap()
+            .iter()
+            .all(|l| l.abs() < 0.02)
+    );
+
+    let mut b = trainer_with(2, Some(0.3));
+    b.load_checkpoint(&dir).unwrap();
+    b.iterate().unwrap();
+    // The rollout sampled at ≤ 0.3; one iteration's Adam steps (12 at lr 3e-4) move the log-std
+    // by well under 0.01 from there.
+    let ceiling = 0.3f32.ln() + 0.01;
+    for l in b.net.log_std_values().unwrap() {
+        assert!(l <= ceiling, "log-std {l} above the ceiling {ceiling}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
