@@ -74,6 +74,42 @@ fn a_lockstep_match_prints_the_documented_json_and_repeats_exactly() {
     assert_eq!(v["robots"][0]["falls"], again["robots"][0]["falls"]);
 }
 
+/// Run from outside the repository, the match still gives both controllers the shipped FRN (it
+/// used to leave the FRN to the controllers' working-directory default, which found nothing
+/// there: a match with no fall recovery).
+#[test]
+fn a_match_run_from_elsewhere_still_has_both_networks() {
+    let dir = scratch("match-elsewhere");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tinker"))
+        .args([
+            "match",
+            "--seconds",
+            "1",
+            "--lockstep",
+            "--quiet",
+            "--json",
+            "--robot",
+            "soccer-elsewhere",
+        ])
+        .current_dir(&dir)
+        .output()
+        .expect("the tinker binary runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    for p in v["policies"].as_array().unwrap() {
+        let p = p.to_string();
+        assert!(
+            p.contains("bskn.onnx (FastMlp)") && p.contains("frn.onnx (FastMlp)"),
+            "{p}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn eval_corners_prints_the_documented_json() {
     let v = tinker(&[

@@ -10,7 +10,7 @@ use std::time::Duration;
 use serde::Serialize;
 use tinker_shared::services::DEFAULT_ROBOT_ID;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use crate::clock;
 use crate::onnx::{PolicyError, load_policy_bytes, read_policy_file};
@@ -62,8 +62,8 @@ pub struct ControllerArgs {
     /// Lockstep: exit after this long without a new state, s.
     #[arg(long, default_value_t = 2.0)]
     pub idle_timeout: f64,
-    /// Fall-recovery policy (ONNX). Default: assets/policies/frn.onnx if it exists, else the
-    /// zero residual.
+    /// Fall-recovery policy (ONNX). Default: assets/policies/frn.onnx (in the working
+    /// directory, else in the source tree) if it exists, else the zero residual.
     #[arg(long)]
     pub frn: Option<PathBuf>,
     /// Ball-seeking-and-kicking policy (ONNX), e.g. the shipped assets/policies/bskn.onnx.
@@ -81,9 +81,22 @@ pub struct ControllerArgs {
     pub json: bool,
 }
 
-/// Where the shipped policies live, relative to the working directory.
+/// Where the shipped policies live, relative to the repository root (see [`shipped_asset`]).
 pub const DEFAULT_FRN: &str = "assets/policies/frn.onnx";
 pub const DEFAULT_BSKN: &str = "assets/policies/bskn.onnx";
+
+/// A shipped file: `relative` under the working directory if it is there (a deployed robot's
+/// layout), else under the source tree this binary was built from — so that a `tinker` started
+/// from another directory still finds the shipped policies instead of quietly running the zero
+/// residual in their slots.
+pub fn shipped_asset(relative: &str) -> PathBuf {
+    let local = Path::new(relative);
+    if local.exists() {
+        return local.to_path_buf();
+    }
+    let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    crate_dir.parent().unwrap_or(crate_dir).join(relative)
+}
 
 /// A loaded policy slot: the policy, what it is, and (for a file) its path and bytes, which a
 /// recording embeds.
@@ -98,7 +111,7 @@ struct Slot {
 fn policy_slot(given: &Option<PathBuf>, default: Option<&str>) -> Result<Slot, AppError> {
     let path = match given {
         Some(p) => Some(p.clone()),
-        None => default.map(PathBuf::from).filter(|p| p.exists()),
+        None => default.map(shipped_asset).filter(|p| p.exists()),
     };
     match path {
         Some(p) => {

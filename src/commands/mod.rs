@@ -17,7 +17,7 @@ pub mod soccer;
 pub mod stand;
 pub mod train;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context;
 use tinker_sim::{RobotModel, SimConfig};
@@ -51,15 +51,9 @@ impl SimOptions {
     }
 }
 
-/// `relative` under the working directory if it exists there, else under the source tree.
-pub fn default_asset(relative: &str) -> PathBuf {
-    let local = Path::new(relative);
-    if local.exists() {
-        local.to_path_buf()
-    } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join(relative)
-    }
-}
+/// `relative` under the working directory if it exists there, else under the source tree (the
+/// controller's own rule, one for every command).
+pub use tinker_controller::app::shipped_asset as default_asset;
 
 /// Prints `value` as one line of JSON.
 pub fn print_json<T: serde::Serialize>(value: &T) -> anyhow::Result<()> {

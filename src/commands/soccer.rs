@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail, ensure};
 use serde::Serialize;
 use serde_json::Value;
-use tinker_controller::app::{DEFAULT_BSKN, stop_flag};
+use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, stop_flag};
 use tinker_controller::transport;
 use tinker_shared::services::validate_robot_id;
 
@@ -137,6 +137,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "no BSKN at {} (train one with `tinker train bskn`)",
         bskn.display()
     );
+    // Resolved here as the BSKN is, not left to the controllers' working-directory default:
+    // run from outside the repository, that default found nothing and the match was played
+    // with no fall recovery at all (the zero residual in the FRN slot).
+    let frn = args
+        .frn
+        .clone()
+        .unwrap_or_else(|| default_asset(DEFAULT_FRN));
+    ensure!(
+        frn.exists(),
+        "no FRN at {} (train one with `tinker train frn`)",
+        frn.display()
+    );
     let stop = stop_flag().context("installing the signal handler")?;
     let supervisor = format!("tinker-match-{}", std::process::id());
     transport::cleanup_dead_nodes(&supervisor)?;
@@ -187,11 +199,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             id.into(),
             "--bskn".into(),
             bskn.display().to_string(),
+            "--frn".into(),
+            frn.display().to_string(),
             "--json".into(),
         ];
-        if let Some(f) = &args.frn {
-            a.extend(["--frn".into(), f.display().to_string()]);
-        }
         if args.lockstep {
             // As the simulator's answer timeout: a stall of the machine is not a stale state.
             a.extend([
