@@ -53,6 +53,8 @@ enum Command {
     Bench(commands::bench::Bench),
     /// Replay a `.tlog` recording through the controller's tick and compare every command.
     Replay(commands::replay::Args),
+    /// Every fall in a `.tlog` recording, and what was around the robot in the second before it.
+    Falls(commands::falls::Args),
 }
 
 fn main() -> ExitCode {
@@ -77,6 +79,7 @@ fn main() -> ExitCode {
         Some(Command::Train(cmd)) => commands::train::run(cmd),
         Some(Command::Bench(bench)) => commands::bench::run(bench),
         Some(Command::Replay(args)) => commands::replay::run(args),
+        Some(Command::Falls(args)) => commands::falls::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -16,7 +16,7 @@ use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use rerun::RecordingStream;
 use tinker_controller::tlog::{KIND_EVENT, KIND_TICK, TlogReader};
 use tinker_shared::messages::state_flags;
-use tinker_sim::perception::heading;
+use tinker_sim::perception::{heading, pose_from_goals};
 use tinker_sim::{FieldSpec, GoalSide, RobotModel};
 
 /// What was converted.
@@ -115,23 +115,6 @@ fn link_poses(
     out
 }
 
-/// The robot's ground position and heading from where it saw the two goals (heading frame).
-fn pose_from_goals(
-    field: &FieldSpec,
-    robot: usize,
-    target: [f64; 2],
-    own: [f64; 2],
-) -> ([f64; 2], f64) {
-    let side = GoalSide::attacked_by(robot);
-    let (gt, go) = (field.goal_centre(side), field.goal_centre(side.other()));
-    let world = (gt[1] - go[1]).atan2(gt[0] - go[0]);
-    let seen = (target[1] - own[1]).atan2(target[0] - own[0]);
-    let yaw = world - seen;
-    let (s, c) = yaw.sin_cos();
-    let r = [c * target[0] - s * target[1], s * target[0] + c * target[1]];
-    ([gt[0] - r[0], gt[1] - r[1]], yaw)
-}
-
 fn log_field(rec: &RecordingStream, field: &FieldSpec) -> anyhow::Result<()> {
     let (hx, hy) = ((field.length / 2.0) as f32, (field.width / 2.0) as f32);
     rec.log_static(
@@ -184,10 +167,9 @@ pub fn convert(
     let (root, joints, boxes) = kinematics(model);
     let mut field_drawn = false;
     let streams = reader.header.streams.clone();
-    // Robot index per stream: a match's robot ids end in -0 / -1; anything else is robot 0.
     let robot_of: Vec<usize> = streams
         .iter()
-        .map(|s| usize::from(s.robot.ends_with("-1")))
+        .map(|s| crate::commands::sim::match_robot_index(&s.robot))
         .collect();
     for (i, _) in streams.iter().enumerate() {
         for (k, b) in boxes.iter().enumerate() {
@@ -268,7 +250,12 @@ pub fn convert(
             field_drawn = true;
         }
         let (xy, yaw) = match on_field {
-            true => pose_from_goals(field, robot_of[s], state.target_goal, state.own_goal),
+            true => pose_from_goals(
+                field,
+                GoalSide::attacked_by(robot_of[s]),
+                state.target_goal,
+                state.own_goal,
+            ),
             false => {
                 // Dead reckoning on the torso velocity (ground truth in the simulator).
                 if let Some(prev) = last_time[s] {
@@ -318,31 +305,4 @@ pub fn convert(
         streams: streams.len(),
         ticks,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_robot_is_placed_where_its_view_of_the_goals_says() {
-        let field = FieldSpec::default();
-        for (robot, xy, yaw) in [(0, [1.0, -0.5], 0.7), (1, [-2.0, 1.2], -2.5)] {
-            let side = GoalSide::attacked_by(robot);
-            let rel = |g: [f64; 2]| {
-                tinker_sim::perception::to_heading_frame(yaw, [g[0] - xy[0], g[1] - xy[1]])
-            };
-            let (p, h) = pose_from_goals(
-                &field,
-                robot,
-                rel(field.goal_centre(side)),
-                rel(field.goal_centre(side.other())),
-            );
-            assert!(
-                (p[0] - xy[0]).abs() < 1e-9 && (p[1] - xy[1]).abs() < 1e-9,
-                "{p:?}"
-            );
-            assert!((h - yaw).sin().abs() < 1e-9 && (h - yaw).cos() > 0.0, "{h}");
-        }
-    }
 }

@@ -1,5 +1,6 @@
 //! Recording and replay through the real processes: a lockstep run recorded twice gives the
-//! same content byte for byte, each replays with no difference, a match records both robots,
+//! same content byte for byte, each replays with no difference, a match records both robots
+//! (and `tinker falls` sorts its falls),
 //! and a damaged file is refused with the byte it broke at.
 
 mod common;
@@ -81,6 +82,70 @@ fn a_match_records_both_robots() {
         !dir.join("m.tlog.parts").exists(),
         "the parts are merged away"
     );
+}
+
+/// `tinker falls` finds in a recorded match every fall the match counted (and the re-falls it
+/// merges into them), and sorts them consistently.
+#[test]
+fn the_falls_of_a_recorded_match_are_found_and_sorted() {
+    let dir = scratch("record-falls");
+    let path = dir.join("m.tlog");
+    let m = tinker(&[
+        "match",
+        "--seconds",
+        "40",
+        "--lockstep",
+        "--seed",
+        "1",
+        "--quiet",
+        "--json",
+        "--robot",
+        &format!("recf{}", std::process::id()),
+        "--record",
+        path.to_str().unwrap(),
+    ]);
+    let r = tinker(&["falls", path.to_str().unwrap(), "--json"]);
+    let summary = &r["summary"];
+    let n = summary["falls"].as_u64().unwrap();
+    let list = r["list"].as_array().unwrap();
+    assert_eq!(list.len() as u64, n, "{r}");
+    assert!(
+        n >= m["falls"].as_u64().unwrap() && n > 0,
+        "every fall the match counted is a posture change: {n} vs {m}"
+    );
+    let count = |s: &serde_json::Value, k: &str| s[k].as_u64().unwrap();
+    // Per robot, the match's count and the sorting add up.
+    let mut total = 0;
+    for (i, entry) in r["robots"].as_array().unwrap().iter().enumerate() {
+        let s = &entry[1];
+        total += count(s, "falls");
+        let fresh = count(s, "falls") - count(s, "after_getup");
+        for k in ["near_opponent", "near_wall", "near_ball", "in_the_open"] {
+            assert!(count(s, k) <= fresh, "{k}: {s}");
+        }
+        assert!(count(s, "falls") >= m["robots"][i]["falls"]["falls"].as_u64().unwrap());
+    }
+    assert_eq!(total, n);
+    let half_width = 2.0;
+    for f in list {
+        assert!(f["standing_s"].as_f64().unwrap() >= 0.0, "{f}");
+        let wall = f["wall_m"]
+            .as_f64()
+            .expect("a match has the goals on the wire");
+        // Negative only inside a goal (0.6 m deep).
+        assert!((-0.6..=half_width).contains(&wall), "{f}");
+        assert!(f["opponent_m"].as_f64().unwrap() >= 0.0, "{f}");
+    }
+    // A file that is not a recording is refused, not panicked on.
+    let bad = dir.join("bad.tlog");
+    std::fs::write(&bad, b"not a tlog").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tinker"))
+        .args(["falls", bad.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bad.tlog"));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

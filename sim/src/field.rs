@@ -175,6 +175,12 @@ impl FieldSpec {
         ]
     }
 
+    /// Distance from a ground point inside the field to the nearest wall line (side or end; the
+    /// goal mouths are not told apart, so it is negative inside a goal), m.
+    pub fn distance_to_walls(&self, xy: [f64; 2]) -> f64 {
+        (self.length / 2.0 - xy[0].abs()).min(self.width / 2.0 - xy[1].abs())
+    }
+
     /// Whether a ground point lies inside the walls, `margin` m in from them.
     pub fn contains(&self, xy: [f64; 2], margin: f64) -> bool {
         xy[0].abs() <= self.length / 2.0 - margin && xy[1].abs() <= self.width / 2.0 - margin

@@ -21,6 +21,28 @@ pub fn to_heading_frame(yaw: f64, v: [f64; 2]) -> [f64; 2] {
     [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
 }
 
+/// The inverse of [`observe`]'s goal fields: where a robot attacking `side` stands on the
+/// field and which way it heads, from where it saw the goal it attacks and the one it defends
+/// (heading frame). Lets a recording — which holds only what the controller saw — say where on
+/// the field each tick happened (the Rerun view, `tinker falls`).
+pub fn pose_from_goals(
+    spec: &FieldSpec,
+    side: GoalSide,
+    target_goal: [f64; 2],
+    own_goal: [f64; 2],
+) -> ([f64; 2], f64) {
+    let (gt, go) = (spec.goal_centre(side), spec.goal_centre(side.other()));
+    let world = (gt[1] - go[1]).atan2(gt[0] - go[0]);
+    let seen = (target_goal[1] - own_goal[1]).atan2(target_goal[0] - own_goal[0]);
+    let yaw = world - seen;
+    let (s, c) = yaw.sin_cos();
+    let r = [
+        c * target_goal[0] - s * target_goal[1],
+        s * target_goal[0] + c * target_goal[1],
+    ];
+    ([gt[0] - r[0], gt[1] - r[1]], yaw)
+}
+
 /// The ball as the scene has it.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BallTruth {
@@ -89,6 +111,27 @@ mod tests {
         assert!((e.target_goal[0] + 1.0).abs() < 1e-12);
         assert!((e.target_goal[1] + 2.0).abs() < 1e-12);
         assert!((heading(me.base_orientation) - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_pose_comes_back_from_the_goals() {
+        let spec = FieldSpec::default();
+        let me = facing(2.0, [1.2, -0.7]);
+        let ball = BallTruth::default();
+        for robot in [0, 1] {
+            let e = observe(robot, &me, Some((&spec, &ball)), None);
+            let side = GoalSide::attacked_by(robot);
+            let (xy, yaw) = pose_from_goals(&spec, side, e.target_goal, e.own_goal);
+            assert!(
+                (xy[0] - 1.2).abs() < 1e-9 && (xy[1] + 0.7).abs() < 1e-9,
+                "{xy:?}"
+            );
+            assert!(
+                (yaw - 2.0).sin().abs() < 1e-9 && (yaw - 2.0).cos() > 0.0,
+                "{yaw}"
+            );
+            assert!((spec.distance_to_walls(xy) - 1.3).abs() < 1e-9);
+        }
     }
 
     #[test]

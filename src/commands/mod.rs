@@ -4,6 +4,7 @@ pub mod bench;
 pub mod controller;
 pub mod corners;
 pub mod eval;
+pub mod falls;
 pub mod fault_scenarios;
 pub mod faults;
 pub mod latency;

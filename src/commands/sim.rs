@@ -366,6 +366,12 @@ pub fn match_robot_ids(robot: &str) -> [String; 2] {
     [format!("{robot}-0"), format!("{robot}-1")]
 }
 
+/// A robot's index in a match from its id ([`match_robot_ids`]: ending in -0 or -1); any other
+/// id is robot 0, the one a single-robot scene has.
+pub fn match_robot_index(id: &str) -> usize {
+    usize::from(id.ends_with("-1"))
+}
+
 /// The field, the ball at the centre, both robots in their kick-off poses jittered by `seed`.
 pub fn match_scene(seed: u64) -> Scene {
     use rand::{Rng, SeedableRng};

@@ -1,0 +1,254 @@
+//! `tinker falls FILE.tlog`: every fall in a recording, and what was around the robot in the
+//! second before it — how long it had been up since its last get-up, and how near the opponent,
+//! a wall and the ball came. A recording holds only what the controller saw, so the place on the
+//! field comes from the robot's own view of the two goals ([`pose_from_goals`]).
+//!
+//! Why it exists: the match's counts (falls, unrecovered) say how often, not why. Sorting the
+//! falls of a match this way showed most were not in the open: a get-up the walking network could
+//! not hold, or a scrum with the other robot at the wall — which is what training has to see.
+
+use std::collections::VecDeque;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use serde::Serialize;
+use tinker_controller::tlog::{KIND_TICK, TlogReader};
+use tinker_shared::messages::{WirePosture, state_flags};
+use tinker_sim::field::ground_distance;
+use tinker_sim::perception::pose_from_goals;
+use tinker_sim::{FieldSpec, GoalSide};
+
+use super::print_json;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The recording (`--record` of match, run, faults, eval, controller).
+    pub file: PathBuf,
+    /// A fall this soon after the robot was last handed back up counts as a get-up that did not
+    /// hold, s.
+    #[arg(long, default_value_t = 2.0)]
+    pub after_getup_s: f64,
+    /// Print one JSON object (with every fall).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// How near counts as "near" in the second before a fall, m.
+const NEAR_OPPONENT_M: f64 = 0.5;
+const NEAR_WALL_M: f64 = 0.3;
+const NEAR_BALL_M: f64 = 0.3;
+/// The look-back window, ticks at 100 Hz.
+const WINDOW_TICKS: usize = 100;
+
+/// One fall: the tick the controller's posture turned fallen.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fall {
+    pub robot: String,
+    /// Robot time, s.
+    pub t: f64,
+    /// Time up since the last hand-over from fallen (or since the recording began), s.
+    pub standing_s: f64,
+    /// Least distances over the second before, m (`None`: not on the wire). The wall's is
+    /// negative inside a goal.
+    pub opponent_m: Option<f64>,
+    pub wall_m: Option<f64>,
+    pub ball_m: Option<f64>,
+}
+
+/// The falls sorted by what was around: a get-up that did not hold first, then each near thing
+/// (a fall can be near several), then none.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Summary {
+    pub falls: usize,
+    pub after_getup: usize,
+    pub near_opponent: usize,
+    pub near_wall: usize,
+    pub near_ball: usize,
+    /// Not after a get-up and nothing near.
+    pub in_the_open: usize,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    file: String,
+    after_getup_s: f64,
+    near_m: NearM,
+    summary: Summary,
+    robots: Vec<(String, Summary)>,
+    list: Vec<Fall>,
+}
+
+#[derive(Debug, Serialize)]
+struct NearM {
+    opponent: f64,
+    wall: f64,
+    ball: f64,
+}
+
+/// What one tick contributes to the look-back window.
+#[derive(Debug, Clone, Copy)]
+struct Seen {
+    opponent_m: Option<f64>,
+    wall_m: Option<f64>,
+    ball_m: Option<f64>,
+}
+
+/// One stream's running state.
+#[derive(Default)]
+struct Stream {
+    window: VecDeque<Seen>,
+    fallen: Option<bool>,
+    up_since: f64,
+}
+
+fn least(window: &VecDeque<Seen>, pick: impl Fn(&Seen) -> Option<f64>) -> Option<f64> {
+    window.iter().filter_map(pick).reduce(f64::min)
+}
+
+impl Summary {
+    fn add(&mut self, f: &Fall, after_getup_s: f64) {
+        self.falls += 1;
+        if f.standing_s < after_getup_s {
+            self.after_getup += 1;
+            return;
+        }
+        let near = |d: Option<f64>, m: f64| d.is_some_and(|d| d < m);
+        let (o, w, b) = (
+            near(f.opponent_m, NEAR_OPPONENT_M),
+            near(f.wall_m, NEAR_WALL_M),
+            near(f.ball_m, NEAR_BALL_M),
+        );
+        self.near_opponent += o as usize;
+        self.near_wall += w as usize;
+        self.near_ball += b as usize;
+        self.in_the_open += !(o || w || b) as usize;
+    }
+}
+
+/// Every fall in the recording at `path`, in file order.
+pub fn falls_in(path: &std::path::Path) -> anyhow::Result<Vec<Fall>> {
+    let mut reader =
+        TlogReader::open(path).with_context(|| format!("opening {}", path.display()))?;
+    let names: Vec<String> = reader
+        .header
+        .streams
+        .iter()
+        .map(|s| s.robot.clone())
+        .collect();
+    let sides: Vec<GoalSide> = names
+        .iter()
+        .map(|id| GoalSide::attacked_by(super::sim::match_robot_index(id)))
+        .collect();
+    let mut streams: Vec<Stream> = names.iter().map(|_| Stream::default()).collect();
+    let spec = FieldSpec::default();
+    let mut falls = Vec::new();
+    while let Some(frame) = reader
+        .next_frame()
+        .with_context(|| format!("reading {}", path.display()))?
+    {
+        if frame.kind != KIND_TICK {
+            continue; // an end or event frame
+        }
+        let record = frame
+            .tick()
+            .with_context(|| format!("reading {}", path.display()))?;
+        let Some(state) = record.state() else {
+            continue; // a tick with no state yet
+        };
+        let s = &mut streams[frame.stream as usize];
+        let t = state.robot_time_ns as f64 * 1e-9;
+        let seen_ball = state.flags & state_flags::BALL_VALID != 0;
+        let seen_opponent = state.flags & state_flags::OPPONENT_VALID != 0;
+        let norm = |v: [f64; 2]| ground_distance(v, [0.0, 0.0]);
+        s.window.push_back(Seen {
+            opponent_m: seen_opponent.then(|| norm(state.opponent_position)),
+            ball_m: seen_ball.then(|| norm(state.ball_position)),
+            wall_m: seen_ball.then(|| {
+                let side = sides[frame.stream as usize];
+                let (xy, _) = pose_from_goals(&spec, side, state.target_goal, state.own_goal);
+                spec.distance_to_walls(xy)
+            }),
+        });
+        if s.window.len() > WINDOW_TICKS {
+            s.window.pop_front();
+        }
+        let fallen = record.command.posture == WirePosture::Fallen as u32;
+        match s.fallen {
+            None => s.up_since = t,
+            Some(true) if !fallen => s.up_since = t,
+            Some(false) if fallen => falls.push(Fall {
+                robot: names[frame.stream as usize].clone(),
+                t,
+                standing_s: t - s.up_since,
+                opponent_m: least(&s.window, |x| x.opponent_m),
+                wall_m: least(&s.window, |x| x.wall_m),
+                ball_m: least(&s.window, |x| x.ball_m),
+            }),
+            _ => {}
+        }
+        s.fallen = Some(fallen);
+    }
+    Ok(falls)
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        args.after_getup_s.is_finite() && args.after_getup_s >= 0.0,
+        "--after-getup-s must be finite and ≥ 0, got {}",
+        args.after_getup_s
+    );
+    let list = falls_in(&args.file)?;
+    let mut summary = Summary::default();
+    let mut robots: Vec<(String, Summary)> = Vec::new();
+    for f in &list {
+        summary.add(f, args.after_getup_s);
+        match robots.iter_mut().find(|(r, _)| *r == f.robot) {
+            Some((_, s)) => s.add(f, args.after_getup_s),
+            None => {
+                let mut s = Summary::default();
+                s.add(f, args.after_getup_s);
+                robots.push((f.robot.clone(), s));
+            }
+        }
+    }
+    if args.json {
+        return print_json(&Report {
+            file: args.file.display().to_string(),
+            after_getup_s: args.after_getup_s,
+            near_m: NearM {
+                opponent: NEAR_OPPONENT_M,
+                wall: NEAR_WALL_M,
+                ball: NEAR_BALL_M,
+            },
+            summary,
+            robots,
+            list,
+        });
+    }
+    let fmt = |d: Option<f64>| d.map_or("-".to_string(), |d| format!("{d:.2}"));
+    println!("robot          t (s)  up (s)  opponent  wall  ball (m, least in the second before)");
+    for f in &list {
+        println!(
+            "{:<12} {:7.2} {:7.2} {:>9} {:>5} {:>5}",
+            f.robot,
+            f.t,
+            f.standing_s,
+            fmt(f.opponent_m),
+            fmt(f.wall_m),
+            fmt(f.ball_m)
+        );
+    }
+    let s = &summary;
+    println!(
+        "{} falls: {} within {} s of a get-up; of the rest {} near the opponent (< {NEAR_OPPONENT_M} m), \
+         {} near a wall (< {NEAR_WALL_M} m), {} near the ball (< {NEAR_BALL_M} m), {} in the open",
+        s.falls,
+        s.after_getup,
+        args.after_getup_s,
+        s.near_opponent,
+        s.near_wall,
+        s.near_ball,
+        s.in_the_open
+    );
+    Ok(())
+}
