@@ -162,8 +162,14 @@ fn eval_recovery_prints_the_documented_json_and_the_shipped_frn_gets_up() {
         "the robot stands on the shipped BSKN: {v}"
     );
     // Lockstep and seeded: the same four knock-downs every run (the first four of the
-    // 100-trial evaluation in BENCHMARKS.md, where the shipped FRN recovered 100 of 100 with
+    // 100-trial evaluation in BENCHMARKS.md, where the shipped FRN recovered all of them with
     // the BSKN standing).
+    // Falls long after the push are among the redrawn pushes, counted, never trials.
+    assert!(
+        v["falls_long_after_push"].as_u64().unwrap()
+            <= v["pushes_not_knocking_down"].as_u64().unwrap(),
+        "{v}"
+    );
     // Three is the bar, so one marginal trial on another CPU does not decide it.
     assert!(v["recovered"].as_u64().unwrap() >= 3, "{v}");
     assert_eq!(

@@ -7,7 +7,8 @@
 //! drawn from the seed knocks it down, the posture FSM hands over to the FRN, and the trial
 //! measures the ticks from the FSM entering fallen to the FSM returning to standing — counted
 //! only if the robot then stays standing for 1 s, and failed if that has not happened within
-//! 10 s. The stand that takes the robot back matters: the zero stand holds a fixed pose and
+//! 10 s. A push the robot catches is redrawn, and so is one it catches only to fall more than
+//! 2 s later on its own (walking in place): that fall is not the knock-down being measured. The stand that takes the robot back matters: the zero stand holds a fixed pose and
 //! cannot balance, so a robot handed over still tilting topples again; the BSKN balances.
 
 use std::path::PathBuf;
@@ -68,6 +69,10 @@ const TICKS_PER_S: u64 = 100;
 const HOLD_TICKS: u64 = TICKS_PER_S;
 /// A trial fails if the robot is not back up within this long of the fall.
 const LIMIT_TICKS: u64 = 10 * TICKS_PER_S;
+/// A fall this long after the push is not the push's: the walking robot caught the push and
+/// fell later on its own — and the trial, sized for a fall at the push, would end before such a
+/// fall could be judged. Redrawn like a push that did not knock it down, and counted.
+const KNOCK_DOWN_WITHIN_TICKS: u64 = 2 * TICKS_PER_S;
 
 /// What one trial measured.
 #[derive(Debug, Clone, Serialize)]
@@ -94,6 +99,8 @@ struct Report {
     seed: u64,
     /// Drawn pushes that did not knock the robot down (redrawn; not trials).
     pushes_not_knocking_down: u64,
+    /// Of those, pushes the robot caught but fell later than 2 s after, on its own (redrawn).
+    falls_long_after_push: u64,
     policies: Vec<String>,
     nonfinite_commands: u64,
     limit_violations: u64,
@@ -213,6 +220,7 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let mut trials = Vec::new();
     let mut not_knocked = 0u64;
+    let mut late_falls = 0u64;
     let mut policies = Vec::new();
     let (mut nonfinite, mut violations) = (0u64, 0u64);
     let mut attempt = 0u32;
@@ -241,6 +249,12 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
             .context("the controller report has no posture_switch_ticks")?;
         if switches.ticks.is_empty() {
             not_knocked += 1;
+            continue;
+        }
+        let push_tick = (push_time_s * TICKS_PER_S as f64) as u64;
+        if switches.ticks[0] > push_tick + KNOCK_DOWN_WITHIN_TICKS {
+            not_knocked += 1;
+            late_falls += 1;
             continue;
         }
         let last_tick = n(&sim, &["steps"]);
@@ -291,6 +305,7 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
         times_s: std::mem::take(&mut times),
         seed: args.seed,
         pushes_not_knocking_down: not_knocked,
+        falls_long_after_push: late_falls,
         policies,
         nonfinite_commands: nonfinite,
         limit_violations: violations,
@@ -316,7 +331,7 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
         print_json(&report)?;
     } else {
         println!(
-            "{} of {} recovered ({:.0} %), mean {} s, p50 {} s, p90 {} s, max {} s; policies {:?}; {} pushes redrawn",
+            "{} of {} recovered ({:.0} %), mean {} s, p50 {} s, p90 {} s, max {} s; policies {:?}; {} pushes redrawn ({} of them falls > 2 s after the push)",
             report.recovered,
             report.trials,
             100.0 * report.success_rate,
@@ -325,7 +340,8 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
             fmt(report.p90_s),
             fmt(report.max_s),
             report.policies,
-            report.pushes_not_knocking_down
+            report.pushes_not_knocking_down,
+            report.falls_long_after_push
         );
     }
     if nonfinite > 0 || violations > 0 {

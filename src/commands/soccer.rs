@@ -56,6 +56,10 @@ pub struct Args {
     /// blend, score and latency timelines) to this `.rrd` (needs the `rerun` feature).
     #[arg(long)]
     pub rrd: Option<std::path::PathBuf>,
+    /// Both controllers' policy-switch window, ticks (default: the controller's, 20 — what the
+    /// BSKN's get-up starts were trained with).
+    #[arg(long)]
+    pub blend_ticks: Option<u32>,
     /// No status lines.
     #[arg(long)]
     pub quiet: bool,
@@ -81,6 +85,7 @@ impl Args {
             frn: None,
             record: None,
             rrd: None,
+            blend_ticks: None,
             quiet: false,
             json: false,
         }
@@ -203,6 +208,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             frn.display().to_string(),
             "--json".into(),
         ];
+        if let Some(n) = args.blend_ticks {
+            a.extend(["--blend-ticks".into(), n.to_string()]);
+        }
         if args.lockstep {
             // As the simulator's answer timeout: a stall of the machine is not a stale state.
             a.extend([
