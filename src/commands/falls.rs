@@ -202,14 +202,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut robots: Vec<(String, Summary)> = Vec::new();
     for f in &list {
         summary.add(f, args.after_getup_s);
-        match robots.iter_mut().find(|(r, _)| *r == f.robot) {
-            Some((_, s)) => s.add(f, args.after_getup_s),
+        let i = match robots.iter().position(|(r, _)| *r == f.robot) {
+            Some(i) => i,
             None => {
-                let mut s = Summary::default();
-                s.add(f, args.after_getup_s);
-                robots.push((f.robot.clone(), s));
+                robots.push((f.robot.clone(), Summary::default()));
+                robots.len() - 1
             }
-        }
+        };
+        robots[i].1.add(f, args.after_getup_s);
     }
     if args.json {
         return print_json(&Report {
