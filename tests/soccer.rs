@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{run_tinker, scratch, tinker};
+use common::{run_tinker, run_tinker_in, scratch, tinker};
 
 #[test]
 fn a_lockstep_match_prints_the_documented_json_and_repeats_exactly() {
@@ -49,14 +49,7 @@ fn a_lockstep_match_prints_the_documented_json_and_repeats_exactly() {
     assert_eq!(v["sim_exit"], "ok");
     assert_eq!(v["controller_exits"], serde_json::json!(["ok", "ok"]));
     assert_eq!(v["leftover_services"], serde_json::json!([]));
-    // Both controllers ran the shipped networks on the allocation-free path.
-    for p in v["policies"].as_array().unwrap() {
-        let p = p.to_string();
-        assert!(
-            p.contains("bskn.onnx (FastMlp)") && p.contains("frn.onnx (FastMlp)"),
-            "{p}"
-        );
-    }
+    assert_both_run_the_shipped_networks(&v);
     // Nothing unsafe reached a motor.
     for r in v["robots"].as_array().unwrap() {
         assert_eq!(r["link"]["nonfinite_commands"], 0, "{r}");
@@ -74,14 +67,26 @@ fn a_lockstep_match_prints_the_documented_json_and_repeats_exactly() {
     assert_eq!(v["robots"][0]["falls"], again["robots"][0]["falls"]);
 }
 
+/// Both controllers of a match ran the shipped networks, on the allocation-free path.
+fn assert_both_run_the_shipped_networks(report: &serde_json::Value) {
+    for p in report["policies"].as_array().unwrap() {
+        let p = p.to_string();
+        assert!(
+            p.contains("bskn.onnx (FastMlp)") && p.contains("frn.onnx (FastMlp)"),
+            "{p}"
+        );
+    }
+}
+
 /// Run from outside the repository, the match still gives both controllers the shipped FRN (it
 /// used to leave the FRN to the controllers' working-directory default, which found nothing
 /// there: a match with no fall recovery).
 #[test]
 fn a_match_run_from_elsewhere_still_has_both_networks() {
     let dir = scratch("match-elsewhere");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tinker"))
-        .args([
+    let out = run_tinker_in(
+        &dir,
+        &[
             "match",
             "--seconds",
             "1",
@@ -90,23 +95,10 @@ fn a_match_run_from_elsewhere_still_has_both_networks() {
             "--json",
             "--robot",
             "soccer-elsewhere",
-        ])
-        .current_dir(&dir)
-        .output()
-        .expect("the tinker binary runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
-    for p in v["policies"].as_array().unwrap() {
-        let p = p.to_string();
-        assert!(
-            p.contains("bskn.onnx (FastMlp)") && p.contains("frn.onnx (FastMlp)"),
-            "{p}"
-        );
-    }
+    assert_both_run_the_shipped_networks(&v);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

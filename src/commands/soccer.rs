@@ -121,6 +121,22 @@ struct MatchReport {
     robots: Value,
 }
 
+/// The given policy file, else the shipped one; it must exist.
+fn required_policy(
+    given: &Option<std::path::PathBuf>,
+    shipped: &str,
+    network: &str,
+) -> anyhow::Result<std::path::PathBuf> {
+    let path = given.clone().unwrap_or_else(|| default_asset(shipped));
+    ensure!(
+        path.exists(),
+        "no {} at {} (train one with `tinker train {network}`)",
+        network.to_uppercase(),
+        path.display()
+    );
+    Ok(path)
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     ensure!(
         args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 86_400.0,
@@ -133,27 +149,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for id in &ids {
         validate_robot_id(id).map_err(anyhow::Error::msg)?;
     }
-    let bskn = args
-        .bskn
-        .clone()
-        .unwrap_or_else(|| default_asset(DEFAULT_BSKN));
-    ensure!(
-        bskn.exists(),
-        "no BSKN at {} (train one with `tinker train bskn`)",
-        bskn.display()
-    );
-    // Resolved here as the BSKN is, not left to the controllers' working-directory default:
-    // run from outside the repository, that default found nothing and the match was played
-    // with no fall recovery at all (the zero residual in the FRN slot).
-    let frn = args
-        .frn
-        .clone()
-        .unwrap_or_else(|| default_asset(DEFAULT_FRN));
-    ensure!(
-        frn.exists(),
-        "no FRN at {} (train one with `tinker train frn`)",
-        frn.display()
-    );
+    // Both resolved here, not left to the controllers' own defaults, and both required: a match
+    // without the FRN would have no fall recovery at all.
+    let bskn = required_policy(&args.bskn, DEFAULT_BSKN, "bskn")?;
+    let frn = required_policy(&args.frn, DEFAULT_FRN, "frn")?;
     let stop = stop_flag().context("installing the signal handler")?;
     let supervisor = format!("tinker-match-{}", std::process::id());
     transport::cleanup_dead_nodes(&supervisor)?;

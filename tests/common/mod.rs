@@ -7,9 +7,14 @@ use serde_json::Value;
 
 /// Runs `tinker ARGS` from the source tree; it must succeed.
 pub fn run_tinker(args: &[&str]) -> Output {
+    run_tinker_in(std::path::Path::new(env!("CARGO_MANIFEST_DIR")), args)
+}
+
+/// Runs `tinker ARGS` from `dir`; it must succeed.
+pub fn run_tinker_in(dir: &std::path::Path, args: &[&str]) -> Output {
     let out = Command::new(env!("CARGO_BIN_EXE_tinker"))
         .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .current_dir(dir)
         .output()
         .expect("the tinker binary runs");
     assert!(
