@@ -26,7 +26,7 @@ use tinker_train::bskn::{SHOT_GAIN_M, corner_ball, random_robot};
 use tinker_train::env::control_traced;
 
 use super::record::Recording;
-use super::{SimOptions, default_asset, print_json};
+use super::{SimOptions, print_json, required_policy};
 
 #[derive(clap::Args, Debug)]
 pub struct CornersArgs {
@@ -100,14 +100,8 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
     );
     let model = args.sim.load_model()?;
     let config = args.sim.load_config()?;
-    let bskn_path = args
-        .bskn
-        .clone()
-        .unwrap_or_else(|| default_asset(DEFAULT_BSKN));
-    let frn_path = args
-        .frn
-        .clone()
-        .unwrap_or_else(|| default_asset(DEFAULT_FRN));
+    let bskn_path = required_policy(&args.bskn, DEFAULT_BSKN, "bskn")?;
+    let frn_path = required_policy(&args.frn, DEFAULT_FRN, "frn")?;
     // Read and load once to fail early with the loader's message; each trial loads its own
     // copy from these bytes (a fresh policy per trial), and a recording embeds them.
     let read = |p: &PathBuf| -> anyhow::Result<Vec<u8>> {

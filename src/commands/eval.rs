@@ -8,8 +8,9 @@
 //! measures the ticks from the FSM entering fallen to the FSM returning to standing — counted
 //! only if the robot then stays standing for 1 s, and failed if that has not happened within
 //! 10 s. A push the robot catches is redrawn, and so is one it catches only to fall more than
-//! 2 s later on its own (walking in place): that fall is not the knock-down being measured. The stand that takes the robot back matters: the zero stand holds a fixed pose and
-//! cannot balance, so a robot handed over still tilting topples again; the BSKN balances.
+//! 2 s later on its own (walking in place): that fall is not the knock-down being measured.
+//! The stand that takes the robot back matters: the zero stand holds a fixed pose and cannot
+//! balance, so a robot handed over still tilting topples again; the BSKN balances.
 
 use std::path::PathBuf;
 use std::time::Duration;

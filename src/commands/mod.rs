@@ -56,6 +56,23 @@ impl SimOptions {
 /// controller's own rule, one for every command).
 pub use tinker_controller::app::shipped_asset as default_asset;
 
+/// The given policy file, else the shipped one ([`default_asset`]); it must exist — for the
+/// commands that cannot run without the network.
+pub fn required_policy(
+    given: &Option<PathBuf>,
+    shipped: &str,
+    network: &str,
+) -> anyhow::Result<PathBuf> {
+    let path = given.clone().unwrap_or_else(|| default_asset(shipped));
+    anyhow::ensure!(
+        path.exists(),
+        "no {} at {} (train one with `tinker train {network}`)",
+        network.to_uppercase(),
+        path.display()
+    );
+    Ok(path)
+}
+
 /// Prints `value` as one line of JSON.
 pub fn print_json<T: serde::Serialize>(value: &T) -> anyhow::Result<()> {
     println!(

@@ -19,7 +19,7 @@ use tinker_shared::services::validate_robot_id;
 use super::record::Recording;
 use super::run::{describe, read_report, spawn, spawn_with_stderr, terminate};
 use super::sim::match_robot_ids;
-use super::{SimOptions, default_asset, print_json};
+use super::{SimOptions, print_json, required_policy};
 use crate::live_view::{Feed, LiveView, follow};
 
 #[derive(clap::Args, Debug, Clone)]
@@ -119,22 +119,6 @@ struct MatchReport {
     /// Per robot: falls, recoveries, recovery times, its controller's counts, and the sim's
     /// link report.
     robots: Value,
-}
-
-/// The given policy file, else the shipped one; it must exist.
-fn required_policy(
-    given: &Option<std::path::PathBuf>,
-    shipped: &str,
-    network: &str,
-) -> anyhow::Result<std::path::PathBuf> {
-    let path = given.clone().unwrap_or_else(|| default_asset(shipped));
-    ensure!(
-        path.exists(),
-        "no {} at {} (train one with `tinker train {network}`)",
-        network.to_uppercase(),
-        path.display()
-    );
-    Ok(path)
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
