@@ -57,6 +57,16 @@ enum Command {
     Falls(commands::falls::Args),
 }
 
+/// A report piped into `head` should end quietly when the reader leaves, as any Unix tool does,
+/// not panic in `println!`. Only for commands with no IPC peers: a simulator or controller must
+/// see a broken pipe or socket as an error to report, never die of the signal.
+fn quiet_exit_on_closed_pipe() {
+    // SAFETY: restoring a signal's default disposition before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
@@ -66,6 +76,18 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
+    if matches!(
+        cli.command,
+        Some(
+            Command::Model(_)
+                | Command::Stand(_)
+                | Command::Train(_)
+                | Command::Replay(_)
+                | Command::Falls(_)
+        )
+    ) {
+        quiet_exit_on_closed_pipe();
+    }
     let result = match cli.command {
         None => commands::soccer::run(commands::soccer::Args::default_match()),
         Some(Command::Match(args)) => commands::soccer::run(args),

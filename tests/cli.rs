@@ -98,3 +98,18 @@ fn bad_config_and_bad_arguments_are_clear_errors() {
     let out = tinker(&["stand", "--no-such-flag"]);
     assert_eq!(out.status.code(), Some(2), "clap's usage error");
 }
+
+#[test]
+fn a_rise_rule_looser_than_the_fall_rule_is_refused() {
+    // Up again at 30° would let the robot count as standing while the fall rule says fallen.
+    let out = tinker(&["controller", "--robot", "cli-rise", "--rise-tilt-deg", "30"]);
+    assert_clean_failure(&out, &["--rise-tilt-deg", "30"]);
+    let out = tinker(&[
+        "controller",
+        "--robot",
+        "cli-rise",
+        "--rise-height-m",
+        "0.1",
+    ]);
+    assert_clean_failure(&out, &["--rise-height-m", "0.1"]);
+}

@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use crate::clock;
 use crate::onnx::{PolicyError, load_policy_bytes, read_policy_file};
+use crate::posture::RiseRule;
 use crate::recorder::Recorder;
 use crate::runner::{self, Pacing, RunLimits, RunReport};
 use crate::safety::RejectionCounts;
@@ -54,6 +55,13 @@ pub struct ControllerArgs {
     /// Policy switch interpolation window, ticks.
     #[arg(long, default_value_t = 20)]
     pub blend_ticks: u32,
+    /// Fallen counts as up again only below this tilt, degrees (hysteresis under the fall
+    /// rule's 25°; default 25: the paper's rule).
+    #[arg(long, default_value_t = crate::posture::FALL_TILT_DEG)]
+    pub rise_tilt_deg: f64,
+    /// …and only above this base height, m (default 0.22: the fall rule's).
+    #[arg(long, default_value_t = crate::posture::FALL_HEIGHT_M)]
+    pub rise_height_m: f64,
     /// States older than this when read are stale and rejected, ms (default 2 control
     /// periods). `tinker match --lockstep` widens it with the simulator's answer timeout, so a
     /// loaded machine's stall does not change a replay.
@@ -108,6 +116,25 @@ struct Slot {
 
 /// The policy for a slot: the given file, else the default file if there is one and it exists,
 /// else zero.
+/// The rise rule from its two options: at least as strict as the fall rule, and reachable by a
+/// standing robot (the oscillator's stance is 0.29–0.32 m).
+fn rise_rule(tilt_deg: f64, height_m: f64) -> Result<RiseRule, AppError> {
+    use crate::posture::{FALL_HEIGHT_M, FALL_TILT_DEG};
+    if !(tilt_deg.is_finite() && tilt_deg > 0.0 && tilt_deg <= FALL_TILT_DEG) {
+        return Err(AppError::Option {
+            option: "--rise-tilt-deg",
+            reason: format!("must be in (0, {FALL_TILT_DEG}], got {tilt_deg}"),
+        });
+    }
+    if !(height_m.is_finite() && (FALL_HEIGHT_M..=0.28).contains(&height_m)) {
+        return Err(AppError::Option {
+            option: "--rise-height-m",
+            reason: format!("must be in [{FALL_HEIGHT_M}, 0.28], got {height_m}"),
+        });
+    }
+    Ok(RiseRule { tilt_deg, height_m })
+}
+
 fn policy_slot(given: &Option<PathBuf>, default: Option<&str>) -> Result<Slot, AppError> {
     let path = match given {
         Some(p) => Some(p.clone()),
@@ -269,6 +296,7 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
     };
     let mut config = TickConfig {
         blend_ticks: args.blend_ticks,
+        rise: rise_rule(args.rise_tilt_deg, args.rise_height_m)?,
         ..base
     };
     if let Some(ms) = args.max_state_age_ms {

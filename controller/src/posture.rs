@@ -40,6 +40,50 @@ pub fn is_fallen_raw(q_wxyz: [f64; 4], base_height_m: f64) -> bool {
         || base_height_m < FALL_HEIGHT_M
 }
 
+/// What counts as up again once fallen. The paper's rule alone (the default) hands the
+/// walking network a robot that has just crossed 25° / 0.22 m on its way up; measured in
+/// matches, most such hand-overs are mid-swing (|gyro| > 5 rad/s in half of them) and 86 % of
+/// those still tilted 20–25° fell again within 2 s. A stricter rise test is hysteresis: falling
+/// is still judged by the paper's rule.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RiseRule {
+    /// Tilt the torso must be back below, degrees (≤ [`FALL_TILT_DEG`]).
+    pub tilt_deg: f64,
+    /// Base height the torso must be back above, metres (≥ [`FALL_HEIGHT_M`]).
+    pub height_m: f64,
+}
+
+impl Default for RiseRule {
+    /// The paper's rule: up again as soon as no longer fallen.
+    fn default() -> Self {
+        Self {
+            tilt_deg: FALL_TILT_DEG,
+            height_m: FALL_HEIGHT_M,
+        }
+    }
+}
+
+impl RiseRule {
+    /// Whether the torso is up by this rule (non-finite input is not up).
+    pub fn is_up(&self, q_wxyz: [f64; 4], base_height_m: f64) -> bool {
+        let tilt = tilt_deg(q_wxyz);
+        tilt.is_finite()
+            && base_height_m.is_finite()
+            && tilt <= self.tilt_deg
+            && base_height_m >= self.height_m
+            && !is_fallen_raw(q_wxyz, base_height_m)
+    }
+
+    /// The raw test the posture state machine is fed from `current`: standing falls by the
+    /// paper's rule, fallen rises by this one.
+    pub fn raw_fallen(&self, current: Posture, q_wxyz: [f64; 4], base_height_m: f64) -> bool {
+        match current {
+            Posture::Standing => is_fallen_raw(q_wxyz, base_height_m),
+            Posture::Fallen => !self.is_up(q_wxyz, base_height_m),
+        }
+    }
+}
+
 /// Debounced posture.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Posture {
@@ -136,6 +180,37 @@ mod tests {
             let t = tilt_deg([h.cos(), h.sin(), 0.0, 0.0]);
             assert!((t - deg).abs() < 1e-6, "{deg} -> {t}");
         }
+    }
+
+    #[test]
+    fn the_rise_rule_is_hysteresis_over_the_fall_rule() {
+        let tilted = |deg: f64| {
+            let h = deg.to_radians() / 2.0;
+            [h.cos(), h.sin(), 0.0, 0.0]
+        };
+        let strict = RiseRule {
+            tilt_deg: 20.0,
+            height_m: 0.25,
+        };
+        // Between the two rules: standing stays standing, fallen stays fallen.
+        for (q, z) in [(tilted(22.0), 0.30), (tilted(5.0), 0.23)] {
+            assert!(!strict.raw_fallen(Posture::Standing, q, z));
+            assert!(strict.raw_fallen(Posture::Fallen, q, z));
+        }
+        assert!(!strict.raw_fallen(Posture::Fallen, tilted(10.0), 0.28));
+        assert!(strict.raw_fallen(Posture::Standing, tilted(30.0), 0.30));
+        // The default is the paper's rule both ways.
+        let paper = RiseRule::default();
+        for (q, z) in [
+            (tilted(22.0), 0.30),
+            (tilted(5.0), 0.23),
+            (tilted(30.0), 0.3),
+        ] {
+            let f = is_fallen_raw(q, z);
+            assert_eq!(paper.raw_fallen(Posture::Standing, q, z), f);
+            assert_eq!(paper.raw_fallen(Posture::Fallen, q, z), f);
+        }
+        assert!(paper.raw_fallen(Posture::Fallen, [f64::NAN, 0.0, 0.0, 0.0], 0.3));
     }
 
     #[test]

@@ -12,7 +12,7 @@ use tinker_shared::{JOINTS, JointCommand, LAYOUT_VERSION, NUM_JOINTS, RobotState
 use crate::observation::{self, OBS_DIM};
 use crate::oscillator::{self, OscillatorMode};
 use crate::policy::Policy;
-use crate::posture::{self, Posture, PostureFsm};
+use crate::posture::{self, Posture, PostureFsm, RiseRule};
 use crate::safety::{self, Rejection, RejectionCounts};
 
 /// Tunable figures of the tick (serialisable: a recording's header carries them, so a replay
@@ -41,6 +41,9 @@ pub struct TickConfig {
     pub bad_ticks_to_damping: u32,
     /// Action low-pass: u ← α·u + (1 − α)·a.
     pub action_filter: f64,
+    /// When fallen counts as up again (default: the paper's fall rule, no hysteresis).
+    #[serde(default)]
+    pub rise: RiseRule,
 }
 
 impl Default for TickConfig {
@@ -57,6 +60,7 @@ impl Default for TickConfig {
             max_state_age_ns: 20_000_000,
             bad_ticks_to_damping: 3,
             action_filter: 0.9,
+            rise: RiseRule::default(),
         }
     }
 }
@@ -217,7 +221,10 @@ impl Controller {
         }
 
         // Posture.
-        let raw_fallen = posture::is_fallen_raw(state.imu_orientation, state.base_height);
+        let raw_fallen =
+            self.config
+                .rise
+                .raw_fallen(self.fsm.state(), state.imu_orientation, state.base_height);
         let before = Self::policy_for(self.fsm.state());
         if self.fsm.update(raw_fallen) {
             self.stats.posture_switches += 1;

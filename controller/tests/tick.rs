@@ -65,6 +65,41 @@ fn fallen_on_the_third_tick_blend_monotone_back_after_three() {
 }
 
 #[test]
+fn with_a_rise_rule_the_fallen_network_keeps_the_robot_until_it_is_upright() {
+    use tinker_controller::{Controller, TickConfig, ZeroPolicy, posture::RiseRule};
+    let config = TickConfig {
+        rise: RiseRule {
+            tilt_deg: 20.0,
+            height_m: 0.22,
+        },
+        ..TickConfig::default()
+    };
+    let mut c = Controller::new(config, Box::new(ZeroPolicy), Box::new(ZeroPolicy));
+    let mut k = 1;
+    let mut run = |c: &mut Controller, deg: f64, n: u64| {
+        let mut last = None;
+        for _ in 0..n {
+            last = Some(tick(c, &tilted(k, deg)));
+            k += 1;
+        }
+        last.unwrap()
+    };
+    let (s, f) = (WirePosture::Standing as u32, WirePosture::Fallen as u32);
+    // 22° is not a fall from standing (the paper's 25°)...
+    assert_eq!(run(&mut c, 22.0, 10).posture, s);
+    run(&mut c, 40.0, 5);
+    // ...but not up again either once fallen: the FRN keeps the robot.
+    let held = run(&mut c, 22.0, 30);
+    assert_eq!(held.posture, f);
+    assert_eq!(held.active_policy, WirePolicy::Frn as u32);
+    // Below 20° for three ticks: standing, the BSKN's turn.
+    let up = run(&mut c, 15.0, 3);
+    assert_eq!(up.posture, s);
+    assert_eq!(up.active_policy, WirePolicy::Bskn as u32);
+    assert_eq!(c.stats().posture_switches, 2);
+}
+
+#[test]
 fn low_torso_counts_as_fallen() {
     let mut c = controller();
     let mut last = 0;

@@ -6,12 +6,16 @@
 //! Why it exists: the match's counts (falls, unrecovered) say how often, not why. Sorting the
 //! falls of a match this way showed most were not in the open: a get-up the walking network could
 //! not hold, or a scrum with the other robot at the wall — which is what training has to see.
+//! Each fall also carries the torso's state at the hand-over before it (tilt, spin, rise speed):
+//! that is what showed the walking network being handed robots still swinging up at 20–25° of
+//! tilt, and led to the controller's rise rule (`posture::RiseRule`).
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
 
 use anyhow::Context;
 use serde::Serialize;
+use tinker_controller::posture::tilt_deg;
 use tinker_controller::tlog::{KIND_TICK, TlogReader};
 use tinker_shared::messages::{WirePosture, state_flags};
 use tinker_sim::field::ground_distance;
@@ -53,6 +57,20 @@ pub struct Fall {
     pub opponent_m: Option<f64>,
     pub wall_m: Option<f64>,
     pub ball_m: Option<f64>,
+    /// The torso at the last hand-over from fallen (`None`: up since the recording began).
+    pub handed_over: Option<HandOver>,
+}
+
+/// The torso when the posture turned standing again: what the walking network was given.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct HandOver {
+    pub t: f64,
+    pub base_height_m: f64,
+    pub tilt_deg: f64,
+    /// |gyro|, rad/s: still turning, or settled.
+    pub gyro_rad_s: f64,
+    /// Vertical speed of the torso, m/s: still rising, or settled.
+    pub rise_m_s: f64,
 }
 
 /// The falls sorted by what was around: a get-up that did not hold first, then each near thing
@@ -99,6 +117,7 @@ struct Stream {
     window: VecDeque<Seen>,
     fallen: Option<bool>,
     up_since: f64,
+    handed_over: Option<HandOver>,
 }
 
 fn least(window: &VecDeque<Seen>, pick: impl Fn(&Seen) -> Option<f64>) -> Option<f64> {
@@ -175,7 +194,16 @@ pub fn falls_in(path: &std::path::Path) -> anyhow::Result<Vec<Fall>> {
         let fallen = record.command.posture == WirePosture::Fallen as u32;
         match s.fallen {
             None => s.up_since = t,
-            Some(true) if !fallen => s.up_since = t,
+            Some(true) if !fallen => {
+                s.up_since = t;
+                s.handed_over = Some(HandOver {
+                    t,
+                    base_height_m: state.base_height,
+                    tilt_deg: tilt_deg(state.imu_orientation),
+                    gyro_rad_s: state.imu_gyro.iter().map(|g| g * g).sum::<f64>().sqrt(),
+                    rise_m_s: state.base_linear_velocity[2],
+                });
+            }
             Some(false) if fallen => falls.push(Fall {
                 robot: names[frame.stream as usize].clone(),
                 t,
@@ -183,6 +211,7 @@ pub fn falls_in(path: &std::path::Path) -> anyhow::Result<Vec<Fall>> {
                 opponent_m: least(&s.window, |x| x.opponent_m),
                 wall_m: least(&s.window, |x| x.wall_m),
                 ball_m: least(&s.window, |x| x.ball_m),
+                handed_over: s.handed_over,
             }),
             _ => {}
         }
@@ -226,10 +255,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
     }
     let fmt = |d: Option<f64>| d.map_or("-".to_string(), |d| format!("{d:.2}"));
-    println!("robot          t (s)  up (s)  opponent  wall  ball (m, least in the second before)");
+    println!(
+        "robot          t (s)  up (s)  opponent  wall  ball (m, least in the second before)  \
+         handed over at (tilt °, |gyro| rad/s)"
+    );
     for f in &list {
+        let handed = f.handed_over.map_or("-".to_string(), |h| {
+            format!("{:5.1} {:5.1}", h.tilt_deg, h.gyro_rad_s)
+        });
         println!(
-            "{:<12} {:7.2} {:7.2} {:>9} {:>5} {:>5}",
+            "{:<12} {:7.2} {:7.2} {:>9} {:>5} {:>5}  {handed}",
             f.robot,
             f.t,
             f.standing_s,

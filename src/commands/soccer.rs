@@ -60,6 +60,13 @@ pub struct Args {
     /// BSKN's get-up starts were trained with).
     #[arg(long)]
     pub blend_ticks: Option<u32>,
+    /// Both controllers: fallen counts as up again only below this tilt, degrees (default:
+    /// the controller's, the paper's 25° — no hysteresis).
+    #[arg(long)]
+    pub rise_tilt_deg: Option<f64>,
+    /// Both controllers: …and only above this base height, m (default: the controller's 0.22).
+    #[arg(long)]
+    pub rise_height_m: Option<f64>,
     /// No status lines.
     #[arg(long)]
     pub quiet: bool,
@@ -86,6 +93,8 @@ impl Args {
             record: None,
             rrd: None,
             blend_ticks: None,
+            rise_tilt_deg: None,
+            rise_height_m: None,
             quiet: false,
             json: false,
         }
@@ -193,6 +202,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ];
         if let Some(n) = args.blend_ticks {
             a.extend(["--blend-ticks".into(), n.to_string()]);
+        }
+        if let Some(d) = args.rise_tilt_deg {
+            a.extend(["--rise-tilt-deg".into(), d.to_string()]);
+        }
+        if let Some(m) = args.rise_height_m {
+            a.extend(["--rise-height-m".into(), m.to_string()]);
         }
         if args.lockstep {
             // As the simulator's answer timeout: a stall of the machine is not a stale state.
