@@ -202,3 +202,130 @@ pub fn training_curve(
     root.present()?;
     Ok(())
 }
+
+/// How a corner trial ended, for its colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrialEnd {
+    Goal,
+    /// A shot but no goal.
+    Shot,
+    OwnGoal,
+    Miss,
+}
+
+impl TrialEnd {
+    fn colour(self) -> RGBColor {
+        match self {
+            TrialEnd::Goal => RGBColor(0, 150, 60),
+            TrialEnd::Shot => RGBColor(30, 90, 220),
+            TrialEnd::OwnGoal => RGBColor(150, 60, 180),
+            TrialEnd::Miss => RGBColor(220, 40, 40),
+        }
+    }
+
+    fn label(self) -> &'static str {
+        match self {
+            TrialEnd::Goal => "goal",
+            TrialEnd::Shot => "shot, no goal",
+            TrialEnd::OwnGoal => "own goal",
+            TrialEnd::Miss => "no shot",
+        }
+    }
+}
+
+/// One trial's ground paths, m, sampled through the trial.
+#[derive(Debug, Clone, Default)]
+pub struct TrialPaths {
+    pub robot: Vec<(f64, f64)>,
+    pub ball: Vec<(f64, f64)>,
+}
+
+/// The corner scenario drawn as the paper's figure: a top-down panel per corner with the field,
+/// both goals (the attacked one east, thick), and every trial's ball path (solid) and robot path
+/// (thin), coloured by how the trial ended; a dot where each started.
+pub fn corner_paths(
+    path: &Path,
+    field: &tinker_sim::FieldSpec,
+    title: &str,
+    panels: &[(&str, Vec<(TrialEnd, TrialPaths)>)],
+) -> anyhow::Result<()> {
+    let root = figure(path)?;
+    let (head, body) = root.split_vertically(50);
+    head.draw(&Text::new(title, (20, 14), ("sans-serif", 24).into_font()))?;
+    let cols = 2;
+    let rows = panels.len().div_ceil(cols).max(1);
+    let areas = body.split_evenly((rows, cols));
+    let (hx, hy) = (field.length / 2.0, field.width / 2.0);
+    let margin = field.goal_depth + 0.1;
+    for (area, (name, trials)) in areas.iter().zip(panels) {
+        let counts = |e: TrialEnd| trials.iter().filter(|(t, _)| *t == e).count();
+        let caption = format!(
+            "{name}: {} trials, {} goals, {} shots without, {} no shot, {} own goals",
+            trials.len(),
+            counts(TrialEnd::Goal),
+            counts(TrialEnd::Shot),
+            counts(TrialEnd::Miss),
+            counts(TrialEnd::OwnGoal)
+        );
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 18))
+            .margin(8)
+            .x_label_area_size(34)
+            .y_label_area_size(36)
+            .build_cartesian_2d(-hx - margin..hx + margin, -hy - 0.15..hy + 0.15)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("x, m")
+            .label_style(("sans-serif", 13))
+            .draw()?;
+        let outline = vec![(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy)];
+        chart.draw_series(LineSeries::new(outline, BLACK.stroke_width(2)))?;
+        let g = field.goal_width / 2.0;
+        for (sign, width) in [(1.0, 4), (-1.0, 1)] {
+            let x = sign * hx;
+            let xb = sign * (hx + field.goal_depth);
+            let goal = vec![(x, g), (xb, g), (xb, -g), (x, -g)];
+            chart.draw_series(LineSeries::new(goal, BLACK.stroke_width(width)))?;
+        }
+        for (end, paths) in trials {
+            let c = end.colour();
+            chart.draw_series(LineSeries::new(
+                paths.robot.iter().copied(),
+                c.mix(0.45).stroke_width(1),
+            ))?;
+            // Segment by segment: a thick polyline's mitred joins spike at the ball's
+            // back-and-forth against a wall.
+            for w in paths.ball.windows(2) {
+                chart.draw_series(LineSeries::new(w.iter().copied(), c.stroke_width(3)))?;
+            }
+            for start in [paths.robot.first(), paths.ball.first()]
+                .into_iter()
+                .flatten()
+            {
+                chart.draw_series(std::iter::once(Circle::new(*start, 4, c.filled())))?;
+            }
+        }
+    }
+    // The key, once, in the title bar's right end.
+    let mut x = SIZE.0 as i32 - 600;
+    for e in [
+        TrialEnd::Goal,
+        TrialEnd::Shot,
+        TrialEnd::Miss,
+        TrialEnd::OwnGoal,
+    ] {
+        head.draw(&Rectangle::new(
+            [(x, 30), (x + 22, 40)],
+            e.colour().filled(),
+        ))?;
+        head.draw(&Text::new(
+            e.label(),
+            (x + 28, 26),
+            ("sans-serif", 16).into_font(),
+        ))?;
+        x += 145;
+    }
+    root.present()?;
+    Ok(())
+}

@@ -103,7 +103,9 @@ fn a_match_run_from_elsewhere_still_has_both_networks() {
 }
 
 #[test]
-fn eval_corners_prints_the_documented_json() {
+fn eval_corners_prints_the_documented_json_and_draws_the_paths() {
+    let dir = scratch("corners-plot");
+    let png = dir.join("corners.png");
     let v = tinker(&[
         "eval",
         "corners",
@@ -111,8 +113,14 @@ fn eval_corners_prints_the_documented_json() {
         "1",
         "--seed",
         "1",
+        "--plot",
+        png.to_str().unwrap(),
         "--json",
     ]);
+    let bytes = std::fs::read(&png).expect("the paths PNG is written");
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "a real PNG");
+    let size = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
+    assert_eq!((size(16), size(20)), (1400, 900), "the house figure size");
     let corners = v["corners"].as_array().expect("corners");
     assert_eq!(corners.len(), 4);
     for c in corners {
@@ -125,6 +133,7 @@ fn eval_corners_prints_the_documented_json() {
     let rate = v["shot_rate"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&rate));
     assert!((0.0..=1.0).contains(&v["goal_rate"].as_f64().unwrap()));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -27,6 +27,7 @@ use tinker_train::env::control_traced;
 
 use super::record::Recording;
 use super::{SimOptions, print_json, required_policy};
+use crate::plot::{TrialEnd, TrialPaths};
 
 #[derive(clap::Args, Debug)]
 pub struct CornersArgs {
@@ -48,10 +49,16 @@ pub struct CornersArgs {
     /// `.tlog`, a stream per trial; `tinker replay` checks it.
     #[arg(long)]
     record: Option<PathBuf>,
+    /// Draw every trial's ball and robot paths, a panel per corner, into this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
 }
+
+/// Path samples for `--plot`, every this many ticks (0.1 s).
+const PLOT_EVERY_TICKS: u64 = 10;
 
 const SHOT_LIMIT_S: f64 = 30.0;
 const GOAL_LIMIT_S: f64 = 60.0;
@@ -68,6 +75,20 @@ struct Trial {
     falls: u64,
     /// Of those, not recovered within 10 s.
     unrecovered_falls: u64,
+    /// Ground paths for `--plot` (empty without it).
+    #[serde(skip)]
+    paths: TrialPaths,
+}
+
+impl Trial {
+    fn end(&self) -> TrialEnd {
+        match (self.goal_s, self.shot_s, self.own_goal) {
+            (Some(_), _, _) => TrialEnd::Goal,
+            (None, _, true) => TrialEnd::OwnGoal,
+            (None, Some(_), false) => TrialEnd::Shot,
+            (None, None, false) => TrialEnd::Miss,
+        }
+    }
 }
 
 #[derive(Debug, Serialize)]
@@ -170,6 +191,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                 own_goal: false,
                 falls: 0,
                 unrecovered_falls: 0,
+                paths: TrialPaths::default(),
             };
             let ticks = (GOAL_LIMIT_S / config.physics.dt).round() as u64;
             let mut falls = FallTracker::default();
@@ -184,6 +206,11 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                 world.step();
                 let t = world.time();
                 let b = world.ball().expect("the scene has a ball").position;
+                if args.plot.is_some() && (tick - 1) % PLOT_EVERY_TICKS == 0 {
+                    let r = world.robot(0).readings().truth.base_position;
+                    trial.paths.robot.push((r[0], r[1]));
+                    trial.paths.ball.push((b[0], b[1]));
+                }
                 if trial.shot_s.is_none()
                     && t <= SHOT_LIMIT_S
                     && start - ground_distance([b[0], b[1]], goal) >= SHOT_GAIN_M
@@ -227,6 +254,21 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
         r.finish()?;
     }
     let trials: usize = corners.iter().map(|c| c.trials).sum();
+    if let Some(png) = &args.plot {
+        let panels: Vec<(&str, Vec<(TrialEnd, TrialPaths)>)> = corners
+            .iter()
+            .map(|c| {
+                let trials = c.details.iter().map(|t| (t.end(), t.paths.clone()));
+                (c.corner, trials.collect())
+            })
+            .collect();
+        let title = format!(
+            "Corner scenario, {trials} trials (seed {}): ball and robot paths, attacking east",
+            args.seed
+        );
+        crate::plot::corner_paths(png, &field, &title, &panels)
+            .with_context(|| format!("drawing {}", png.display()))?;
+    }
     let report = Report {
         shot_rate: corners.iter().map(|c| c.shots).sum::<usize>() as f64 / trials as f64,
         goal_rate: corners.iter().map(|c| c.goals).sum::<usize>() as f64 / trials as f64,
