@@ -56,8 +56,8 @@ pub struct ControllerArgs {
     #[arg(long, default_value_t = 20)]
     pub blend_ticks: u32,
     /// Fallen counts as up again only below this tilt, degrees (hysteresis under the fall
-    /// rule's 25°; default 25: the paper's rule).
-    #[arg(long, default_value_t = crate::posture::FALL_TILT_DEG)]
+    /// rule's 25°; 25 is the paper's rule alone; why 22: `posture::RISE_TILT_DEG`).
+    #[arg(long, default_value_t = crate::posture::RISE_TILT_DEG)]
     pub rise_tilt_deg: f64,
     /// …and only above this base height, m (default 0.22: the fall rule's).
     #[arg(long, default_value_t = crate::posture::FALL_HEIGHT_M)]

@@ -40,11 +40,18 @@ pub fn is_fallen_raw(q_wxyz: [f64; 4], base_height_m: f64) -> bool {
         || base_height_m < FALL_HEIGHT_M
 }
 
-/// What counts as up again once fallen. The paper's rule alone (the default) hands the
-/// walking network a robot that has just crossed 25° / 0.22 m on its way up; measured in
-/// matches, most such hand-overs are mid-swing (|gyro| > 5 rad/s in half of them) and 86 % of
-/// those still tilted 20–25° fell again within 2 s. A stricter rise test is hysteresis: falling
-/// is still judged by the paper's rule.
+/// Tilt below which a fallen robot counts as up again, degrees: [`FALL_TILT_DEG`] less 3°.
+///
+/// Why: the paper's rule alone hands the walking network a robot that has just crossed 25° /
+/// 0.22 m on its way up; in matches most such hand-overs were mid-swing (|gyro| > 5 rad/s in
+/// half of them) and 86 % of those still tilted 20–25° fell again within 2 s. Over 100 lockstep
+/// 300 s matches (seeds 1–100, BENCHMARKS.md "Soccer") 22° gave 1.05 goals/min against 0.93
+/// with the same unrecovered falls (0.48 per 5 min each); 20° and a 0.25 m height gate measured
+/// no better on seeds 1–20.
+pub const RISE_TILT_DEG: f64 = 22.0;
+
+/// What counts as up again once fallen: hysteresis under the fall rule, which is still the
+/// paper's (tilt > 25° or torso below 0.22 m).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RiseRule {
     /// Tilt the torso must be back below, degrees (≤ [`FALL_TILT_DEG`]).
@@ -54,16 +61,28 @@ pub struct RiseRule {
 }
 
 impl Default for RiseRule {
-    /// The paper's rule: up again as soon as no longer fallen.
+    /// Up again below [`RISE_TILT_DEG`] and above the fall rule's height.
     fn default() -> Self {
         Self {
-            tilt_deg: FALL_TILT_DEG,
+            tilt_deg: RISE_TILT_DEG,
             height_m: FALL_HEIGHT_M,
         }
     }
 }
 
 impl RiseRule {
+    /// The paper's rule alone: up again as soon as no longer fallen (what every recording made
+    /// before the rise rule existed ran with).
+    pub const PAPER: Self = Self {
+        tilt_deg: FALL_TILT_DEG,
+        height_m: FALL_HEIGHT_M,
+    };
+
+    /// The recorded configuration's rule when a recording has none (see [`Self::PAPER`]).
+    pub fn paper() -> Self {
+        Self::PAPER
+    }
+
     /// Whether the torso is up by this rule (non-finite input is not up).
     pub fn is_up(&self, q_wxyz: [f64; 4], base_height_m: f64) -> bool {
         let tilt = tilt_deg(q_wxyz);
@@ -199,8 +218,8 @@ mod tests {
         }
         assert!(!strict.raw_fallen(Posture::Fallen, tilted(10.0), 0.28));
         assert!(strict.raw_fallen(Posture::Standing, tilted(30.0), 0.30));
-        // The default is the paper's rule both ways.
-        let paper = RiseRule::default();
+        // The paper's rule is the same both ways.
+        let paper = RiseRule::PAPER;
         for (q, z) in [
             (tilted(22.0), 0.30),
             (tilted(5.0), 0.23),

@@ -41,8 +41,9 @@ pub struct TickConfig {
     pub bad_ticks_to_damping: u32,
     /// Action low-pass: u ← α·u + (1 − α)·a.
     pub action_filter: f64,
-    /// When fallen counts as up again (default: the paper's fall rule, no hysteresis).
-    #[serde(default)]
+    /// When fallen counts as up again (`posture::RISE_TILT_DEG`; a recording made before this
+    /// field existed ran with the paper's rule alone).
+    #[serde(default = "RiseRule::paper")]
     pub rise: RiseRule,
 }
 

@@ -61,7 +61,7 @@ pub struct Args {
     #[arg(long)]
     pub blend_ticks: Option<u32>,
     /// Both controllers: fallen counts as up again only below this tilt, degrees (default:
-    /// the controller's, the paper's 25° — no hysteresis).
+    /// the controller's 22°; 25 is the paper's rule alone).
     #[arg(long)]
     pub rise_tilt_deg: Option<f64>,
     /// Both controllers: …and only above this base height, m (default: the controller's 0.22).

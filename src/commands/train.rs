@@ -129,6 +129,10 @@ pub struct BsknArgs {
     /// train/src/bskn.rs).
     #[arg(long)]
     fall_penalty: Option<f64>,
+    /// Keep the seek term's point (0.25 m behind the ball) this far inside the walls, m
+    /// (default: unclamped, as the shipped run's stages before its last; see train/src/bskn.rs).
+    #[arg(long)]
+    seek_clearance: Option<f64>,
 }
 
 pub fn run(cmd: Train) -> anyhow::Result<()> {
@@ -528,6 +532,12 @@ fn bskn(args: BsknArgs) -> anyhow::Result<()> {
         );
         weights.fall = fall;
     }
+    if let Some(c) = args.seek_clearance {
+        ensure!(
+            c.is_finite() && (0.0..=0.5).contains(&c),
+            "--seek-clearance must be in [0, 0.5] m, got {c}"
+        );
+    }
     let field = FieldSpec::default();
     let load = |given: &Option<PathBuf>, default: &str| -> anyhow::Result<MlpPolicy> {
         let path = given.clone().unwrap_or_else(|| default_asset(default));
@@ -571,6 +581,7 @@ fn bskn(args: BsknArgs) -> anyhow::Result<()> {
             SimWorld::build(&model, &config, &scene).expect("world builds from a validated model");
         let mut task = BsknTask::new(field);
         task.corner_share = args.corner_share;
+        task.seek_clearance = args.seek_clearance;
         task.weights = weights;
         task.opponent = opponent;
         task.getup = getup_frn.clone().map(|frn| (frn, args.getup_share));

@@ -129,6 +129,8 @@ pub struct BsknTask {
     pub weights: BsknWeights,
     /// Share of episodes with the ball near a corner.
     pub corner_share: f64,
+    /// Keep the seek point this far inside the walls, m (None: as the first runs, unclamped).
+    pub seek_clearance: Option<f64>,
     /// The second robot, when this environment's scene has one.
     pub opponent: Option<Opponent>,
     /// The frozen FRN in the fallen slot, and the share of episodes that start lying.
@@ -151,6 +153,7 @@ impl BsknTask {
             field,
             weights: BsknWeights::default(),
             corner_share: 1.0 / 3.0,
+            seek_clearance: None,
             opponent: None,
             getup: None,
             getting_up: None,
@@ -221,13 +224,29 @@ pub fn random_robot(
     }
 }
 
-/// The point `BEHIND_BALL` m behind the ball, on the line from the goal through the ball.
-fn seek_point(ball: [f64; 2], goal: [f64; 2]) -> [f64; 2] {
+/// The point `BEHIND_BALL` m behind the ball, on the line from the goal through the ball —
+/// kept `clearance` m inside the walls when given. Why the option: with the ball in a corner by
+/// the attacked goal, the unclamped point lies in or behind the side wall, where no robot can
+/// stand, so the term pulled it into the wall beside the ball rather than to the one place a
+/// push along the end line starts from (the corner figure, `tinker eval corners --plot`).
+fn seek_point(
+    ball: [f64; 2],
+    goal: [f64; 2],
+    field: &FieldSpec,
+    clearance: Option<f64>,
+) -> [f64; 2] {
     let d = ground_distance(ball, goal).max(1e-6);
-    [
+    let p = [
         ball[0] - BEHIND_BALL * (goal[0] - ball[0]) / d,
         ball[1] - BEHIND_BALL * (goal[1] - ball[1]) / d,
-    ]
+    ];
+    match clearance {
+        Some(c) => {
+            let (hx, hy) = (field.length / 2.0 - c, field.width / 2.0 - c);
+            [p[0].clamp(-hx, hx), p[1].clamp(-hy, hy)]
+        }
+        None => p,
+    }
 }
 
 impl Task for BsknTask {
@@ -252,7 +271,10 @@ impl Task for BsknTask {
         }
         self.dt = world.config().physics.dt;
         let goal = self.field.goal_centre(GoalSide::attacked_by(0));
-        self.previous_seek = ground_distance(robot.xy, seek_point(ball, goal));
+        self.previous_seek = ground_distance(
+            robot.xy,
+            seek_point(ball, goal, &self.field, self.seek_clearance),
+        );
         let d_goal = ground_distance(ball, goal);
         self.episode = BsknEpisode {
             corner,
@@ -285,8 +307,13 @@ impl Task for BsknTask {
         let goal = self.field.goal_centre(target);
         self.steps += 1;
         if let Some(up) = self.getting_up {
-            // The FRN's part: nothing is rewarded or judged until the FSM hands over.
-            let up = if is_fallen_raw(q, z) { 0 } else { up + 1 };
+            // The FRN's part: nothing is rewarded or judged until the FSM hands over (by the
+            // controller's rise rule).
+            let up = if self.tick_config().rise.is_up(q, z) {
+                up + 1
+            } else {
+                0
+            };
             if up < DEBOUNCE_TICKS {
                 self.getting_up = Some(up);
                 let gave_up = self.steps >= GETUP_LIMIT_STEPS;
@@ -300,7 +327,8 @@ impl Task for BsknTask {
                 );
             }
             self.getting_up = None;
-            self.previous_seek = ground_distance(me, seek_point(b, goal));
+            self.previous_seek =
+                ground_distance(me, seek_point(b, goal, &self.field, self.seek_clearance));
         }
         let e = &mut self.episode;
         let d_goal = ground_distance(b, goal);
@@ -332,7 +360,7 @@ impl Task for BsknTask {
         let (pitch, roll) = (g[0].clamp(-1.0, 1.0).asin(), g[1].clamp(-1.0, 1.0).asin());
         let d_max = self.field.length.hypot(self.field.width);
 
-        let seek = ground_distance(me, seek_point(b, goal));
+        let seek = ground_distance(me, seek_point(b, goal, &self.field, self.seek_clearance));
         let closing = (self.previous_seek - seek) / self.dt;
         self.previous_seek = seek;
         let to_ball = [b[0] - x, b[1] - y];
@@ -365,5 +393,31 @@ impl Task for BsknTask {
 
     fn episode_end(&mut self, _success: bool) {
         self.ended.push(self.episode);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_seek_point_of_a_corner_ball_by_the_goal_stays_where_a_robot_can_stand() {
+        let field = FieldSpec::default();
+        let goal = field.goal_centre(GoalSide::attacked_by(0));
+        // 0.1 m from the side wall and the end line, next to the attacked goal.
+        let ball = [field.length / 2.0 - 0.1, field.width / 2.0 - 0.1];
+        let free = seek_point(ball, goal, &field, None);
+        assert!(
+            free[1] > field.width / 2.0 - 0.1,
+            "behind the ball, by the wall: {free:?}"
+        );
+        let kept = seek_point(ball, goal, &field, Some(0.15));
+        assert!(field.contains(kept, 0.15 - 1e-9), "{kept:?}");
+        // In the open the clearance changes nothing.
+        let open = [0.5, 0.3];
+        assert_eq!(
+            seek_point(open, goal, &field, None),
+            seek_point(open, goal, &field, Some(0.15))
+        );
     }
 }
