@@ -227,3 +227,17 @@ proptest! {
         std::fs::remove_file(&bad).ok();
     }
 }
+
+#[test]
+fn a_configuration_recorded_before_the_rise_rule_replays_with_the_papers_rule() {
+    use tinker_controller::posture::RiseRule;
+    let mut v = serde_json::to_value(TickConfig::default()).unwrap();
+    v.as_object_mut().unwrap().remove("rise");
+    let old: TickConfig = serde_json::from_value(v).expect("an old header still reads");
+    assert_eq!(old.rise, RiseRule::PAPER);
+    assert_ne!(
+        TickConfig::default().rise,
+        RiseRule::PAPER,
+        "the default is stricter"
+    );
+}
