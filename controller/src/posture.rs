@@ -45,7 +45,7 @@ pub fn is_fallen_raw(q_wxyz: [f64; 4], base_height_m: f64) -> bool {
 /// Why: the paper's rule alone hands the walking network a robot that has just crossed 25° /
 /// 0.22 m on its way up; in matches most such hand-overs were mid-swing (|gyro| > 5 rad/s in
 /// half of them) and 86 % of those still tilted 20–25° fell again within 2 s. Over 100 lockstep
-/// 300 s matches (seeds 1–100, BENCHMARKS.md "Soccer") 22° gave 1.05 goals/min against 0.93
+/// 300 s matches (seeds 1–100, BENCHMARKS.md "Soccer") 22° gave 1.04 goals/min against 0.93
 /// with the same unrecovered falls (0.48 per 5 min each); 20° and a 0.25 m height gate measured
 /// no better on seeds 1–20.
 pub const RISE_TILT_DEG: f64 = 22.0;
