@@ -58,8 +58,9 @@ enum Command {
 }
 
 /// A report piped into `head` should end quietly when the reader leaves, as any Unix tool does,
-/// not panic in `println!`. Only for commands with no IPC peers: a simulator or controller must
-/// see a broken pipe or socket as an error to report, never die of the signal.
+/// not panic in `println!`. Only for commands with no IPC peers or child processes (the corner
+/// scenario runs its tick in process): a simulator or controller must see a broken pipe or
+/// socket as an error to report, never die of the signal.
 fn quiet_exit_on_closed_pipe() {
     // SAFETY: restoring a signal's default disposition before any thread is started.
     unsafe {
@@ -84,6 +85,7 @@ fn main() -> ExitCode {
                 | Command::Train(_)
                 | Command::Replay(_)
                 | Command::Falls(_)
+                | Command::Eval(commands::eval::Eval::Corners(_))
         )
     ) {
         quiet_exit_on_closed_pipe();

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 use crate::clock;
 use crate::onnx::{PolicyError, load_policy_bytes, read_policy_file};
-use crate::posture::RiseRule;
+use crate::posture::{RiseRule, RiseRuleError};
 use crate::recorder::Recorder;
 use crate::runner::{self, Pacing, RunLimits, RunReport};
 use crate::safety::RejectionCounts;
@@ -55,8 +55,8 @@ pub struct ControllerArgs {
     /// Policy switch interpolation window, ticks.
     #[arg(long, default_value_t = 20)]
     pub blend_ticks: u32,
-    /// Fallen counts as up again only below this tilt, degrees (hysteresis under the fall
-    /// rule's 25°; 25 is the paper's rule alone; why 22: `posture::RISE_TILT_DEG`).
+    /// Fallen counts as up again only at or below this tilt, degrees (hysteresis under the
+    /// fall rule's 25°; 25 is the paper's rule alone; why 22: `posture::RISE_TILT_DEG`).
     #[arg(long, default_value_t = crate::posture::RISE_TILT_DEG)]
     pub rise_tilt_deg: f64,
     /// …and only above this base height, m (default 0.22: the fall rule's).
@@ -114,27 +114,19 @@ struct Slot {
     file: Option<(PathBuf, Vec<u8>)>,
 }
 
-/// The policy for a slot: the given file, else the default file if there is one and it exists,
-/// else zero.
-/// The rise rule from its two options: at least as strict as the fall rule, and reachable by a
-/// standing robot (the oscillator's stance is 0.29–0.32 m).
+/// The rise rule from its two options, refused with the option's name.
 fn rise_rule(tilt_deg: f64, height_m: f64) -> Result<RiseRule, AppError> {
-    use crate::posture::{FALL_HEIGHT_M, FALL_TILT_DEG};
-    if !(tilt_deg.is_finite() && tilt_deg > 0.0 && tilt_deg <= FALL_TILT_DEG) {
-        return Err(AppError::Option {
-            option: "--rise-tilt-deg",
-            reason: format!("must be in (0, {FALL_TILT_DEG}], got {tilt_deg}"),
-        });
-    }
-    if !(height_m.is_finite() && (FALL_HEIGHT_M..=0.28).contains(&height_m)) {
-        return Err(AppError::Option {
-            option: "--rise-height-m",
-            reason: format!("must be in [{FALL_HEIGHT_M}, 0.28], got {height_m}"),
-        });
-    }
-    Ok(RiseRule { tilt_deg, height_m })
+    RiseRule::new(tilt_deg, height_m).map_err(|e| AppError::Option {
+        option: match e {
+            RiseRuleError::Height(_) => "--rise-height-m",
+            _ => "--rise-tilt-deg",
+        },
+        reason: e.to_string(),
+    })
 }
 
+/// The policy for a slot: the given file, else the default file if there is one and it exists,
+/// else zero.
 fn policy_slot(given: &Option<PathBuf>, default: Option<&str>) -> Result<Slot, AppError> {
     let path = match given {
         Some(p) => Some(p.clone()),

@@ -46,9 +46,25 @@ pub fn is_fallen_raw(q_wxyz: [f64; 4], base_height_m: f64) -> bool {
 /// 0.22 m on its way up; in matches most such hand-overs were mid-swing (|gyro| > 5 rad/s in
 /// half of them) and 86 % of those still tilted 20–25° fell again within 2 s. Over 100 lockstep
 /// 300 s matches (seeds 1–100, BENCHMARKS.md "Soccer") 22° gave 1.04 goals/min against 0.93
-/// with the same unrecovered falls (0.48 per 5 min each); 20° and a 0.25 m height gate measured
-/// no better on seeds 1–20.
+/// with the same unrecovered falls (0.48 per 5 min each). On seeds 1–20, 20° scored less (0.74
+/// goals/min) and a 0.25 m height gate scored as much (1.09) with more unrecovered falls (8
+/// against 3).
 pub const RISE_TILT_DEG: f64 = 22.0;
+
+/// Highest base height a rise rule may ask for, m: the oscillator's stance is 0.29–0.32 m
+/// (STACK.md A7) and its mean as low as 0.29, so a line above 0.28 could keep a standing robot
+/// "fallen".
+pub const RISE_HEIGHT_MAX_M: f64 = 0.28;
+
+/// A rise rule that is not hysteresis under the fall rule, or that a standing robot cannot meet.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum RiseRuleError {
+    #[error("rise tilt must be in (0, {FALL_TILT_DEG}] degrees, got {0}")]
+    Tilt(f64),
+    #[error("rise height must be in [{FALL_HEIGHT_M}, {RISE_HEIGHT_MAX_M}] m, got {0}")]
+    Height(f64),
+}
 
 /// What counts as up again once fallen: hysteresis under the fall rule, which is still the
 /// paper's (tilt > 25° or torso below 0.22 m).
@@ -81,6 +97,19 @@ impl RiseRule {
     /// The recorded configuration's rule when a recording has none (see [`Self::PAPER`]).
     pub fn paper() -> Self {
         Self::PAPER
+    }
+
+    /// A rule from its two lines: at least as strict as the fall rule (else a robot could be
+    /// "up" where the fall rule says fallen, and switch back and forth), and one a standing
+    /// robot meets.
+    pub fn new(tilt_deg: f64, height_m: f64) -> Result<Self, RiseRuleError> {
+        if !(tilt_deg.is_finite() && tilt_deg > 0.0 && tilt_deg <= FALL_TILT_DEG) {
+            return Err(RiseRuleError::Tilt(tilt_deg));
+        }
+        if !(height_m.is_finite() && (FALL_HEIGHT_M..=RISE_HEIGHT_MAX_M).contains(&height_m)) {
+            return Err(RiseRuleError::Height(height_m));
+        }
+        Ok(Self { tilt_deg, height_m })
     }
 
     /// Whether the torso is up by this rule (non-finite input is not up).
@@ -207,29 +236,45 @@ mod tests {
             let h = deg.to_radians() / 2.0;
             [h.cos(), h.sin(), 0.0, 0.0]
         };
-        let strict = RiseRule {
-            tilt_deg: 20.0,
-            height_m: 0.25,
-        };
+        let strict = RiseRule::new(FALL_TILT_DEG - 5.0, FALL_HEIGHT_M + 0.03).unwrap();
+        let (upright_z, low_z) = (0.30, strict.height_m - 0.02);
         // Between the two rules: standing stays standing, fallen stays fallen.
-        for (q, z) in [(tilted(22.0), 0.30), (tilted(5.0), 0.23)] {
+        for (q, z) in [
+            (tilted(FALL_TILT_DEG - 3.0), upright_z),
+            (tilted(5.0), low_z),
+        ] {
             assert!(!strict.raw_fallen(Posture::Standing, q, z));
             assert!(strict.raw_fallen(Posture::Fallen, q, z));
         }
-        assert!(!strict.raw_fallen(Posture::Fallen, tilted(10.0), 0.28));
-        assert!(strict.raw_fallen(Posture::Standing, tilted(30.0), 0.30));
+        assert!(!strict.raw_fallen(Posture::Fallen, tilted(strict.tilt_deg - 5.0), upright_z));
+        assert!(strict.raw_fallen(Posture::Standing, tilted(FALL_TILT_DEG + 5.0), upright_z));
         // The paper's rule is the same both ways.
         let paper = RiseRule::PAPER;
         for (q, z) in [
-            (tilted(22.0), 0.30),
-            (tilted(5.0), 0.23),
-            (tilted(30.0), 0.3),
+            (tilted(FALL_TILT_DEG - 3.0), upright_z),
+            (tilted(5.0), low_z),
+            (tilted(FALL_TILT_DEG + 5.0), upright_z),
         ] {
             let f = is_fallen_raw(q, z);
             assert_eq!(paper.raw_fallen(Posture::Standing, q, z), f);
             assert_eq!(paper.raw_fallen(Posture::Fallen, q, z), f);
         }
-        assert!(paper.raw_fallen(Posture::Fallen, [f64::NAN, 0.0, 0.0, 0.0], 0.3));
+        assert!(paper.raw_fallen(Posture::Fallen, [f64::NAN, 0.0, 0.0, 0.0], upright_z));
+    }
+
+    #[test]
+    fn a_rise_rule_looser_than_the_fall_rule_or_out_of_reach_is_refused() {
+        assert!(RiseRule::new(RISE_TILT_DEG, FALL_HEIGHT_M).is_ok());
+        assert_eq!(
+            RiseRule::new(FALL_TILT_DEG + 1.0, FALL_HEIGHT_M),
+            Err(RiseRuleError::Tilt(FALL_TILT_DEG + 1.0))
+        );
+        assert!(RiseRule::new(f64::NAN, FALL_HEIGHT_M).is_err());
+        assert_eq!(
+            RiseRule::new(RISE_TILT_DEG, FALL_HEIGHT_M - 0.01),
+            Err(RiseRuleError::Height(FALL_HEIGHT_M - 0.01))
+        );
+        assert!(RiseRule::new(RISE_TILT_DEG, RISE_HEIGHT_MAX_M + 0.01).is_err());
     }
 
     #[test]

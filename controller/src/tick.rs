@@ -12,7 +12,7 @@ use tinker_shared::{JOINTS, JointCommand, LAYOUT_VERSION, NUM_JOINTS, RobotState
 use crate::observation::{self, OBS_DIM};
 use crate::oscillator::{self, OscillatorMode};
 use crate::policy::Policy;
-use crate::posture::{self, Posture, PostureFsm, RiseRule};
+use crate::posture::{Posture, PostureFsm, RiseRule};
 use crate::safety::{self, Rejection, RejectionCounts};
 
 /// Tunable figures of the tick (serialisable: a recording's header carries them, so a replay
@@ -352,9 +352,14 @@ impl Controller {
         }
     }
 
-    /// After an outage: filters and the posture restart from the measured state.
+    /// After an outage: filters and the posture restart from the measured state (judged from
+    /// the posture held before it, so a robot fallen before stays fallen until it meets the
+    /// rise rule).
     fn resume_from(&mut self, state: &RobotState) {
-        let raw = posture::is_fallen_raw(state.imu_orientation, state.base_height);
+        let raw =
+            self.config
+                .rise
+                .raw_fallen(self.fsm.state(), state.imu_orientation, state.base_height);
         self.fsm.reset(if raw {
             Posture::Fallen
         } else {

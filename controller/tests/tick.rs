@@ -66,36 +66,48 @@ fn fallen_on_the_third_tick_blend_monotone_back_after_three() {
 
 #[test]
 fn with_a_rise_rule_the_fallen_network_keeps_the_robot_until_it_is_upright() {
-    use tinker_controller::{Controller, TickConfig, ZeroPolicy, posture::RiseRule};
+    use tinker_controller::posture::{FALL_HEIGHT_M, FALL_TILT_DEG, RiseRule};
+    use tinker_controller::{Controller, TickConfig, ZeroPolicy};
+    let rise = RiseRule::new(FALL_TILT_DEG - 5.0, FALL_HEIGHT_M).unwrap();
+    let between = FALL_TILT_DEG - 3.0; // not a fall, not up again
+    let (down, up) = (FALL_TILT_DEG + 15.0, rise.tilt_deg - 5.0);
     let config = TickConfig {
-        rise: RiseRule {
-            tilt_deg: 20.0,
-            height_m: 0.22,
-        },
+        rise,
         ..TickConfig::default()
     };
     let mut c = Controller::new(config, Box::new(ZeroPolicy), Box::new(ZeroPolicy));
     let mut k = 1;
-    let mut run = |c: &mut Controller, deg: f64, n: u64| {
+    let mut run = |c: &mut Controller, deg: f64, n: u64, broken: bool| {
         let mut last = None;
         for _ in 0..n {
-            last = Some(tick(c, &tilted(k, deg)));
+            let mut s = tilted(k, deg);
+            if broken {
+                s.joint_q[2] = f64::NAN;
+            }
+            last = Some(tick(c, &s));
             k += 1;
         }
         last.unwrap()
     };
     let (s, f) = (WirePosture::Standing as u32, WirePosture::Fallen as u32);
-    // 22° is not a fall from standing (the paper's 25°)...
-    assert_eq!(run(&mut c, 22.0, 10).posture, s);
-    run(&mut c, 40.0, 5);
+    // Between the lines is not a fall from standing (the paper's rule)...
+    assert_eq!(run(&mut c, between, 10, false).posture, s);
+    run(&mut c, down, 5, false);
     // ...but not up again either once fallen: the FRN keeps the robot.
-    let held = run(&mut c, 22.0, 30);
+    let held = run(&mut c, between, 30, false);
     assert_eq!(held.posture, f);
     assert_eq!(held.active_policy, WirePolicy::Frn as u32);
-    // Below 20° for three ticks: standing, the BSKN's turn.
-    let up = run(&mut c, 15.0, 3);
-    assert_eq!(up.posture, s);
-    assert_eq!(up.active_policy, WirePolicy::Bskn as u32);
+    // A data outage does not reset a fallen robot to standing between the lines.
+    run(&mut c, between, 4, true);
+    let resumed = run(&mut c, between, 5, false);
+    assert_eq!(
+        resumed.posture, f,
+        "resumed by the rise rule, not the fall rule"
+    );
+    // Below the rise line for three ticks: standing, the BSKN's turn.
+    let back = run(&mut c, up, 3, false);
+    assert_eq!(back.posture, s);
+    assert_eq!(back.active_policy, WirePolicy::Bskn as u32);
     assert_eq!(c.stats().posture_switches, 2);
 }
 

@@ -26,13 +26,15 @@ use tinker_train::bskn::{SHOT_GAIN_M, corner_ball, random_robot};
 use tinker_train::env::control_traced;
 
 use super::record::Recording;
-use super::{SimOptions, print_json, required_policy};
+use super::{RiseArgs, SimOptions, print_json, required_policy};
 use crate::plot::{TrialEnd, TrialPaths};
 
 #[derive(clap::Args, Debug)]
 pub struct CornersArgs {
     #[command(flatten)]
     sim: SimOptions,
+    #[command(flatten)]
+    rise: RiseArgs,
     /// Trials per corner.
     #[arg(long, default_value_t = 5)]
     trials_per_corner: u32,
@@ -57,8 +59,8 @@ pub struct CornersArgs {
     json: bool,
 }
 
-/// Path samples for `--plot`, every this many ticks (0.1 s).
-const PLOT_EVERY_TICKS: u64 = 10;
+/// Path samples for `--plot`, this far apart, s.
+const PLOT_EVERY_S: f64 = 0.1;
 
 const SHOT_LIMIT_S: f64 = 30.0;
 const GOAL_LIMIT_S: f64 = 60.0;
@@ -135,6 +137,10 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
         bskn_path.display().to_string(),
         frn_path.display().to_string(),
     );
+    let tick_config = TickConfig {
+        rise: args.rise.rule()?,
+        ..TickConfig::walking()
+    };
     let field = FieldSpec::default();
     let goal = field.goal_centre(GoalSide::attacked_by(0));
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
@@ -156,7 +162,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
             world.place_ball(ball, [0.0, 0.0]);
             let (bskn, _) = load_policy_bytes(&bskn_path, &bskn_bytes)?;
             let (frn, _) = load_policy_bytes(&frn_path, &frn_bytes)?;
-            let mut controller = Controller::new(TickConfig::walking(), bskn, frn);
+            let mut controller = Controller::new(tick_config.clone(), bskn, frn);
             controller.set_session(1);
             let mut recorder = match &recording {
                 Some(r) => {
@@ -194,6 +200,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                 paths: TrialPaths::default(),
             };
             let ticks = (GOAL_LIMIT_S / config.physics.dt).round() as u64;
+            let plot_every = ((PLOT_EVERY_S / config.physics.dt).round() as u64).max(1);
             let mut falls = FallTracker::default();
             for tick in 1..=ticks {
                 let cmd = control_traced(&mut controller, &mut world, 0, tick, |input, cmd| {
@@ -206,7 +213,9 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                 world.step();
                 let t = world.time();
                 let b = world.ball().expect("the scene has a ball").position;
-                if args.plot.is_some() && (tick - 1) % PLOT_EVERY_TICKS == 0 {
+                let scored = field.goal_containing(b);
+                // Every `plot_every` ticks, and the last (the ball in a goal).
+                if args.plot.is_some() && ((tick - 1) % plot_every == 0 || scored.is_some()) {
                     let r = world.robot(0).readings().truth.base_position;
                     trial.paths.robot.push((r[0], r[1]));
                     trial.paths.ball.push((b[0], b[1]));
@@ -217,7 +226,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                 {
                     trial.shot_s = Some(t);
                 }
-                match field.goal_containing(b) {
+                match scored {
                     Some(side) if side == GoalSide::attacked_by(0) => {
                         trial.goal_s = Some(t);
                         break;

@@ -52,6 +52,8 @@ pub struct RecoveryArgs {
     /// how the FRN was measured before the BSKN shipped).
     #[arg(long)]
     zero_stand: bool,
+    #[command(flatten)]
+    rise: super::RiseArgs,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -213,6 +215,7 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
         (1..=10_000).contains(&args.trials),
         "--trials must be in 1..=10000"
     );
+    args.rise.rule()?; // refused here, not in every trial's controller
     let mut args = args;
     args.frn = policy_or_shipped(&args.frn, tinker_controller::app::DEFAULT_FRN, "FRN")?;
     if !args.zero_stand {
@@ -364,7 +367,11 @@ fn run_trial(
     push: [f64; 3],
 ) -> anyhow::Result<(Value, Value)> {
     let h = Harness::new(&format!("eval{attempt}"), args.seed, recording);
-    let mut ctl_flags = vec!["--lockstep".to_string()];
+    let mut ctl_flags = vec![
+        "--lockstep".to_string(),
+        "--rise-tilt-deg".into(),
+        args.rise.rise_tilt_deg.to_string(),
+    ];
     if let Some(f) = &args.frn {
         ctl_flags.push("--frn".into());
         ctl_flags.push(f.display().to_string());

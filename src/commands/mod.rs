@@ -23,6 +23,25 @@ use std::path::PathBuf;
 use anyhow::Context;
 use tinker_sim::{RobotModel, SimConfig};
 
+/// The controller's rise rule, for the commands that build their own tick (training, the corner
+/// scenario) or pass it to a controller (the recovery evaluation).
+#[derive(clap::Args, Debug, Clone)]
+pub struct RiseArgs {
+    /// Fallen counts as up again only at or below this tilt, degrees (default 22, the
+    /// controller's; 25 is the paper's rule alone, which the shipped policies were trained
+    /// under).
+    #[arg(long, default_value_t = tinker_controller::posture::RISE_TILT_DEG)]
+    pub rise_tilt_deg: f64,
+}
+
+impl RiseArgs {
+    pub fn rule(&self) -> anyhow::Result<tinker_controller::posture::RiseRule> {
+        use tinker_controller::posture::{FALL_HEIGHT_M, RiseRule};
+        RiseRule::new(self.rise_tilt_deg, FALL_HEIGHT_M)
+            .map_err(|e| anyhow::anyhow!("--rise-tilt-deg: {e}"))
+    }
+}
+
 /// Options naming the robot description and simulator configuration.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SimOptions {

@@ -131,6 +131,14 @@ struct MatchReport {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // Refused here with the option's name, not in both controllers.
+    tinker_controller::posture::RiseRule::new(
+        args.rise_tilt_deg
+            .unwrap_or(tinker_controller::posture::RISE_TILT_DEG),
+        args.rise_height_m
+            .unwrap_or(tinker_controller::posture::FALL_HEIGHT_M),
+    )
+    .map_err(|e| anyhow::anyhow!("--rise-tilt-deg / --rise-height-m: {e}"))?;
     ensure!(
         args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 86_400.0,
         "--seconds must be in (0, 86400], got {}",

@@ -6,6 +6,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, ensure};
+use tinker_controller::TickConfig;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN};
 use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::onnx::load_mlp;
@@ -18,7 +19,7 @@ use tinker_train::frn::{FrnTask, Start};
 use tinker_train::opponent::Opponent;
 use tinker_train::ppo::{IterationStats, PpoConfig, Trainer};
 
-use super::{SimOptions, default_asset};
+use super::{RiseArgs, SimOptions, default_asset};
 
 #[derive(clap::Subcommand, Debug)]
 pub enum Train {
@@ -40,6 +41,8 @@ pub enum Train {
 pub struct CommonArgs {
     #[command(flatten)]
     sim: SimOptions,
+    #[command(flatten)]
+    rise: RiseArgs,
     /// Environment steps to train for (in total, counting a resumed run's steps).
     #[arg(long)]
     steps: Option<u64>,
@@ -425,11 +428,13 @@ fn frn(args: FrnArgs) -> anyhow::Result<()> {
     let model = common.sim.load_model()?;
     let config = common.sim.load_config()?;
     let assist = Assist::new(args.assist);
+    let rise = common.rise.rule()?;
     let (trainer, steps) = trainer(common, 8_000_000, 0.0, |i, sampler| {
         let world = SimWorld::new(&model, &config).expect("world builds from a validated model");
         let mut task = FrnTask::new(assist.clone());
         task.fallen_cost = args.fallen_cost;
         task.weak_share = args.weak_share;
+        task.rise = rise;
         Env::new(world, task, sampler, 1000, common.seed * 7919 + i as u64)
     })?;
     let run = FrnRun {
@@ -538,6 +543,7 @@ fn bskn(args: BsknArgs) -> anyhow::Result<()> {
             "--seek-clearance must be in [0, 0.5] m, got {c}"
         );
     }
+    let rise = common.rise.rule()?;
     let field = FieldSpec::default();
     let load = |given: &Option<PathBuf>, default: &str| -> anyhow::Result<MlpPolicy> {
         let path = given.clone().unwrap_or_else(|| default_asset(default));
@@ -571,7 +577,13 @@ fn bskn(args: BsknArgs) -> anyhow::Result<()> {
         let opponent = opponent
             .as_ref()
             .filter(|_| i < with_opponent)
-            .map(|(bskn, frn)| Opponent::new(bskn.clone(), frn.clone()));
+            .map(|(bskn, frn)| {
+                let config = TickConfig {
+                    rise,
+                    ..TickConfig::walking()
+                };
+                Opponent::new(bskn.clone(), frn.clone(), config)
+            });
         let robots = if opponent.is_some() { 2 } else { 1 };
         let scene = Scene {
             robots: vec![Placement::default(); robots],
@@ -582,6 +594,7 @@ fn bskn(args: BsknArgs) -> anyhow::Result<()> {
         let mut task = BsknTask::new(field);
         task.corner_share = args.corner_share;
         task.seek_clearance = args.seek_clearance;
+        task.rise = rise;
         task.weights = weights;
         task.opponent = opponent;
         task.getup = getup_frn.clone().map(|frn| (frn, args.getup_share));

@@ -46,7 +46,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::observation::gravity_in_body;
-use tinker_controller::posture::{DEBOUNCE_TICKS, is_fallen_raw};
+use tinker_controller::posture::{DEBOUNCE_TICKS, RiseRule, is_fallen_raw};
 use tinker_controller::{Policy, TickConfig};
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::field::{CORNERS, ground_distance};
@@ -131,6 +131,9 @@ pub struct BsknTask {
     pub corner_share: f64,
     /// Keep the seek point this far inside the walls, m (None: as the first runs, unclamped).
     pub seek_clearance: Option<f64>,
+    /// The controller's rise rule (when a fallen robot counts as up again; the shipped BSKN's
+    /// runs were trained under `RiseRule::PAPER`).
+    pub rise: RiseRule,
     /// The second robot, when this environment's scene has one.
     pub opponent: Option<Opponent>,
     /// The frozen FRN in the fallen slot, and the share of episodes that start lying.
@@ -154,6 +157,7 @@ impl BsknTask {
             weights: BsknWeights::default(),
             corner_share: 1.0 / 3.0,
             seek_clearance: None,
+            rise: RiseRule::default(),
             opponent: None,
             getup: None,
             getting_up: None,
@@ -242,7 +246,11 @@ fn seek_point(
     ];
     match clearance {
         Some(c) => {
-            let (hx, hy) = (field.length / 2.0 - c, field.width / 2.0 - c);
+            // max(0): a clearance wider than the field pins the point to the centre line.
+            let (hx, hy) = (
+                (field.length / 2.0 - c).max(0.0),
+                (field.width / 2.0 - c).max(0.0),
+            );
             [p[0].clamp(-hx, hx), p[1].clamp(-hy, hy)]
         }
         None => p,
@@ -309,11 +317,7 @@ impl Task for BsknTask {
         if let Some(up) = self.getting_up {
             // The FRN's part: nothing is rewarded or judged until the FSM hands over (by the
             // controller's rise rule).
-            let up = if self.tick_config().rise.is_up(q, z) {
-                up + 1
-            } else {
-                0
-            };
+            let up = if self.rise.is_up(q, z) { up + 1 } else { 0 };
             if up < DEBOUNCE_TICKS {
                 self.getting_up = Some(up);
                 let gave_up = self.steps >= GETUP_LIMIT_STEPS;
@@ -382,7 +386,10 @@ impl Task for BsknTask {
     }
 
     fn tick_config(&self) -> TickConfig {
-        TickConfig::walking()
+        TickConfig {
+            rise: self.rise,
+            ..TickConfig::walking()
+        }
     }
 
     fn frozen_fallen_policy(&self) -> Option<Box<dyn Policy>> {

@@ -22,8 +22,9 @@
 //!   (tilt 25–34°, torso 0.20–0.24 m) and never leaves the assist: R_up = cos(tilt) is flat near
 //!   upright, so the last 30° pay less than they cost in action (measured, STACK.md A8: three runs
 //!   stalled at 60–70 N; with this term the assist reached 0 after ~7 M steps).
-//! - R_stand = 1 while the controller's own posture test says standing (tilt ≤ 25° and torso
-//!   ≥ 0.22 m, `posture::is_fallen_raw`). Added because run 1 here (R_up + R_act + R_height,
+//! - R_stand = 1 while the controller's own line for "up again" is met (its rise rule: tilt
+//!   ≤ 22° and torso ≥ 0.22 m, `posture::RiseRule`; the paper's 25° when the shipped FRN was
+//!   trained). Added because run 1 here (R_up + R_act + R_height,
 //!   12 M steps, assist 0 from 4 M) still ended half-up in 3 of 6 runtime trials, tilted 36° at
 //!   0.20 m: on the wrong side of exactly the line the FSM, and so the recovery evaluation, draws.
 //! - R_fallen = −c while the posture test says fallen (`--fallen-cost`, 0 by default, 1 in the
@@ -42,7 +43,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::TickConfig;
 use tinker_controller::observation::gravity_in_body;
-use tinker_controller::posture::is_fallen_raw;
+use tinker_controller::posture::RiseRule;
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::{Placement, SensorReadings, SimWorld};
 
@@ -70,6 +71,9 @@ pub struct FrnTask {
     /// fault suite's weak-motors scenario runs at 0.5; the shipped policy, trained at full
     /// effort only, got up from 7 of 48 training starts at 0.5).
     pub weak_share: f64,
+    /// The controller's rise rule: the line R_stand and the assist's release follow, and the
+    /// tick's own (the shipped FRN was trained under `RiseRule::PAPER`).
+    pub rise: RiseRule,
     /// Whether the last state passed the posture test (the assist is off while it does).
     standing_now: bool,
     /// Episodes ended since the curriculum last read them: start and success.
@@ -94,6 +98,7 @@ impl FrnTask {
             fallen_cost: 0.0,
             runtime_handover: true,
             weak_share: 0.0,
+            rise: RiseRule::default(),
             standing_now: false,
             ended: Vec::new(),
         }
@@ -233,7 +238,7 @@ impl Task for FrnTask {
         };
         let z = r.truth.base_position[2];
         let height = ((z - 0.15) / 0.16).clamp(0.0, 1.0);
-        let standing = !is_fallen_raw(r.imu.orientation, z);
+        let standing = self.rise.is_up(r.imu.orientation, z);
         self.standing_now = standing;
         self.steps += 1;
         if standing {
@@ -251,10 +256,14 @@ impl Task for FrnTask {
     }
 
     fn tick_config(&self) -> TickConfig {
-        if self.runtime_handover {
+        let base = if self.runtime_handover {
             TickConfig::default()
         } else {
             recovery_config()
+        };
+        TickConfig {
+            rise: self.rise,
+            ..base
         }
     }
 

@@ -24,14 +24,18 @@ const START_CLEARANCE: f64 = 0.8;
 pub struct Opponent {
     bskn: MlpPolicy,
     frn: MlpPolicy,
+    config: TickConfig,
     controller: Controller,
     tick: u64,
 }
 
 impl Opponent {
-    pub fn new(bskn: MlpPolicy, frn: MlpPolicy) -> Self {
-        let controller = fresh_controller(&bskn, &frn);
+    /// The opponent with the runtime's tick (`config`: `TickConfig::walking()`, with the
+    /// learner's rise rule).
+    pub fn new(bskn: MlpPolicy, frn: MlpPolicy, config: TickConfig) -> Self {
+        let controller = fresh_controller(&bskn, &frn, &config);
         Self {
+            config,
             bskn,
             frn,
             controller,
@@ -57,7 +61,7 @@ impl Opponent {
             placement = random_robot(field, rng, ball, START_CLEARANCE);
         }
         world.place_robot(OPPONENT, &placement);
-        self.controller = fresh_controller(&self.bskn, &self.frn);
+        self.controller = fresh_controller(&self.bskn, &self.frn, &self.config);
         self.tick = 0;
     }
 
@@ -69,9 +73,9 @@ impl Opponent {
     }
 }
 
-fn fresh_controller(bskn: &MlpPolicy, frn: &MlpPolicy) -> Controller {
+fn fresh_controller(bskn: &MlpPolicy, frn: &MlpPolicy, config: &TickConfig) -> Controller {
     Controller::new(
-        TickConfig::walking(),
+        config.clone(),
         Box::new(bskn.clone()),
         Box::new(frn.clone()),
     )
