@@ -1,0 +1,156 @@
+//! `tinker train frn`: the fall-recovery network with the assist-force curriculum.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::ensure;
+use tinker_controller::app::DEFAULT_FRN;
+use tinker_sim::SimWorld;
+use tinker_train::curriculum::{Assist, AssistCurriculum};
+use tinker_train::env::Env;
+use tinker_train::frn::{FrnTask, Start};
+use tinker_train::ppo::{IterationStats, Trainer};
+
+use super::{CommonArgs, Run, plot_csv, train_loop, trainer};
+
+#[derive(clap::Args, Debug)]
+pub struct FrnArgs {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// Initial assist force, N.
+    #[arg(long, default_value_t = 90.0)]
+    assist: f32,
+    /// Assist step, N: down when a start's success rate over its last 20 episodes exceeds
+    /// --promote-at, up (to --assist at most) when it is below 0.2.
+    #[arg(long, default_value_t = 10.0)]
+    assist_step: f32,
+    /// Success rate (up, and held 1 s by the stand) over a start's last 20 episodes that
+    /// lowers its assist.
+    #[arg(long, default_value_t = 0.8)]
+    promote_at: f64,
+    /// Cost per step while the posture test says fallen (0 keeps the paper's reward plus the
+    /// height and standing terms; see train/src/frn.rs).
+    #[arg(long, default_value_t = 0.0)]
+    fallen_cost: f32,
+    /// Share of episodes on weakened motors (effort uniform in [0.5, 1) of rated).
+    #[arg(long, default_value_t = 0.0)]
+    weak_share: f64,
+}
+
+pub(super) const FRN_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_action,mean_episode_return,episodes,standing_share,assist_n,mean_std,success_rate,assist_knock_down,assist_roll_pos,assist_roll_neg,assist_pitch_pos,assist_pitch_neg";
+
+/// The FRN run's own part: the assist curriculum and its figures.
+struct FrnRun {
+    assist: Assist,
+    curriculum: AssistCurriculum,
+}
+
+impl Run<FrnTask> for FrnRun {
+    const HEADER: &'static str = FRN_HEADER;
+    const NAME: &'static str = "FRN";
+
+    fn iteration(
+        &mut self,
+        trainer: &mut Trainer<FrnTask>,
+        stats: &IterationStats,
+    ) -> (String, String) {
+        let current = self.assist.mean();
+        let (mut standing, mut total) = (0u64, 0u64);
+        let (mut ended, mut succeeded) = (0usize, 0usize);
+        for e in &mut trainer.envs {
+            standing += std::mem::take(&mut e.task.standing_steps);
+            total += std::mem::take(&mut e.task.steps);
+            e.outcomes.clear();
+            for (start, ok) in e.task.ended.drain(..) {
+                ended += 1;
+                succeeded += ok as usize;
+                self.curriculum.record(start, ok);
+            }
+        }
+        let share = standing as f64 / total.max(1) as f64;
+        let success = succeeded as f64 / ended.max(1) as f64;
+        let per = self.assist.all();
+        (
+            format!(
+                "{share:.3},{current:.1},{:.3},{success:.3},{},{},{},{},{}",
+                stats.mean_std, per[0], per[1], per[2], per[3], per[4]
+            ),
+            format!("standing {share:.2}, success {success:.2} ({ended}), assist {per:?} N"),
+        )
+    }
+
+    fn checkpoint_state(&self) -> serde_json::Value {
+        serde_json::json!({ "assist_n": self.assist.mean(), "assist_per_start": self.assist.all() })
+    }
+
+    fn resume(&mut self, state: &serde_json::Value) {
+        match state["assist_per_start"].as_array() {
+            Some(per) if per.len() == Start::ALL.len() => {
+                for (start, v) in Start::ALL.iter().zip(per) {
+                    self.assist.set(*start, v.as_f64().unwrap_or(0.0) as f32);
+                }
+            }
+            _ => {
+                let n = state["assist_n"].as_f64().unwrap_or(0.0) as f32;
+                Start::ALL.iter().for_each(|s| self.assist.set(*s, n));
+            }
+        }
+        eprintln!("assist {:?} N", self.assist.all());
+    }
+
+    fn plot(csv: &Path, png: &Path) -> anyhow::Result<()> {
+        plot_curve(csv, png)
+    }
+}
+
+pub(super) fn run(args: FrnArgs) -> anyhow::Result<()> {
+    ensure!(
+        args.assist.is_finite() && (0.0..96.0).contains(&args.assist),
+        "--assist must be in [0, 96) N (the robot weighs 96.9 N)"
+    );
+    ensure!(
+        args.fallen_cost.is_finite() && (0.0..=10.0).contains(&args.fallen_cost),
+        "--fallen-cost must be in [0, 10]"
+    );
+    ensure!(
+        (0.0..=1.0).contains(&args.weak_share),
+        "--weak-share must be in [0, 1]"
+    );
+    let common = &args.common;
+    let model = common.sim.load_model()?;
+    let config = common.sim.load_config()?;
+    let assist = Assist::new(args.assist);
+    let rise = common.rise.rule()?;
+    let (trainer, steps) = trainer(common, 8_000_000, 0.0, |i, sampler| {
+        let world = SimWorld::new(&model, &config).expect("world builds from a validated model");
+        let mut task = FrnTask::new(assist.clone());
+        task.fallen_cost = args.fallen_cost;
+        task.weak_share = args.weak_share;
+        task.rise = rise;
+        Env::new(world, task, sampler, 1000, common.seed * 7919 + i as u64)
+    })?;
+    let run = FrnRun {
+        curriculum: AssistCurriculum::new(
+            assist.clone(),
+            args.promote_at,
+            args.assist_step,
+            args.assist,
+        ),
+        assist,
+    };
+    let out = common
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_FRN));
+    train_loop(trainer, run, common, steps, &out)
+}
+
+/// The paper's Fig. 5 from the curve CSV: reward per step and the assist force over env steps.
+pub fn plot_curve(csv: &Path, png: &Path) -> anyhow::Result<()> {
+    plot_csv(
+        csv,
+        png,
+        "FRN training: mean reward per policy action and assist force",
+        "mean reward per action",
+        (8, "assist force (N)"),
+    )
+}

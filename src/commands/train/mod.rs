@@ -1,0 +1,308 @@
+//! `tinker train frn|bskn`: PPO for the fall-recovery network (with the assist-force
+//! curriculum) and the ball-seeking-and-kicking network; one loop writes the ONNX policy, the
+//! reward curve (CSV + PNG) and resumable checkpoints for both. Here the options every run
+//! takes and that loop; each network's own options, episode figures and curve in `frn.rs` and
+//! `bskn.rs`.
+
+mod bskn;
+mod frn;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, ensure};
+use tinker_train::env::{Env, Task};
+use tinker_train::export::mlp_to_onnx;
+use tinker_train::ppo::{IterationStats, PpoConfig, Trainer};
+
+use super::{RiseArgs, SimOptions};
+use bskn::{BSKN_HEADER, BsknArgs, plot_bskn_curve};
+use frn::{FrnArgs, plot_curve};
+
+#[derive(clap::Subcommand, Debug)]
+pub enum Train {
+    /// The fall-recovery network (FRN).
+    Frn(FrnArgs),
+    /// The ball-seeking-and-kicking network (BSKN).
+    Bskn(BsknArgs),
+    /// Redraw a training curve PNG from its CSV (FRN or BSKN; e.g. after trimming or merging runs).
+    Curve {
+        /// The curve CSV `tinker train frn` wrote.
+        csv: PathBuf,
+        /// The PNG to write (default: the CSV's path with .png).
+        png: Option<PathBuf>,
+    },
+}
+
+/// What every training run takes.
+#[derive(clap::Args, Debug)]
+pub struct CommonArgs {
+    #[command(flatten)]
+    sim: SimOptions,
+    #[command(flatten)]
+    rise: RiseArgs,
+    /// Environment steps to train for (in total, counting a resumed run's steps).
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Parallel environments.
+    #[arg(long, default_value_t = 24)]
+    envs: usize,
+    /// Where to write the policy (default: assets/policies/<network>.onnx).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Reward curve CSV (default: next to --out, `<name>_curve.csv`; the PNG beside it).
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Checkpoint directory (default: next to --out, `<name>_ckpt/`).
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// Resume from the checkpoint directory, appending to the curve.
+    #[arg(long)]
+    resume: bool,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Entropy bonus coefficient (on Σ log-std). 0: FRN run 1 with 0.005 saw the std grow from
+    /// 1.0 to 1.12 over 12 M steps, noise too large to balance with.
+    #[arg(long, default_value_t = 0.0)]
+    entropy: f32,
+    /// Initial log-std of the Gaussian policy (0 = std 1.0, as the reference setup).
+    #[arg(long, allow_hyphen_values = true)]
+    init_log_std: Option<f32>,
+    /// Ceiling on the policy's std, applied before every rollout (also to a resumed run's):
+    /// a late fine-tune with less exploration noise, closer to the mean the runtime acts on.
+    #[arg(long)]
+    max_std: Option<f32>,
+    /// Write the ONNX, the curve and the checkpoint every this many iterations.
+    #[arg(long, default_value_t = 10)]
+    save_every: usize,
+}
+
+pub fn run(cmd: Train) -> anyhow::Result<()> {
+    match cmd {
+        Train::Frn(args) => frn::run(args),
+        Train::Bskn(args) => bskn::run(args),
+        Train::Curve { csv, png } => {
+            let png = png.unwrap_or_else(|| csv.with_extension("png"));
+            let header = std::fs::read_to_string(&csv)
+                .with_context(|| format!("reading {}", csv.display()))?;
+            if header.starts_with(BSKN_HEADER) {
+                plot_bskn_curve(&csv, &png)?;
+            } else {
+                plot_curve(&csv, &png)?;
+            }
+            eprintln!("wrote {}", png.display());
+            Ok(())
+        }
+    }
+}
+
+/// `dir/<stem of out><suffix>`.
+fn beside(out: &Path, suffix: &str) -> PathBuf {
+    let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("policy");
+    out.with_file_name(format!("{stem}{suffix}"))
+}
+
+/// One network's training run, as the shared loop sees it.
+trait Run<T: Task> {
+    /// The curve CSV's header.
+    const HEADER: &'static str;
+    /// The network's name in the ONNX doc string and the messages.
+    const NAME: &'static str;
+    /// Called once per iteration: reads (and resets) the environments' episode records,
+    /// returns the CSV fields after the common ones and a progress message.
+    fn iteration(&mut self, trainer: &mut Trainer<T>, stats: &IterationStats) -> (String, String);
+    /// The run's own state for the checkpoint.
+    fn checkpoint_state(&self) -> serde_json::Value;
+    /// Restores what `checkpoint_state` saved.
+    fn resume(&mut self, state: &serde_json::Value);
+    /// Redraws the curve PNG from the CSV.
+    fn plot(csv: &Path, png: &Path) -> anyhow::Result<()>;
+}
+
+/// Validated common settings and the trainer built from them.
+fn trainer<T: Task>(
+    common: &CommonArgs,
+    default_steps: u64,
+    init_log_std: f32,
+    make_env: impl FnMut(usize, std::sync::Arc<std::sync::Mutex<tinker_train::env::Sampler>>) -> Env<T>,
+) -> anyhow::Result<(Trainer<T>, u64)> {
+    ensure!(
+        common.envs >= 1 && common.envs <= 256,
+        "--envs must be in 1..=256"
+    );
+    let steps = common.steps.unwrap_or(default_steps);
+    ensure!(steps >= 1, "--steps must be positive");
+    ensure!(
+        common.entropy.is_finite() && common.entropy >= 0.0,
+        "--entropy must be finite and ≥ 0"
+    );
+    let init_log_std = common.init_log_std.unwrap_or(init_log_std);
+    ensure!(
+        init_log_std.is_finite() && (-5.0..=2.0).contains(&init_log_std),
+        "--init-log-std must be in [-5, 2]"
+    );
+    if let Some(max_std) = common.max_std {
+        ensure!(
+            max_std.is_finite() && (0.01..=5.0).contains(&max_std),
+            "--max-std must be in [0.01, 5], got {max_std}"
+        );
+    }
+    let mut ppo = PpoConfig {
+        envs: common.envs,
+        seed: common.seed,
+        entropy_coef: common.entropy,
+        init_log_std,
+        max_std: common.max_std,
+        ..PpoConfig::default()
+    };
+    if steps < (ppo.envs * ppo.horizon) as u64 {
+        // Smoke runs: one short iteration.
+        ppo.horizon = (steps as usize / ppo.envs).max(8);
+    }
+    let trainer = Trainer::new(ppo, make_env).map_err(anyhow::Error::msg)?;
+    Ok((trainer, steps))
+}
+
+/// The training loop every network shares: iterate, log the curve, save the ONNX, the curve
+/// PNG and the checkpoint every `save_every` iterations and at the end.
+fn train_loop<T: Task, R: Run<T>>(
+    mut trainer: Trainer<T>,
+    mut run: R,
+    common: &CommonArgs,
+    steps: u64,
+    out: &Path,
+) -> anyhow::Result<()> {
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let csv_path = common
+        .csv
+        .clone()
+        .unwrap_or_else(|| beside(out, "_curve.csv"));
+    let png_path = csv_path.with_extension("png");
+    let ckpt_dir = common
+        .checkpoint
+        .clone()
+        .unwrap_or_else(|| beside(out, "_ckpt"));
+    let mut csv = if common.resume {
+        let state = trainer
+            .load_checkpoint(&ckpt_dir)
+            .with_context(|| format!("resuming from {}", ckpt_dir.display()))?;
+        run.resume(&state);
+        eprintln!(
+            "resumed {} at {} env steps, iteration {}",
+            ckpt_dir.display(),
+            trainer.env_steps,
+            trainer.iteration,
+        );
+        // A curve from an older build keeps its rows under today's header (new columns last).
+        let text = std::fs::read_to_string(&csv_path)
+            .with_context(|| format!("reading {}", csv_path.display()))?;
+        if text.lines().next() != Some(R::HEADER) {
+            let rows: Vec<&str> = text.lines().skip(1).collect();
+            std::fs::write(&csv_path, format!("{}\n{}\n", R::HEADER, rows.join("\n")))
+                .with_context(|| format!("rewriting {}", csv_path.display()))?;
+        }
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(&csv_path)
+            .with_context(|| format!("appending to {}", csv_path.display()))?
+    } else {
+        let mut f = std::fs::File::create(&csv_path)
+            .with_context(|| format!("creating {}", csv_path.display()))?;
+        writeln!(f, "{}", R::HEADER)?;
+        f
+    };
+
+    let bar = indicatif::ProgressBar::new(steps);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} steps {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_position(trainer.env_steps.min(steps));
+    let save = |trainer: &Trainer<T>, run: &R| -> anyhow::Result<()> {
+        let layers = trainer
+            .net
+            .actor_dense()
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let state = run.checkpoint_state();
+        let doc = format!(
+            "Tinker {}, PPO, {} env steps, {state}",
+            R::NAME,
+            trainer.env_steps
+        );
+        let bytes = mlp_to_onnx(&layers, &trainer.norm.mean_f32(), &trainer.norm.std(), &doc);
+        std::fs::write(out, bytes).with_context(|| format!("writing {}", out.display()))?;
+        trainer
+            .save_checkpoint(&ckpt_dir, state)
+            .with_context(|| format!("writing the checkpoint {}", ckpt_dir.display()))?;
+        R::plot(&csv_path, &png_path)
+    };
+    while trainer.env_steps < steps {
+        let stats = trainer.iterate().map_err(anyhow::Error::msg)?;
+        let (fields, message) = run.iteration(&mut trainer, &stats);
+        writeln!(
+            csv,
+            "{},{},{:.1},{:.0},{:.4},{:.2},{},{fields}",
+            stats.iteration,
+            stats.env_steps,
+            stats.wall_s,
+            stats.steps_per_s,
+            stats.mean_reward_per_step,
+            stats.mean_episode_return,
+            stats.episodes,
+        )?;
+        csv.flush()?;
+        bar.set_position(stats.env_steps.min(steps));
+        let message = format!(
+            "{:.0} steps/s, reward/step {:.3}, {message}, std {:.2}",
+            stats.steps_per_s, stats.mean_reward_per_step, stats.mean_std
+        );
+        if bar.is_hidden() {
+            eprintln!(
+                "iter {} steps {} {message}",
+                stats.iteration, stats.env_steps
+            );
+        } else {
+            bar.set_message(message);
+        }
+        if stats.iteration % common.save_every.max(1) == 0 {
+            save(&trainer, &run)?;
+        }
+    }
+    save(&trainer, &run)?;
+    bar.finish();
+    eprintln!(
+        "wrote {}, {}, {} and {}",
+        out.display(),
+        csv_path.display(),
+        png_path.display(),
+        ckpt_dir.display()
+    );
+    Ok(())
+}
+
+/// A training curve PNG from its CSV: the reward (column 4) and one secondary column (index,
+/// label) over env steps (column 1).
+fn plot_csv(
+    csv: &Path,
+    png: &Path,
+    title: &str,
+    y_desc: &str,
+    (column, label): (usize, &str),
+) -> anyhow::Result<()> {
+    let text =
+        std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
+    let mut reward = Vec::new();
+    let mut secondary = Vec::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
+        if let (Some(steps), Some(r), Some(y)) = (num(1), num(4), num(column)) {
+            reward.push((steps, r));
+            secondary.push((steps, y));
+        }
+    }
+    crate::plot::training_curve(png, title, y_desc, &reward, Some((label, &secondary)))
+        .with_context(|| format!("writing {}", png.display()))
+}
