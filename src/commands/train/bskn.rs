@@ -200,11 +200,7 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
         task.getup = getup_frn.clone().map(|frn| (frn, args.getup_share));
         Env::new(world, task, sampler, 2000, common.seed * 7919 + i as u64)
     })?;
-    let out = common
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(DEFAULT_BSKN));
-    train_loop(trainer, BsknRun, common, steps, &out)
+    train_loop(trainer, BsknRun, common, steps, DEFAULT_BSKN)
 }
 
 /// The paper's Fig. 6 from the BSKN curve CSV: reward per step and the goal rate.

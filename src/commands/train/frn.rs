@@ -1,6 +1,6 @@
 //! `tinker train frn`: the fall-recovery network with the assist-force curriculum.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::ensure;
 use tinker_controller::app::DEFAULT_FRN;
@@ -137,11 +137,7 @@ pub(super) fn run(args: FrnArgs) -> anyhow::Result<()> {
         ),
         assist,
     };
-    let out = common
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(DEFAULT_FRN));
-    train_loop(trainer, run, common, steps, &out)
+    train_loop(trainer, run, common, steps, DEFAULT_FRN)
 }
 
 /// The paper's Fig. 5 from the curve CSV: reward per step and the assist force over env steps.

@@ -170,8 +170,13 @@ fn train_loop<T: Task, R: Run<T>>(
     mut run: R,
     common: &CommonArgs,
     steps: u64,
-    out: &Path,
+    default_out: &str,
 ) -> anyhow::Result<()> {
+    let out = common
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(default_out));
+    let out = out.as_path();
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
