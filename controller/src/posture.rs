@@ -112,14 +112,12 @@ impl RiseRule {
         Ok(Self { tilt_deg, height_m })
     }
 
-    /// Whether the torso is up by this rule (non-finite input is not up).
+    /// Whether the torso is up by this rule: not fallen by the fall rule (which reads
+    /// non-finite input as fallen), and within this rule's lines.
     pub fn is_up(&self, q_wxyz: [f64; 4], base_height_m: f64) -> bool {
-        let tilt = tilt_deg(q_wxyz);
-        tilt.is_finite()
-            && base_height_m.is_finite()
-            && tilt <= self.tilt_deg
+        !is_fallen_raw(q_wxyz, base_height_m)
+            && tilt_deg(q_wxyz) <= self.tilt_deg
             && base_height_m >= self.height_m
-            && !is_fallen_raw(q_wxyz, base_height_m)
     }
 
     /// The raw test the posture state machine is fed from `current`: standing falls by the

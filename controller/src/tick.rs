@@ -222,10 +222,7 @@ impl Controller {
         }
 
         // Posture.
-        let raw_fallen =
-            self.config
-                .rise
-                .raw_fallen(self.fsm.state(), state.imu_orientation, state.base_height);
+        let raw_fallen = self.raw_fallen(&state);
         let before = Self::policy_for(self.fsm.state());
         if self.fsm.update(raw_fallen) {
             self.stats.posture_switches += 1;
@@ -352,14 +349,19 @@ impl Controller {
         }
     }
 
+    /// The raw posture test for `state` from the posture held now: the fall rule while
+    /// standing, the rise rule while fallen.
+    fn raw_fallen(&self, state: &RobotState) -> bool {
+        self.config
+            .rise
+            .raw_fallen(self.fsm.state(), state.imu_orientation, state.base_height)
+    }
+
     /// After an outage: filters and the posture restart from the measured state (judged from
     /// the posture held before it, so a robot fallen before stays fallen until it meets the
     /// rise rule).
     fn resume_from(&mut self, state: &RobotState) {
-        let raw =
-            self.config
-                .rise
-                .raw_fallen(self.fsm.state(), state.imu_orientation, state.base_height);
+        let raw = self.raw_fallen(state);
         self.fsm.reset(if raw {
             Posture::Fallen
         } else {

@@ -46,7 +46,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::observation::gravity_in_body;
-use tinker_controller::posture::{DEBOUNCE_TICKS, RiseRule, is_fallen_raw};
+use tinker_controller::posture::{Posture, PostureFsm, RiseRule, is_fallen_raw};
 use tinker_controller::{Policy, TickConfig};
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::field::{CORNERS, ground_distance};
@@ -138,9 +138,9 @@ pub struct BsknTask {
     pub opponent: Option<Opponent>,
     /// The frozen FRN in the fallen slot, and the share of episodes that start lying.
     pub getup: Option<(MlpPolicy, f64)>,
-    /// Get-up start: consecutive steps the posture test has passed (None once handed over, and
-    /// in standing starts). Mirrors the controller's FSM: the same test, the same debounce.
-    getting_up: Option<u32>,
+    /// Get-up start: the controller's own posture state machine, fed as the tick feeds it
+    /// (None once handed over, and in standing starts).
+    getting_up: Option<PostureFsm>,
     steps: u32,
     /// Distance to the seek point after the previous step, m.
     previous_seek: f64,
@@ -257,6 +257,13 @@ fn seek_point(
     }
 }
 
+impl BsknTask {
+    /// The seek term's point for this task's field and clearance.
+    fn seek_point(&self, ball: [f64; 2], goal: [f64; 2]) -> [f64; 2] {
+        seek_point(ball, goal, &self.field, self.seek_clearance)
+    }
+}
+
 impl Task for BsknTask {
     fn reset(&mut self, world: &mut SimWorld, rng: &mut ChaCha8Rng) {
         let corner = rng.random_bool(self.corner_share);
@@ -272,17 +279,14 @@ impl Task for BsknTask {
         } else {
             world.place(&robot);
         }
-        self.getting_up = getup.then_some(0);
+        self.getting_up = getup.then_some(PostureFsm::new(Posture::Fallen));
         self.steps = 0;
         if let Some(o) = &mut self.opponent {
             o.reset(world, &self.field, rng, ball, robot.xy);
         }
         self.dt = world.config().physics.dt;
         let goal = self.field.goal_centre(GoalSide::attacked_by(0));
-        self.previous_seek = ground_distance(
-            robot.xy,
-            seek_point(ball, goal, &self.field, self.seek_clearance),
-        );
+        self.previous_seek = ground_distance(robot.xy, self.seek_point(ball, goal));
         let d_goal = ground_distance(ball, goal);
         self.episode = BsknEpisode {
             corner,
@@ -314,12 +318,10 @@ impl Task for BsknTask {
         let target = GoalSide::attacked_by(0);
         let goal = self.field.goal_centre(target);
         self.steps += 1;
-        if let Some(up) = self.getting_up {
+        if let Some(fsm) = &mut self.getting_up {
             // The FRN's part: nothing is rewarded or judged until the FSM hands over (by the
             // controller's rise rule).
-            let up = if self.rise.is_up(q, z) { up + 1 } else { 0 };
-            if up < DEBOUNCE_TICKS {
-                self.getting_up = Some(up);
+            if !fsm.update(self.rise.raw_fallen(fsm.state(), q, z)) {
                 let gave_up = self.steps >= GETUP_LIMIT_STEPS;
                 return (
                     0.0,
@@ -331,8 +333,7 @@ impl Task for BsknTask {
                 );
             }
             self.getting_up = None;
-            self.previous_seek =
-                ground_distance(me, seek_point(b, goal, &self.field, self.seek_clearance));
+            self.previous_seek = ground_distance(me, self.seek_point(b, goal));
         }
         let e = &mut self.episode;
         let d_goal = ground_distance(b, goal);
@@ -364,7 +365,7 @@ impl Task for BsknTask {
         let (pitch, roll) = (g[0].clamp(-1.0, 1.0).asin(), g[1].clamp(-1.0, 1.0).asin());
         let d_max = self.field.length.hypot(self.field.width);
 
-        let seek = ground_distance(me, seek_point(b, goal, &self.field, self.seek_clearance));
+        let seek = ground_distance(me, self.seek_point(b, goal));
         let closing = (self.previous_seek - seek) / self.dt;
         self.previous_seek = seek;
         let to_ball = [b[0] - x, b[1] - y];
