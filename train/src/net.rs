@@ -76,7 +76,8 @@ pub struct ActorCritic {
 }
 
 impl ActorCritic {
-    pub fn new(hidden: usize, init_log_std: f32, device: &Device) -> Result<Self> {
+    /// A fresh network whose initial weights are a function of `seed` alone.
+    pub fn new(hidden: usize, init_log_std: f32, seed: u64, device: &Device) -> Result<Self> {
         let varmap = VarMap::new();
         let vb = VarBuilder::from_varmap(&varmap, DType::F32, device);
         let actor = vec![
@@ -90,6 +91,7 @@ impl ActorCritic {
             linear(hidden, 1, vb.pp("critic.l2"))?,
         ];
         let log_std = Var::from_tensor(&Tensor::full(init_log_std, NUM_JOINTS, device)?)?;
+        seeded_init(&varmap, seed, device)?;
         // Small initial actions: the oscillator prior leads at first.
         {
             let data = varmap.data().lock().expect("varmap lock");
@@ -125,23 +127,27 @@ impl ActorCritic {
         Self::run(&self.critic, x)?.squeeze(1)
     }
 
+    /// The actor's variables and the log-std, in a fixed order.
     pub fn actor_vars(&self) -> Vec<Var> {
-        let data = self.varmap.data().lock().expect("varmap lock");
-        let mut v: Vec<Var> = data
-            .iter()
-            .filter(|(k, _)| k.starts_with("actor."))
-            .map(|(_, v)| v.clone())
-            .collect();
+        let mut v = self.vars_named("actor.");
         v.push(self.log_std.clone());
         v
     }
 
+    /// The critic's variables, in a fixed order.
     pub fn critic_vars(&self) -> Vec<Var> {
+        self.vars_named("critic.")
+    }
+
+    /// The variables under `prefix`, sorted by name: the VarMap is a HashMap, whose order
+    /// changes from process to process, and the gradient-norm clip sums over this list — in
+    /// hash order two runs of one seed rounded differently and parted after the first update.
+    fn vars_named(&self, prefix: &str) -> Vec<Var> {
         let data = self.varmap.data().lock().expect("varmap lock");
-        data.iter()
-            .filter(|(k, _)| k.starts_with("critic."))
-            .map(|(_, v)| v.clone())
-            .collect()
+        let mut named: Vec<(&String, &Var)> =
+            data.iter().filter(|(k, _)| k.starts_with(prefix)).collect();
+        named.sort_by(|a, b| a.0.cmp(b.0));
+        named.into_iter().map(|(_, v)| v.clone()).collect()
     }
 
     /// The actor's layers as row-major f32 (candle's `Linear` stores `[out, in]`, as the
@@ -187,4 +193,39 @@ impl ActorCritic {
     pub fn log_std_values(&self) -> Result<Vec<f32>> {
         self.log_std.as_tensor().to_vec1::<f32>()
     }
+}
+
+/// Redraws every layer's initial weights from `seed`: candle draws them from an unseeded
+/// generator (the CPU device cannot be seeded), so two runs of one `--seed` started apart.
+/// The distributions are candle's own for `linear` (Kaiming-normal weights for ReLU gain,
+/// biases uniform in ±1/√fan_in), so training behaves as before, only reproducibly.
+fn seeded_init(varmap: &VarMap, seed: u64, device: &Device) -> Result<()> {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal, Uniform};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let data = varmap.data().lock().expect("varmap lock");
+    for net in ["actor", "critic"] {
+        for layer in 0..3 {
+            let (Some(w), Some(b)) = (
+                data.get(&format!("{net}.l{layer}.weight")),
+                data.get(&format!("{net}.l{layer}.bias")),
+            ) else {
+                candle_core::bail!("no layer {net}.l{layer}");
+            };
+            let (outputs, inputs) = w.dims2()?;
+            let fan_in = inputs as f32;
+            let normal = Normal::new(0.0f32, (2.0 / fan_in).sqrt())
+                .map_err(|e| candle_core::Error::Msg(e.to_string()))?;
+            let bound = 1.0 / fan_in.sqrt();
+            let uniform =
+                Uniform::new(-bound, bound).map_err(|e| candle_core::Error::Msg(e.to_string()))?;
+            let weights: Vec<f32> = (0..outputs * inputs)
+                .map(|_| normal.sample(&mut rng))
+                .collect();
+            let biases: Vec<f32> = (0..outputs).map(|_| uniform.sample(&mut rng)).collect();
+            w.set(&Tensor::from_vec(weights, (outputs, inputs), device)?)?;
+            b.set(&Tensor::from_vec(biases, outputs, device)?)?;
+        }
+    }
+    Ok(())
 }

@@ -112,7 +112,8 @@ impl<T: Task> Trainer<T> {
         mut make_env: impl FnMut(usize, Arc<Mutex<Sampler>>) -> Env<T>,
     ) -> Result<Self, String> {
         let device = Device::Cpu;
-        let net = ActorCritic::new(config.hidden, config.init_log_std, &device).map_err(err)?;
+        let net = ActorCritic::new(config.hidden, config.init_log_std, config.seed, &device)
+            .map_err(err)?;
         let norm = RunningNorm::default();
         let mlp = net.runtime_mlp(&norm).map_err(err)?;
         let log_std = [config.init_log_std; NUM_JOINTS];

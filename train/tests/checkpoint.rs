@@ -2,40 +2,18 @@
 //! caller's curriculum state; a damaged one is refused with the file named. A std ceiling
 //! (`--max-std`, the late low-noise fine-tune) holds on a resumed run's policy too.
 
-use tinker_sim::{RobotModel, SimConfig, SimWorld};
-use tinker_train::curriculum::Assist;
-use tinker_train::env::Env;
+mod common;
+
+use common::small_frn_trainer;
 use tinker_train::frn::FrnTask;
-use tinker_train::ppo::{PpoConfig, Trainer};
+use tinker_train::ppo::Trainer;
 
 fn trainer(seed: u64) -> Trainer<FrnTask> {
-    trainer_with(seed, None)
+    small_frn_trainer(seed, None, 1)
 }
 
 fn trainer_with(seed: u64, max_std: Option<f32>) -> Trainer<FrnTask> {
-    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
-    let model = RobotModel::load(&urdf).unwrap();
-    let config = SimConfig::default();
-    let ppo = PpoConfig {
-        envs: 2,
-        horizon: 16,
-        hidden: 32,
-        seed,
-        threads: 1,
-        max_std,
-        ..PpoConfig::default()
-    };
-    Trainer::new(ppo, |i, sampler| {
-        let world = SimWorld::new(&model, &config).unwrap();
-        Env::new(
-            world,
-            FrnTask::new(Assist::new(50.0)),
-            sampler,
-            100,
-            i as u64,
-        )
-    })
-    .unwrap()
+    small_frn_trainer(seed, max_std, 1)
 }
 
 #[test]

@@ -16,7 +16,7 @@ use tinker_train::net::{ActorCritic, RunningNorm};
 fn transitions_are_policy_actions_and_episodes_end_once() {
     let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
     let model = RobotModel::load(&urdf).unwrap();
-    let net = ActorCritic::new(32, 0.0, &Device::Cpu).unwrap();
+    let net = ActorCritic::new(32, 0.0, 1, &Device::Cpu).unwrap();
     let norm = RunningNorm::default();
     let sampler = Arc::new(Mutex::new(Sampler::new(
         net.runtime_mlp(&norm).unwrap(),

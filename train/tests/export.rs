@@ -16,7 +16,7 @@ fn scratch(name: &str) -> std::path::PathBuf {
 
 #[test]
 fn fast_path_agrees_with_tract() {
-    let net = ActorCritic::new(64, 0.0, &Device::Cpu).unwrap();
+    let net = ActorCritic::new(64, 0.0, 1, &Device::Cpu).unwrap();
     // Make the last layer non-trivial (it is initialised ×0.01).
     let mut norm = RunningNorm::default();
     let batch: Vec<[f32; OBS_DIM]> = (0..50)
@@ -48,7 +48,7 @@ fn fast_path_agrees_with_tract() {
 
 #[test]
 fn wrong_shape_fails_with_the_expected_shape_named() {
-    let net = ActorCritic::new(16, 0.0, &Device::Cpu).unwrap();
+    let net = ActorCritic::new(16, 0.0, 1, &Device::Cpu).unwrap();
     let mut layers = net.actor_dense().unwrap();
     // Drop three outputs: a 58 -> 7 network.
     let last = layers.last_mut().unwrap();
