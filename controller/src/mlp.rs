@@ -156,6 +156,21 @@ impl Mlp {
         &self.layers
     }
 
+    pub fn activation(&self) -> Activation {
+        self.activation
+    }
+
+    /// The output scale of an ML-Agents export (None for this project's own).
+    pub fn output_clamp(&self) -> Option<f32> {
+        self.output_clamp
+    }
+
+    /// The observation normaliser baked into the network: per-input mean and std.
+    pub fn normalisation(&self) -> (Vec<f32>, Vec<f32>) {
+        let std = self.inv_std.iter().map(|i| 1.0 / i).collect();
+        (self.mean.clone(), std)
+    }
+
     /// Forward pass into `out`; allocation-free.
     pub fn forward(&mut self, obs: &[f32; OBS_DIM], out: &mut [f32; NUM_JOINTS]) {
         for i in 0..OBS_DIM {

@@ -129,6 +129,11 @@ pub struct BsknTask {
     pub weights: BsknWeights,
     /// Share of episodes with the ball near a corner.
     pub corner_share: f64,
+    /// Of those, the share by the attacked goal (None: the four corners alike, as the shipped
+    /// run). Why: in the corner scenario the two corners by the attacked goal gave about half
+    /// the shots the other two did (`tinker eval corners`): the ball has to come out along the
+    /// end line there, a push the uniform draw shows a quarter as often as the open field.
+    pub attacked_corner_share: Option<f64>,
     /// Keep the seek point this far inside the walls, m (None: as the first runs, unclamped).
     pub seek_clearance: Option<f64>,
     /// The controller's rise rule (when a fallen robot counts as up again; the shipped BSKN's
@@ -156,6 +161,7 @@ impl BsknTask {
             field,
             weights: BsknWeights::default(),
             corner_share: 1.0 / 3.0,
+            attacked_corner_share: None,
             seek_clearance: None,
             rise: RiseRule::default(),
             opponent: None,
@@ -195,6 +201,25 @@ pub fn random_ball(field: &FieldSpec, rng: &mut impl Rng, corner: bool) -> [f64;
             rng.random_range(-(field.width / 2.0 - m)..field.width / 2.0 - m),
         ]
     }
+}
+
+/// A ball near a corner by robot 0's attacked goal with probability `attacked_share`, else by
+/// its own goal (either corner of that end alike).
+pub fn weighted_corner_ball(
+    field: &FieldSpec,
+    rng: &mut impl Rng,
+    attacked_share: f64,
+) -> [f64; 2] {
+    let attacked_x = field.goal_centre(GoalSide::attacked_by(0))[0].signum();
+    let by_attacked = rng.random_bool(attacked_share);
+    let which = rng.random_range(0..2);
+    let sign = CORNERS
+        .iter()
+        .map(|(_, sign)| *sign)
+        .filter(|sign| (sign[0] == attacked_x) == by_attacked)
+        .nth(which)
+        .expect("two corners at each end");
+    corner_ball(field, rng, sign)
 }
 
 /// A standing robot at a random point of the field (0.4 m from the walls) and heading, at least
@@ -267,7 +292,10 @@ impl BsknTask {
 impl Task for BsknTask {
     fn reset(&mut self, world: &mut SimWorld, rng: &mut ChaCha8Rng) {
         let corner = rng.random_bool(self.corner_share);
-        let ball = random_ball(&self.field, rng, corner);
+        let ball = match self.attacked_corner_share {
+            Some(share) if corner => weighted_corner_ball(&self.field, rng, share),
+            _ => random_ball(&self.field, rng, corner),
+        };
         let robot = random_robot(&self.field, rng, ball, 0.5);
         world.place_ball(ball, [0.0, 0.0]);
         let getup = self
@@ -407,6 +435,30 @@ impl Task for BsknTask {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn corner_starts_can_favour_the_attacked_end() {
+        let field = FieldSpec::default();
+        let attacked_x = field.goal_centre(GoalSide::attacked_by(0))[0];
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let by_attacked = |rng: &mut ChaCha8Rng, share| {
+            (0..400)
+                .filter(|_| {
+                    let b = weighted_corner_ball(&field, rng, share);
+                    assert!(
+                        b[0].abs() > field.length / 2.0 - 0.3
+                            && b[1].abs() > field.width / 2.0 - 0.3
+                    );
+                    b[0].signum() == attacked_x.signum()
+                })
+                .count()
+        };
+        assert_eq!(by_attacked(&mut rng, 1.0), 400);
+        assert_eq!(by_attacked(&mut rng, 0.0), 0);
+        let n = by_attacked(&mut rng, 0.75);
+        assert!((260..340).contains(&n), "{n} of 400 at 0.75");
+    }
 
     #[test]
     fn the_seek_point_of_a_corner_ball_by_the_goal_stays_where_a_robot_can_stand() {

@@ -10,3 +10,4 @@ pub mod frn;
 pub mod net;
 pub mod opponent;
 pub mod ppo;
+pub mod warm_start;

@@ -42,6 +42,10 @@ pub struct PpoConfig {
     pub max_std: Option<f32>,
     pub threads: usize,
     pub seed: u64,
+    /// Iterations at the start of a run in which only the critic learns: for a warm start
+    /// ([`Trainer::warm_start`]), whose fresh critic would otherwise steer the trained actor
+    /// with noise.
+    pub critic_warmup: usize,
 }
 
 impl Default for PpoConfig {
@@ -66,6 +70,7 @@ impl Default for PpoConfig {
                 .map(|n| n.get())
                 .unwrap_or(2),
             seed: 1,
+            critic_warmup: 0,
         }
     }
 }
@@ -215,6 +220,49 @@ impl<T: Task> Trainer<T> {
         out
     }
 
+    /// One clipped-surrogate step of the actor (and log-std) on a minibatch.
+    fn actor_step(
+        &mut self,
+        o: &Tensor,
+        a: &Tensor,
+        olp: &Tensor,
+        ad: &Tensor,
+    ) -> Result<(), String> {
+        let cfg = &self.config;
+        let ln_2pi = (2.0 * std::f32::consts::PI).ln();
+        let mu = self.net.mean(o).map_err(err)?;
+        let log_std = self.net.log_std.as_tensor();
+        let z = a
+            .sub(&mu)
+            .map_err(err)?
+            .broadcast_div(&log_std.exp().map_err(err)?)
+            .map_err(err)?;
+        let logp = ((z.sqr().map_err(err)? * -0.5)
+            .map_err(err)?
+            .broadcast_sub(log_std)
+            .map_err(err)?
+            - 0.5 * ln_2pi as f64)
+            .map_err(err)?
+            .sum(1)
+            .map_err(err)?;
+        let ratio = logp.sub(olp).map_err(err)?.exp().map_err(err)?;
+        let s1 = ratio.mul(ad).map_err(err)?;
+        let s2 = ratio
+            .clamp(1.0 - cfg.clip, 1.0 + cfg.clip)
+            .map_err(err)?
+            .mul(ad)
+            .map_err(err)?;
+        let surrogate = s1.minimum(&s2).map_err(err)?.mean_all().map_err(err)?;
+        let entropy = log_std.sum_all().map_err(err)?;
+        let actor_loss = ((surrogate.neg().map_err(err)?
+            - (entropy * cfg.entropy_coef as f64).map_err(err)?)
+        .map_err(err))?;
+        let mut grads = actor_loss.backward().map_err(err)?;
+        clip_grads(&mut grads, &self.net.actor_vars(), cfg.max_grad_norm)?;
+        self.actor_opt.step(&grads).map_err(err)?;
+        Ok(())
+    }
+
     /// One PPO iteration.
     pub fn iterate(&mut self) -> Result<IterationStats, String> {
         let t0 = Instant::now();
@@ -287,7 +335,6 @@ impl<T: Task> Trainer<T> {
 
         let mut idx: Vec<u32> = (0..n as u32).collect();
         let mb = n / cfg.minibatches.max(1);
-        let ln_2pi = (2.0 * std::f32::consts::PI).ln();
         for _ in 0..cfg.epochs {
             idx.shuffle(&mut self.rng);
             for m in 0..cfg.minibatches {
@@ -298,37 +345,10 @@ impl<T: Task> Trainer<T> {
                 let olp = old_logp_t.index_select(&ids, 0).map_err(err)?;
                 let ad = adv_t.index_select(&ids, 0).map_err(err)?;
                 let rt = ret_t.index_select(&ids, 0).map_err(err)?;
-                // Actor.
-                let mu = self.net.mean(&o).map_err(err)?;
-                let log_std = self.net.log_std.as_tensor();
-                let z = a
-                    .sub(&mu)
-                    .map_err(err)?
-                    .broadcast_div(&log_std.exp().map_err(err)?)
-                    .map_err(err)?;
-                let logp = ((z.sqr().map_err(err)? * -0.5)
-                    .map_err(err)?
-                    .broadcast_sub(log_std)
-                    .map_err(err)?
-                    - 0.5 * ln_2pi as f64)
-                    .map_err(err)?
-                    .sum(1)
-                    .map_err(err)?;
-                let ratio = logp.sub(&olp).map_err(err)?.exp().map_err(err)?;
-                let s1 = ratio.mul(&ad).map_err(err)?;
-                let s2 = ratio
-                    .clamp(1.0 - cfg.clip, 1.0 + cfg.clip)
-                    .map_err(err)?
-                    .mul(&ad)
-                    .map_err(err)?;
-                let surrogate = s1.minimum(&s2).map_err(err)?.mean_all().map_err(err)?;
-                let entropy = log_std.sum_all().map_err(err)?;
-                let actor_loss = ((surrogate.neg().map_err(err)?
-                    - (entropy * cfg.entropy_coef as f64).map_err(err)?)
-                .map_err(err))?;
-                let mut grads = actor_loss.backward().map_err(err)?;
-                clip_grads(&mut grads, &self.net.actor_vars(), cfg.max_grad_norm)?;
-                self.actor_opt.step(&grads).map_err(err)?;
+                // Actor (after the critic's warm-up).
+                if self.iteration >= cfg.critic_warmup {
+                    self.actor_step(&o, &a, &olp, &ad)?;
+                }
                 // Critic.
                 let v = self.net.value(&o).map_err(err)?;
                 let value_loss = (v

@@ -23,6 +23,10 @@ pub struct BsknArgs {
     /// Share of episodes with the ball within 0.3 m of a corner.
     #[arg(long, default_value_t = 1.0 / 3.0)]
     corner_share: f64,
+    /// Of the corner starts, the share with the ball by the attacked goal's two corners
+    /// (default: the four corners alike, as the shipped run).
+    #[arg(long)]
+    attacked_corner_share: Option<f64>,
     /// Share of the environments with an opponent robot on the field (the frozen runtime stack
     /// of --opponent-bskn and --opponent-frn, attacking the other goal).
     #[arg(long, default_value_t = 1.0 / 3.0)]
@@ -118,6 +122,12 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
         (0.0..=1.0).contains(&args.corner_share),
         "--corner-share must be in [0, 1]"
     );
+    if let Some(share) = args.attacked_corner_share {
+        ensure!(
+            (0.0..=1.0).contains(&share),
+            "--attacked-corner-share must be in [0, 1], got {share}"
+        );
+    }
     let common = &args.common;
     let model = common.sim.load_model()?;
     let config = common.sim.load_config()?;
@@ -193,6 +203,7 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
             SimWorld::build(&model, &config, &scene).expect("world builds from a validated model");
         let mut task = BsknTask::new(field);
         task.corner_share = args.corner_share;
+        task.attacked_corner_share = args.attacked_corner_share;
         task.seek_clearance = args.seek_clearance;
         task.rise = rise;
         task.weights = weights;

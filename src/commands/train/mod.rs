@@ -11,6 +11,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, ensure};
+use tinker_controller::onnx::load_mlp;
 use tinker_train::env::{Env, Task};
 use tinker_train::export::mlp_to_onnx;
 use tinker_train::ppo::{IterationStats, PpoConfig, Trainer};
@@ -72,6 +73,20 @@ pub struct CommonArgs {
     /// a late fine-tune with less exploration noise, closer to the mean the runtime acts on.
     #[arg(long)]
     max_std: Option<f32>,
+    /// Start from this trained policy (a plain-MLP ONNX, e.g. the shipped one) instead of fresh
+    /// weights: its actor and observation normaliser, a fresh critic, the log-std of
+    /// --init-log-std. The curve and the step count start at 0. Not with --resume.
+    #[arg(long)]
+    init_policy: Option<PathBuf>,
+    /// Iterations at the start in which only the critic learns (for --init-policy: a fresh
+    /// critic's first advantages are noise).
+    #[arg(long, default_value_t = 0)]
+    critic_warmup: usize,
+    /// Adam's learning rate at iteration 0 (decays linearly to 30 % of it over 800
+    /// iterations, then held). A fine-tune from --init-policy wants the rate the run it
+    /// continues ended at (9e-5 for the default).
+    #[arg(long, default_value_t = 3e-4)]
+    lr: f64,
     /// Write the ONNX, the curve and the checkpoint every this many iterations.
     #[arg(long, default_value_t = 10)]
     save_every: usize,
@@ -147,8 +162,19 @@ fn trainer<T: Task>(
             "--max-std must be in [0.01, 5], got {max_std}"
         );
     }
+    ensure!(
+        common.lr.is_finite() && common.lr > 0.0 && common.lr <= 0.01,
+        "--lr must be in (0, 0.01], got {}",
+        common.lr
+    );
+    ensure!(
+        !(common.resume && common.init_policy.is_some()),
+        "--init-policy starts a new run; --resume carries on a checkpoint: give one of them"
+    );
     let mut ppo = PpoConfig {
         envs: common.envs,
+        lr: common.lr,
+        critic_warmup: common.critic_warmup,
         seed: common.seed,
         entropy_coef: common.entropy,
         init_log_std,
@@ -159,7 +185,25 @@ fn trainer<T: Task>(
         // Smoke runs: one short iteration.
         ppo.horizon = (steps as usize / ppo.envs).max(8);
     }
-    let trainer = Trainer::new(ppo, make_env).map_err(anyhow::Error::msg)?;
+    let mut trainer = Trainer::new(ppo, make_env).map_err(anyhow::Error::msg)?;
+    if let Some(path) = &common.init_policy {
+        let policy = load_mlp(path)
+            .with_context(|| format!("--init-policy {}", path.display()))?
+            .with_context(|| {
+                format!(
+                    "--init-policy {}: not a plain MLP (only this project's own exports warm-start)",
+                    path.display()
+                )
+            })?;
+        trainer
+            .warm_start(&policy)
+            .with_context(|| format!("--init-policy {}", path.display()))?;
+        eprintln!(
+            "warm start from {} (critic alone for {} iterations)",
+            path.display(),
+            common.critic_warmup
+        );
+    }
     Ok((trainer, steps))
 }
 
@@ -231,8 +275,12 @@ fn train_loop<T: Task, R: Run<T>>(
             .actor_dense()
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         let state = run.checkpoint_state();
+        let start = match &common.init_policy {
+            Some(p) => format!(", warm-started from {}", p.display()),
+            None => String::new(),
+        };
         let doc = format!(
-            "Tinker {}, PPO, {} env steps, {state}",
+            "Tinker {}, PPO, {} env steps{start}, {state}",
             R::NAME,
             trainer.env_steps
         );

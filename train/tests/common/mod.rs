@@ -1,24 +1,29 @@
 //! A small FRN trainer for the tests: two environments, short rollouts, a narrow network.
 
+#![allow(dead_code)] // each test file uses its own part
+
 use tinker_sim::{RobotModel, SimConfig, SimWorld};
 use tinker_train::curriculum::Assist;
 use tinker_train::env::Env;
 use tinker_train::frn::FrnTask;
 use tinker_train::ppo::{PpoConfig, Trainer};
 
-pub fn small_frn_trainer(seed: u64, max_std: Option<f32>, threads: usize) -> Trainer<FrnTask> {
-    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
-    let model = RobotModel::load(&urdf).unwrap();
-    let config = SimConfig::default();
-    let ppo = PpoConfig {
+/// The small settings: 2 environments × 16 steps, 32 hidden units, one rollout thread.
+pub fn small_ppo(seed: u64) -> PpoConfig {
+    PpoConfig {
         envs: 2,
         horizon: 16,
         hidden: 32,
         seed,
-        threads,
-        max_std,
+        threads: 1,
         ..PpoConfig::default()
-    };
+    }
+}
+
+pub fn frn_trainer(ppo: PpoConfig) -> Trainer<FrnTask> {
+    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
+    let model = RobotModel::load(&urdf).unwrap();
+    let config = SimConfig::default();
     Trainer::new(ppo, |i, sampler| {
         let world = SimWorld::new(&model, &config).unwrap();
         Env::new(
@@ -30,4 +35,12 @@ pub fn small_frn_trainer(seed: u64, max_std: Option<f32>, threads: usize) -> Tra
         )
     })
     .unwrap()
+}
+
+pub fn small_frn_trainer(seed: u64, max_std: Option<f32>, threads: usize) -> Trainer<FrnTask> {
+    frn_trainer(PpoConfig {
+        max_std,
+        threads,
+        ..small_ppo(seed)
+    })
 }

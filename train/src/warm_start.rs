@@ -1,0 +1,102 @@
+//! Starting a run from a trained policy — a plain-MLP ONNX as `tinker train` writes it — instead
+//! of fresh weights: the actor and the observation normaliser come from the file, the critic
+//! starts fresh. Why: a checkpoint directory is a by-product of one machine's run (gitignored,
+//! gone with the checkout), while the ONNX ships; a fine-tune of the shipped policy on a fresh
+//! clone has to start from what ships.
+//!
+//! A fresh critic makes the first advantages noise, so `PpoConfig::critic_warmup` iterations
+//! train the critic alone before the actor moves.
+
+use candle_core::Tensor;
+use tinker_controller::mlp::{Activation, Mlp};
+
+use crate::env::Task;
+use crate::ppo::Trainer;
+
+/// How many samples a warm-started normaliser counts as seen: of the order of a long run's, so
+/// that the first rollouts (9 600 samples each) move the statistics the actor was trained on
+/// by about 0.1 % per iteration instead of replacing them.
+pub const WARM_NORM_COUNT: f64 = 1e7;
+
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum WarmStartError {
+    #[error("the policy has {found} layers, the trainer's actor {expected}")]
+    Layers { found: usize, expected: usize },
+    #[error(
+        "the policy's layer {layer} is {found_outputs}×{found_inputs}, the trainer's actor has {expected_outputs}×{expected_inputs}"
+    )]
+    Shape {
+        layer: usize,
+        found_outputs: usize,
+        found_inputs: usize,
+        expected_outputs: usize,
+        expected_inputs: usize,
+    },
+    #[error("the policy's hidden activation is {found:?}, the trainer's actor uses tanh")]
+    Activation { found: Activation },
+    #[error("the policy scales its outputs (an ML-Agents export); the trainer's actor does not")]
+    OutputScale,
+    #[error("setting the weights: {0}")]
+    Weights(String),
+}
+
+impl<T: Task> Trainer<T> {
+    /// Replaces the actor's weights and the normaliser by `policy`'s. The log-std stays the
+    /// configured one (an ONNX holds the mean action only).
+    pub fn warm_start(&mut self, policy: &Mlp) -> Result<(), WarmStartError> {
+        if policy.activation() != Activation::Tanh {
+            return Err(WarmStartError::Activation {
+                found: policy.activation(),
+            });
+        }
+        if policy.output_clamp().is_some() {
+            return Err(WarmStartError::OutputScale);
+        }
+        let ours = self
+            .net
+            .actor_dense()
+            .map_err(|e| WarmStartError::Weights(e.to_string()))?;
+        let theirs = policy.layers();
+        if theirs.len() != ours.len() {
+            return Err(WarmStartError::Layers {
+                found: theirs.len(),
+                expected: ours.len(),
+            });
+        }
+        for (layer, (a, b)) in theirs.iter().zip(&ours).enumerate() {
+            if (a.outputs, a.inputs) != (b.outputs, b.inputs) {
+                return Err(WarmStartError::Shape {
+                    layer,
+                    found_outputs: a.outputs,
+                    found_inputs: a.inputs,
+                    expected_outputs: b.outputs,
+                    expected_inputs: b.inputs,
+                });
+            }
+        }
+        let weights = |e: candle_core::Error| WarmStartError::Weights(e.to_string());
+        let data = self.net.varmap.data().lock().expect("varmap lock");
+        for (i, layer) in theirs.iter().enumerate() {
+            let device = candle_core::Device::Cpu;
+            let (Some(w), Some(b)) = (
+                data.get(&format!("actor.l{i}.weight")),
+                data.get(&format!("actor.l{i}.bias")),
+            ) else {
+                return Err(WarmStartError::Weights(format!("no actor layer {i}")));
+            };
+            // Row-major [outputs, inputs], as candle's Linear stores it.
+            let wt = Tensor::from_slice(&layer.weight, (layer.outputs, layer.inputs), &device)
+                .map_err(weights)?;
+            let bt = Tensor::from_slice(&layer.bias, layer.outputs, &device).map_err(weights)?;
+            w.set(&wt).map_err(weights)?;
+            b.set(&bt).map_err(weights)?;
+        }
+        drop(data);
+        let (mean, std) = policy.normalisation();
+        self.norm.mean = mean.iter().map(|m| *m as f64).collect();
+        self.norm.var = std.iter().map(|s| (*s as f64).powi(2)).collect();
+        self.norm.count = WARM_NORM_COUNT;
+        Ok(())
+    }
+}

@@ -1,0 +1,111 @@
+//! A run started from an exported policy acts as that policy did: the actor and the normaliser
+//! come back from the ONNX (the runtime network it exports again is the same), the critic's
+//! warm-up leaves the actor alone while the critic learns, and a policy of another shape is
+//! refused with both shapes named.
+
+mod common;
+
+use common::{frn_trainer, small_ppo};
+use tinker_controller::observation::OBS_DIM;
+use tinker_controller::onnx::load_mlp;
+use tinker_shared::NUM_JOINTS;
+use tinker_train::export::mlp_to_onnx;
+use tinker_train::frn::FrnTask;
+use tinker_train::ppo::{PpoConfig, Trainer};
+use tinker_train::warm_start::WarmStartError;
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("tinker-warm-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// Trains two iterations (so the normaliser and the weights are not the initial ones) and
+/// exports the actor as `tinker train` does.
+fn exported_policy(name: &str) -> std::path::PathBuf {
+    let mut t = frn_trainer(small_ppo(11));
+    t.iterate().unwrap();
+    t.iterate().unwrap();
+    let layers = t.net.actor_dense().unwrap();
+    let path = scratch(name);
+    std::fs::write(
+        &path,
+        mlp_to_onnx(&layers, &t.norm.mean_f32(), &t.norm.std(), "test"),
+    )
+    .unwrap();
+    path
+}
+
+fn actor_weights(t: &Trainer<FrnTask>) -> Vec<Vec<f32>> {
+    t.net
+        .actor_dense()
+        .unwrap()
+        .into_iter()
+        .flat_map(|l| [l.weight, l.bias])
+        .collect()
+}
+
+fn critic_weights(t: &Trainer<FrnTask>) -> Vec<Vec<f32>> {
+    t.net
+        .critic_vars()
+        .iter()
+        .map(|v| v.as_tensor().flatten_all().unwrap().to_vec1().unwrap())
+        .collect()
+}
+
+#[test]
+fn a_warm_start_acts_as_the_exported_policy() {
+    let path = exported_policy("a.onnx");
+    let policy = load_mlp(&path).unwrap().expect("a plain MLP");
+    let mut t = frn_trainer(small_ppo(12));
+    t.warm_start(&policy).unwrap();
+    let mut ours = t.net.runtime_mlp(&t.norm).unwrap();
+    let mut theirs = policy.clone();
+    let mut worst = 0.0f32;
+    for k in 0..20 {
+        let obs: [f32; OBS_DIM] = std::array::from_fn(|i| ((i * 5 + k * 11) as f32 * 0.31).sin());
+        let (mut a, mut b) = ([0.0f32; NUM_JOINTS], [0.0f32; NUM_JOINTS]);
+        ours.forward(&obs, &mut a);
+        theirs.forward(&obs, &mut b);
+        assert!(b.iter().any(|v| *v != 0.0));
+        for i in 0..NUM_JOINTS {
+            worst = worst.max((a[i] - b[i]).abs());
+        }
+    }
+    assert!(worst < 1e-5, "warm-started actor differs by {worst}");
+}
+
+#[test]
+fn the_critic_warms_up_alone() {
+    let path = exported_policy("b.onnx");
+    let policy = load_mlp(&path).unwrap().expect("a plain MLP");
+    let mut t = frn_trainer(PpoConfig {
+        critic_warmup: 1,
+        ..small_ppo(13)
+    });
+    t.warm_start(&policy).unwrap();
+    let (actor0, critic0) = (actor_weights(&t), critic_weights(&t));
+    t.iterate().unwrap();
+    assert_eq!(actor_weights(&t), actor0, "the actor moved in the warm-up");
+    assert_ne!(critic_weights(&t), critic0, "the critic did not learn");
+    t.iterate().unwrap();
+    assert_ne!(
+        actor_weights(&t),
+        actor0,
+        "the actor did not learn after the warm-up"
+    );
+}
+
+#[test]
+fn another_shape_is_refused_with_both_named() {
+    let path = exported_policy("c.onnx");
+    let policy = load_mlp(&path).unwrap().expect("a plain MLP");
+    let mut wide = frn_trainer(PpoConfig {
+        hidden: 48,
+        ..small_ppo(14)
+    });
+    let e = wide.warm_start(&policy).unwrap_err();
+    assert!(matches!(e, WarmStartError::Shape { layer: 0, .. }), "{e:?}");
+    let text = e.to_string();
+    assert!(text.contains("32×58") && text.contains("48×58"), "{text}");
+}
