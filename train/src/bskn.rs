@@ -134,6 +134,12 @@ pub struct BsknTask {
     /// the shots the other two did (`tinker eval corners`): the ball has to come out along the
     /// end line there, a push the uniform draw shows a quarter as often as the open field.
     pub attacked_corner_share: Option<f64>,
+    /// Share of the standing starts with the robot 0.15–0.4 m from a wall (the rest, and every
+    /// get-up start, at least 0.4 m in). Why: in matches the robots spend much of the play by
+    /// the walls, where the ball goes, and the falls that chain into an unrecovered one were
+    /// there (seed-1 300 s match: ten get-ups 0.15–0.3 m from the side wall, each falling
+    /// again within a second) — a strip no start covered.
+    pub wall_start_share: f64,
     /// Keep the seek point this far inside the walls, m (None: as the first runs, unclamped).
     pub seek_clearance: Option<f64>,
     /// The controller's rise rule (when a fallen robot counts as up again; the shipped BSKN's
@@ -162,6 +168,7 @@ impl BsknTask {
             weights: BsknWeights::default(),
             corner_share: 1.0 / 3.0,
             attacked_corner_share: None,
+            wall_start_share: 0.0,
             seek_clearance: None,
             rise: RiseRule::default(),
             opponent: None,
@@ -253,6 +260,34 @@ pub fn random_robot(
     }
 }
 
+/// A standing robot 0.15–0.4 m from one of the four walls (0.15 m from the walls beside it),
+/// at a random heading, at least `min_distance` from `ball`.
+pub fn robot_by_a_wall(
+    field: &FieldSpec,
+    rng: &mut impl Rng,
+    ball: [f64; 2],
+    min_distance: f64,
+) -> Placement {
+    let (hx, hy) = (field.length / 2.0, field.width / 2.0);
+    let mut xy = [0.0; 2];
+    for _ in 0..100 {
+        let d = rng.random_range(0.15..0.4);
+        let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        xy = if rng.random_bool(0.5) {
+            [side * (hx - d), rng.random_range(-(hy - 0.15)..hy - 0.15)]
+        } else {
+            [rng.random_range(-(hx - 0.15)..hx - 0.15), side * (hy - d)]
+        };
+        if ground_distance(xy, ball) >= min_distance {
+            break;
+        }
+    }
+    Placement {
+        xy,
+        ..random_robot(field, rng, ball, 0.0)
+    }
+}
+
 /// The point `BEHIND_BALL` m behind the ball, on the line from the goal through the ball —
 /// kept `clearance` m inside the walls when given. Why the option: with the ball in a corner by
 /// the attacked goal, the unclamped point lies in or behind the side wall, where no robot can
@@ -296,12 +331,19 @@ impl Task for BsknTask {
             Some(share) if corner => weighted_corner_ball(&self.field, rng, share),
             _ => random_ball(&self.field, rng, corner),
         };
-        let robot = random_robot(&self.field, rng, ball, 0.5);
-        world.place_ball(ball, [0.0, 0.0]);
         let getup = self
             .getup
             .as_ref()
             .is_some_and(|(_, share)| rng.random_bool(*share));
+        // Lying robots stay 0.4 m in: a body laid down nearer could reach into the wall.
+        let by_wall =
+            !getup && self.wall_start_share > 0.0 && rng.random_bool(self.wall_start_share);
+        let robot = if by_wall {
+            robot_by_a_wall(&self.field, rng, ball, 0.5)
+        } else {
+            random_robot(&self.field, rng, ball, 0.5)
+        };
+        world.place_ball(ball, [0.0, 0.0]);
         if getup {
             world.place(&lying(rng, robot.xy, robot.yaw).0);
         } else {
@@ -436,6 +478,26 @@ impl Task for BsknTask {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    #[test]
+    fn wall_starts_stand_in_the_strip_by_a_wall() {
+        let field = FieldSpec::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        for _ in 0..400 {
+            let ball = random_ball(&field, &mut rng, false);
+            let p = robot_by_a_wall(&field, &mut rng, ball, 0.5);
+            let gap_x = field.length / 2.0 - p.xy[0].abs();
+            let gap_y = field.width / 2.0 - p.xy[1].abs();
+            let nearest = gap_x.min(gap_y);
+            assert!(
+                (0.15..0.4).contains(&nearest),
+                "{:?}: {nearest} m from a wall",
+                p.xy
+            );
+            assert!(gap_x >= 0.15 && gap_y >= 0.15, "{:?}", p.xy);
+            assert!(p.yaw.is_finite() && p.joints.iter().all(|q| q.is_finite()));
+        }
+    }
 
     #[test]
     fn corner_starts_can_favour_the_attacked_end() {

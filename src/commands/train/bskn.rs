@@ -27,6 +27,10 @@ pub struct BsknArgs {
     /// (default: the four corners alike, as the shipped run).
     #[arg(long)]
     attacked_corner_share: Option<f64>,
+    /// Share of the standing starts with the robot 0.15–0.4 m from a wall (default 0: at
+    /// least 0.4 m in, as the shipped run).
+    #[arg(long, default_value_t = 0.0)]
+    wall_start_share: f64,
     /// Share of the environments with an opponent robot on the field (the frozen runtime stack
     /// of --opponent-bskn and --opponent-frn, attacking the other goal).
     #[arg(long, default_value_t = 1.0 / 3.0)]
@@ -128,6 +132,11 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
             "--attacked-corner-share must be in [0, 1], got {share}"
         );
     }
+    ensure!(
+        (0.0..=1.0).contains(&args.wall_start_share),
+        "--wall-start-share must be in [0, 1], got {}",
+        args.wall_start_share
+    );
     let common = &args.common;
     let model = common.sim.load_model()?;
     let config = common.sim.load_config()?;
@@ -204,6 +213,7 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
         let mut task = BsknTask::new(field);
         task.corner_share = args.corner_share;
         task.attacked_corner_share = args.attacked_corner_share;
+        task.wall_start_share = args.wall_start_share;
         task.seek_clearance = args.seek_clearance;
         task.rise = rise;
         task.weights = weights;
