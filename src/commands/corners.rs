@@ -22,8 +22,9 @@ use tinker_controller::{Controller, TickConfig};
 use tinker_sim::falls::FallTracker;
 use tinker_sim::field::{CORNERS, ground_distance};
 use tinker_sim::{FieldSpec, GoalSide, Scene, SimWorld};
-use tinker_train::bskn::{SHOT_GAIN_M, corner_ball, random_robot};
+use tinker_train::bskn::SHOT_GAIN_M;
 use tinker_train::env::control_traced;
+use tinker_train::starts::{corner_ball, random_robot};
 
 use super::record::Recording;
 use super::{RiseArgs, SimOptions, print_json, required_policy};

@@ -2,7 +2,9 @@
 //!
 //! Episodes (20 s) start on the soccer field with the robot standing at a random point and
 //! heading and the ball anywhere — a third of the time within 0.3 m of a corner, where the walls
-//! are in the way — at least 0.5 m from the robot. The oscillator runs in walk mode
+//! are in the way — at least 0.5 m from the robot (the placements: [`crate::starts`]; options
+//! weight the corners toward the attacked end and start some robots by a wall). The oscillator
+//! runs in walk mode
 //! (d_h = 40°, `oscillator::WALK`); the policy fills both slots, and a fall (the controller's own
 //! posture test) ends the episode: in a match the FRN takes over there, which is not this
 //! policy's job. Robot 0 learns and attacks the east (+x) goal.
@@ -40,8 +42,6 @@
 //! seen in training, and it fell again within the second the recovery must hold, over and over
 //! (traced in the seed-1 300 s match: 6 of the 7 downs longer than 8 s were such chains).
 
-use std::f64::consts::PI;
-
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::mlp::MlpPolicy;
@@ -49,13 +49,14 @@ use tinker_controller::observation::gravity_in_body;
 use tinker_controller::posture::{Posture, PostureFsm, RiseRule, is_fallen_raw};
 use tinker_controller::{Policy, TickConfig};
 use tinker_shared::NUM_JOINTS;
-use tinker_sim::field::{CORNERS, ground_distance};
+use tinker_sim::field::ground_distance;
 use tinker_sim::perception::heading;
-use tinker_sim::{FieldSpec, GoalSide, Placement, SimWorld};
+use tinker_sim::{FieldSpec, GoalSide, SimWorld};
 
 use crate::env::{Outcome, Task};
 use crate::frn::lying;
 use crate::opponent::Opponent;
+use crate::starts::{random_ball, random_robot, robot_by_a_wall, weighted_corner_ball};
 
 /// Reward weights (see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -180,111 +181,6 @@ impl BsknTask {
             ended: Vec::new(),
             dt: 0.01,
         }
-    }
-}
-
-/// A ball within 0.3 m of corner `sign` (one of [`CORNERS`]): its centre 3 cm clear of both
-/// walls up to 0.3 m in from each.
-pub fn corner_ball(field: &FieldSpec, rng: &mut impl Rng, sign: [f64; 2]) -> [f64; 2] {
-    let r = field.ball_radius;
-    let mut inset = || rng.random_range(r + 0.03..0.3);
-    let (ix, iy) = (inset(), inset());
-    [
-        sign[0] * (field.length / 2.0 - ix),
-        sign[1] * (field.width / 2.0 - iy),
-    ]
-}
-
-/// The ball's start: near a random corner or anywhere inside.
-pub fn random_ball(field: &FieldSpec, rng: &mut impl Rng, corner: bool) -> [f64; 2] {
-    let r = field.ball_radius;
-    if corner {
-        let (_, sign) = CORNERS[rng.random_range(0..CORNERS.len())];
-        corner_ball(field, rng, sign)
-    } else {
-        let m = r + 0.05;
-        [
-            rng.random_range(-(field.length / 2.0 - m)..field.length / 2.0 - m),
-            rng.random_range(-(field.width / 2.0 - m)..field.width / 2.0 - m),
-        ]
-    }
-}
-
-/// A ball near a corner by robot 0's attacked goal with probability `attacked_share`, else by
-/// its own goal (either corner of that end alike).
-pub fn weighted_corner_ball(
-    field: &FieldSpec,
-    rng: &mut impl Rng,
-    attacked_share: f64,
-) -> [f64; 2] {
-    let attacked_x = field.goal_centre(GoalSide::attacked_by(0))[0].signum();
-    let by_attacked = rng.random_bool(attacked_share);
-    let which = rng.random_range(0..2);
-    let sign = CORNERS
-        .iter()
-        .map(|(_, sign)| *sign)
-        .filter(|sign| (sign[0] == attacked_x) == by_attacked)
-        .nth(which)
-        .expect("two corners at each end");
-    corner_ball(field, rng, sign)
-}
-
-/// A standing robot at a random point of the field (0.4 m from the walls) and heading, at least
-/// `min_distance` from `ball`, joints jittered ±0.05 rad around the crouch.
-pub fn random_robot(
-    field: &FieldSpec,
-    rng: &mut impl Rng,
-    ball: [f64; 2],
-    min_distance: f64,
-) -> Placement {
-    let m = 0.4;
-    let mut xy = [0.0; 2];
-    for _ in 0..100 {
-        xy = [
-            rng.random_range(-(field.length / 2.0 - m)..field.length / 2.0 - m),
-            rng.random_range(-(field.width / 2.0 - m)..field.width / 2.0 - m),
-        ];
-        if ground_distance(xy, ball) >= min_distance {
-            break;
-        }
-    }
-    let mut joints = tinker_shared::joints::nominal_pose();
-    for (q, j) in joints.iter_mut().zip(tinker_shared::JOINTS.iter()) {
-        *q = j.clamp(*q + rng.random_range(-0.05..0.05));
-    }
-    Placement {
-        joints,
-        xy,
-        yaw: rng.random_range(-PI..PI),
-        ..Placement::default()
-    }
-}
-
-/// A standing robot 0.15–0.4 m from one of the four walls (0.15 m from the walls beside it),
-/// at a random heading, at least `min_distance` from `ball`.
-pub fn robot_by_a_wall(
-    field: &FieldSpec,
-    rng: &mut impl Rng,
-    ball: [f64; 2],
-    min_distance: f64,
-) -> Placement {
-    let (hx, hy) = (field.length / 2.0, field.width / 2.0);
-    let mut xy = [0.0; 2];
-    for _ in 0..100 {
-        let d = rng.random_range(0.15..0.4);
-        let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-        xy = if rng.random_bool(0.5) {
-            [side * (hx - d), rng.random_range(-(hy - 0.15)..hy - 0.15)]
-        } else {
-            [rng.random_range(-(hx - 0.15)..hx - 0.15), side * (hy - d)]
-        };
-        if ground_distance(xy, ball) >= min_distance {
-            break;
-        }
-    }
-    Placement {
-        xy,
-        ..random_robot(field, rng, ball, 0.0)
     }
 }
 
@@ -477,50 +373,6 @@ impl Task for BsknTask {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::SeedableRng;
-
-    #[test]
-    fn wall_starts_stand_in_the_strip_by_a_wall() {
-        let field = FieldSpec::default();
-        let mut rng = ChaCha8Rng::seed_from_u64(6);
-        for _ in 0..400 {
-            let ball = random_ball(&field, &mut rng, false);
-            let p = robot_by_a_wall(&field, &mut rng, ball, 0.5);
-            let gap_x = field.length / 2.0 - p.xy[0].abs();
-            let gap_y = field.width / 2.0 - p.xy[1].abs();
-            let nearest = gap_x.min(gap_y);
-            assert!(
-                (0.15..0.4).contains(&nearest),
-                "{:?}: {nearest} m from a wall",
-                p.xy
-            );
-            assert!(gap_x >= 0.15 && gap_y >= 0.15, "{:?}", p.xy);
-            assert!(p.yaw.is_finite() && p.joints.iter().all(|q| q.is_finite()));
-        }
-    }
-
-    #[test]
-    fn corner_starts_can_favour_the_attacked_end() {
-        let field = FieldSpec::default();
-        let attacked_x = field.goal_centre(GoalSide::attacked_by(0))[0];
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let by_attacked = |rng: &mut ChaCha8Rng, share| {
-            (0..400)
-                .filter(|_| {
-                    let b = weighted_corner_ball(&field, rng, share);
-                    assert!(
-                        b[0].abs() > field.length / 2.0 - 0.3
-                            && b[1].abs() > field.width / 2.0 - 0.3
-                    );
-                    b[0].signum() == attacked_x.signum()
-                })
-                .count()
-        };
-        assert_eq!(by_attacked(&mut rng, 1.0), 400);
-        assert_eq!(by_attacked(&mut rng, 0.0), 0);
-        let n = by_attacked(&mut rng, 0.75);
-        assert!((260..340).contains(&n), "{n} of 400 at 0.75");
-    }
 
     #[test]
     fn the_seek_point_of_a_corner_ball_by_the_goal_stays_where_a_robot_can_stand() {

@@ -10,4 +10,5 @@ pub mod frn;
 pub mod net;
 pub mod opponent;
 pub mod ppo;
+pub mod starts;
 pub mod warm_start;

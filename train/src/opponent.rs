@@ -10,8 +10,8 @@ use tinker_controller::{Controller, TickConfig};
 use tinker_sim::field::ground_distance;
 use tinker_sim::{FieldSpec, Placement, SimWorld};
 
-use crate::bskn::random_robot;
 use crate::env::control_robot;
+use crate::starts::random_robot;
 
 /// The opponent's scene index.
 pub const OPPONENT: usize = 1;

@@ -1,0 +1,165 @@
+//! Where the BSKN's episodes start: the ball (anywhere, or near a corner, the corners weighted
+//! toward one end if asked) and the standing robot (anywhere 0.4 m in, or in the strip by a
+//! wall). The corner scenario (`tinker eval corners`) and the training opponent draw from here
+//! too, so a trial and a training episode start alike.
+
+use std::f64::consts::PI;
+
+use rand::Rng;
+use tinker_sim::field::{CORNERS, ground_distance};
+use tinker_sim::{FieldSpec, GoalSide, Placement};
+
+/// A ball within 0.3 m of corner `sign` (one of [`CORNERS`]): its centre 3 cm clear of both
+/// walls up to 0.3 m in from each.
+pub fn corner_ball(field: &FieldSpec, rng: &mut impl Rng, sign: [f64; 2]) -> [f64; 2] {
+    let r = field.ball_radius;
+    let mut inset = || rng.random_range(r + 0.03..0.3);
+    let (ix, iy) = (inset(), inset());
+    [
+        sign[0] * (field.length / 2.0 - ix),
+        sign[1] * (field.width / 2.0 - iy),
+    ]
+}
+
+/// The ball's start: near a random corner or anywhere inside.
+pub fn random_ball(field: &FieldSpec, rng: &mut impl Rng, corner: bool) -> [f64; 2] {
+    let r = field.ball_radius;
+    if corner {
+        let (_, sign) = CORNERS[rng.random_range(0..CORNERS.len())];
+        corner_ball(field, rng, sign)
+    } else {
+        let m = r + 0.05;
+        [
+            rng.random_range(-(field.length / 2.0 - m)..field.length / 2.0 - m),
+            rng.random_range(-(field.width / 2.0 - m)..field.width / 2.0 - m),
+        ]
+    }
+}
+
+/// A ball near a corner by robot 0's attacked goal with probability `attacked_share`, else by
+/// its own goal (either corner of that end alike).
+pub fn weighted_corner_ball(
+    field: &FieldSpec,
+    rng: &mut impl Rng,
+    attacked_share: f64,
+) -> [f64; 2] {
+    let attacked_x = field.goal_centre(GoalSide::attacked_by(0))[0].signum();
+    let by_attacked = rng.random_bool(attacked_share);
+    let which = rng.random_range(0..2);
+    let sign = CORNERS
+        .iter()
+        .map(|(_, sign)| *sign)
+        .filter(|sign| (sign[0] == attacked_x) == by_attacked)
+        .nth(which)
+        .expect("two corners at each end");
+    corner_ball(field, rng, sign)
+}
+
+/// A standing robot at a random point of the field (0.4 m from the walls) and heading, at least
+/// `min_distance` from `ball`, joints jittered ±0.05 rad around the crouch.
+pub fn random_robot(
+    field: &FieldSpec,
+    rng: &mut impl Rng,
+    ball: [f64; 2],
+    min_distance: f64,
+) -> Placement {
+    let m = 0.4;
+    let mut xy = [0.0; 2];
+    for _ in 0..100 {
+        xy = [
+            rng.random_range(-(field.length / 2.0 - m)..field.length / 2.0 - m),
+            rng.random_range(-(field.width / 2.0 - m)..field.width / 2.0 - m),
+        ];
+        if ground_distance(xy, ball) >= min_distance {
+            break;
+        }
+    }
+    let mut joints = tinker_shared::joints::nominal_pose();
+    for (q, j) in joints.iter_mut().zip(tinker_shared::JOINTS.iter()) {
+        *q = j.clamp(*q + rng.random_range(-0.05..0.05));
+    }
+    Placement {
+        joints,
+        xy,
+        yaw: rng.random_range(-PI..PI),
+        ..Placement::default()
+    }
+}
+
+/// A standing robot 0.15–0.4 m from one of the four walls (0.15 m from the walls beside it),
+/// at a random heading, at least `min_distance` from `ball`.
+pub fn robot_by_a_wall(
+    field: &FieldSpec,
+    rng: &mut impl Rng,
+    ball: [f64; 2],
+    min_distance: f64,
+) -> Placement {
+    let (hx, hy) = (field.length / 2.0, field.width / 2.0);
+    let mut xy = [0.0; 2];
+    for _ in 0..100 {
+        let d = rng.random_range(0.15..0.4);
+        let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        xy = if rng.random_bool(0.5) {
+            [side * (hx - d), rng.random_range(-(hy - 0.15)..hy - 0.15)]
+        } else {
+            [rng.random_range(-(hx - 0.15)..hx - 0.15), side * (hy - d)]
+        };
+        if ground_distance(xy, ball) >= min_distance {
+            break;
+        }
+    }
+    Placement {
+        xy,
+        ..random_robot(field, rng, ball, 0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn wall_starts_stand_in_the_strip_by_a_wall() {
+        let field = FieldSpec::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        for _ in 0..400 {
+            let ball = random_ball(&field, &mut rng, false);
+            let p = robot_by_a_wall(&field, &mut rng, ball, 0.5);
+            let gap_x = field.length / 2.0 - p.xy[0].abs();
+            let gap_y = field.width / 2.0 - p.xy[1].abs();
+            let nearest = gap_x.min(gap_y);
+            assert!(
+                (0.15..0.4).contains(&nearest),
+                "{:?}: {nearest} m from a wall",
+                p.xy
+            );
+            assert!(gap_x >= 0.15 && gap_y >= 0.15, "{:?}", p.xy);
+            assert!(p.yaw.is_finite() && p.joints.iter().all(|q| q.is_finite()));
+        }
+    }
+
+    #[test]
+    fn corner_starts_can_favour_the_attacked_end() {
+        let field = FieldSpec::default();
+        let attacked_x = field.goal_centre(GoalSide::attacked_by(0))[0];
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let by_attacked = |rng: &mut ChaCha8Rng, share| {
+            (0..400)
+                .filter(|_| {
+                    let b = weighted_corner_ball(&field, rng, share);
+                    assert!(
+                        b[0].abs() > field.length / 2.0 - 0.3
+                            && b[1].abs() > field.width / 2.0 - 0.3
+                    );
+                    b[0].signum() == attacked_x.signum()
+                })
+                .count()
+        };
+        assert_eq!(by_attacked(&mut rng, 1.0), 400);
+        assert_eq!(by_attacked(&mut rng, 0.0), 0);
+        let n = by_attacked(&mut rng, 0.75);
+        assert!((260..340).contains(&n), "{n} of 400 at 0.75");
+    }
+}
