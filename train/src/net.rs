@@ -203,6 +203,8 @@ fn seeded_init(varmap: &VarMap, seed: u64, device: &Device) -> Result<()> {
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal, Uniform};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    // Its own stream of the seed: the trainer's minibatch shuffle draws from stream 0.
+    rng.set_stream(1);
     let data = varmap.data().lock().expect("varmap lock");
     for net in ["actor", "critic"] {
         for layer in 0..3 {

@@ -55,25 +55,72 @@ pub fn weighted_corner_ball(
     corner_ball(field, rng, sign)
 }
 
-/// A standing robot at a random point of the field (0.4 m from the walls) and heading, at least
-/// `min_distance` from `ball`, joints jittered ±0.05 rad around the crouch.
+/// The open field's margin: how near a wall a robot starts in general, m.
+pub const OPEN_MARGIN_M: f64 = 0.4;
+
+/// The strip by a wall where `robot_by_a_wall` starts a robot: its base this far from the
+/// wall, m. Not nearer than 0.2 m: the feet reach 0.15 m to the side and the base box's
+/// half-diagonal is 0.18 m, so nearer some headings would start inside the wall
+/// (`tests/starts.rs`).
+pub const WALL_STRIP_M: std::ops::Range<f64> = 0.2..OPEN_MARGIN_M;
+
+/// A standing robot at a random point of the field (`OPEN_MARGIN_M` from the walls) and
+/// heading, at least `min_distance` from `ball`, joints jittered ±0.05 rad around the crouch.
 pub fn random_robot(
     field: &FieldSpec,
     rng: &mut impl Rng,
     ball: [f64; 2],
     min_distance: f64,
 ) -> Placement {
-    let m = 0.4;
-    let mut xy = [0.0; 2];
-    for _ in 0..100 {
-        xy = [
-            rng.random_range(-(field.length / 2.0 - m)..field.length / 2.0 - m),
-            rng.random_range(-(field.width / 2.0 - m)..field.width / 2.0 - m),
-        ];
+    let m = OPEN_MARGIN_M;
+    let (hx, hy) = (field.length / 2.0 - m, field.width / 2.0 - m);
+    let xy = away_from(ball, min_distance, rng, |rng| {
+        [rng.random_range(-hx..hx), rng.random_range(-hy..hy)]
+    });
+    standing(rng, xy)
+}
+
+/// A standing robot in the strip `WALL_STRIP_M` from one of the four walls (and as far from
+/// the walls beside it), at a random heading, at least `min_distance` from `ball`.
+pub fn robot_by_a_wall(
+    field: &FieldSpec,
+    rng: &mut impl Rng,
+    ball: [f64; 2],
+    min_distance: f64,
+) -> Placement {
+    let (hx, hy) = (field.length / 2.0, field.width / 2.0);
+    let inner = WALL_STRIP_M.start;
+    let xy = away_from(ball, min_distance, rng, |rng| {
+        let d = rng.random_range(WALL_STRIP_M);
+        let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        if rng.random_bool(0.5) {
+            [side * (hx - d), rng.random_range(-(hy - inner)..hy - inner)]
+        } else {
+            [rng.random_range(-(hx - inner)..hx - inner), side * (hy - d)]
+        }
+    });
+    standing(rng, xy)
+}
+
+/// A point from `draw` at least `min_distance` from `ball` (the last of 100 draws if none is).
+fn away_from<R: Rng>(
+    ball: [f64; 2],
+    min_distance: f64,
+    rng: &mut R,
+    mut draw: impl FnMut(&mut R) -> [f64; 2],
+) -> [f64; 2] {
+    let mut xy = draw(rng);
+    for _ in 1..100 {
         if ground_distance(xy, ball) >= min_distance {
             break;
         }
+        xy = draw(rng);
     }
+    xy
+}
+
+/// Standing at `xy` at a random heading, joints jittered ±0.05 rad around the crouch.
+fn standing(rng: &mut impl Rng, xy: [f64; 2]) -> Placement {
     let mut joints = tinker_shared::joints::nominal_pose();
     for (q, j) in joints.iter_mut().zip(tinker_shared::JOINTS.iter()) {
         *q = j.clamp(*q + rng.random_range(-0.05..0.05));
@@ -83,34 +130,6 @@ pub fn random_robot(
         xy,
         yaw: rng.random_range(-PI..PI),
         ..Placement::default()
-    }
-}
-
-/// A standing robot 0.15–0.4 m from one of the four walls (0.15 m from the walls beside it),
-/// at a random heading, at least `min_distance` from `ball`.
-pub fn robot_by_a_wall(
-    field: &FieldSpec,
-    rng: &mut impl Rng,
-    ball: [f64; 2],
-    min_distance: f64,
-) -> Placement {
-    let (hx, hy) = (field.length / 2.0, field.width / 2.0);
-    let mut xy = [0.0; 2];
-    for _ in 0..100 {
-        let d = rng.random_range(0.15..0.4);
-        let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-        xy = if rng.random_bool(0.5) {
-            [side * (hx - d), rng.random_range(-(hy - 0.15)..hy - 0.15)]
-        } else {
-            [rng.random_range(-(hx - 0.15)..hx - 0.15), side * (hy - d)]
-        };
-        if ground_distance(xy, ball) >= min_distance {
-            break;
-        }
-    }
-    Placement {
-        xy,
-        ..random_robot(field, rng, ball, 0.0)
     }
 }
 
@@ -131,11 +150,15 @@ mod tests {
             let gap_y = field.width / 2.0 - p.xy[1].abs();
             let nearest = gap_x.min(gap_y);
             assert!(
-                (0.15..0.4).contains(&nearest),
+                WALL_STRIP_M.contains(&nearest),
                 "{:?}: {nearest} m from a wall",
                 p.xy
             );
-            assert!(gap_x >= 0.15 && gap_y >= 0.15, "{:?}", p.xy);
+            assert!(
+                gap_x >= WALL_STRIP_M.start && gap_y >= WALL_STRIP_M.start,
+                "{:?}",
+                p.xy
+            );
             assert!(p.yaw.is_finite() && p.joints.iter().all(|q| q.is_finite()));
         }
     }
