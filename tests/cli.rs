@@ -113,3 +113,49 @@ fn a_rise_rule_looser_than_the_fall_rule_is_refused() {
     ]);
     assert_clean_failure(&out, &["--rise-height-m", "0.1"]);
 }
+
+#[test]
+fn a_warm_start_that_cannot_work_is_refused() {
+    // Starting from the file it would overwrite (a copy: were the check broken, the shipped
+    // file must not be what is lost).
+    let dir = std::env::temp_dir().join(format!("tinker-cli-warm-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let copy = dir.join("bskn.onnx");
+    std::fs::copy("assets/policies/bskn.onnx", &copy).unwrap();
+    let copy = copy.to_str().unwrap();
+    let out = tinker(&[
+        "train",
+        "bskn",
+        "--init-policy",
+        copy,
+        "--out",
+        copy,
+        "--steps",
+        "100",
+    ]);
+    assert_clean_failure(&out, &["--out", "would overwrite"]);
+    // A new run and a resumed one at once.
+    let out = tinker(&[
+        "train",
+        "frn",
+        "--init-policy",
+        "assets/policies/frn.onnx",
+        "--resume",
+        "--steps",
+        "100",
+    ]);
+    assert_clean_failure(&out, &["--init-policy", "--resume"]);
+    // Not an ONNX file.
+    let out = tinker(&[
+        "train",
+        "frn",
+        "--init-policy",
+        "assets/tinker.urdf",
+        "--steps",
+        "100",
+        "--out",
+        dir.join("frn.onnx").to_str().unwrap(),
+    ]);
+    assert_clean_failure(&out, &["--init-policy", "assets/tinker.urdf"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -161,3 +161,62 @@ fn train_bskn_smoke_writes_a_loadable_policy_and_its_curve() {
     assert_eq!(&png[1..4], b"PNG");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_fine_tune_of_the_shipped_bskn_says_so_and_resumes_as_one() {
+    let dir = scratch("bskn-fine-tune");
+    let out = dir.join("ft.onnx");
+    let args = |steps: &'static str| {
+        vec![
+            "train",
+            "bskn",
+            "--init-policy",
+            "assets/policies/bskn.onnx",
+            "--init-log-std",
+            "-1.386",
+            "--lr",
+            "9e-5",
+            "--critic-warmup",
+            "1",
+            "--steps",
+            steps,
+            "--envs",
+            "2",
+            "--wall-start-share",
+            "0.5",
+            "--attacked-corner-share",
+            "1",
+        ]
+    };
+    let mut first = args("1600");
+    first.extend(["--out", out.to_str().unwrap()]);
+    run_tinker(&first);
+    let doc = tinker_controller::onnx::model_doc(&out).unwrap();
+    assert!(
+        doc.contains("fine-tune of assets/policies/bskn.onnx (Tinker BSKN, PPO, 44736000"),
+        "{doc}"
+    );
+    // Resumed (without --init-policy): still a fine-tune, with the checkpoint's rate.
+    run_tinker(&[
+        "train",
+        "bskn",
+        "--resume",
+        "--steps",
+        "3200",
+        "--envs",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let doc = tinker_controller::onnx::model_doc(&out).unwrap();
+    assert!(
+        doc.contains("env steps of a fine-tune of assets/policies/bskn.onnx"),
+        "{doc}"
+    );
+    let state = std::fs::read_to_string(dir.join("ft_ckpt/state.json")).unwrap();
+    assert!(
+        state.contains("9e-5") || state.contains("0.00009"),
+        "{state}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

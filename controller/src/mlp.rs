@@ -165,7 +165,14 @@ impl Mlp {
         self.output_clamp
     }
 
-    /// The observation normaliser baked into the network: per-input mean and std.
+    /// The clip of the normalised observations (f32::MAX for a graph without one).
+    pub fn clip(&self) -> f32 {
+        self.clip
+    }
+
+    /// The observation normaliser baked into the network: per-input mean and std — the std
+    /// as the network divides by it, floored at 1e-6 (from the stored reciprocal, so within
+    /// an ulp or two of the file's).
     pub fn normalisation(&self) -> (Vec<f32>, Vec<f32>) {
         let std = self.inv_std.iter().map(|i| 1.0 / i).collect();
         (self.mean.clone(), std)

@@ -313,6 +313,11 @@ pub fn load_tract_bytes(path: &Path, bytes: &[u8]) -> Result<TractPolicy, Policy
     })
 }
 
+/// The model's doc string (this project's exports say what trained them and for how long).
+pub fn model_doc(path: &Path) -> Result<String, PolicyError> {
+    Ok(decode_model(path, &read_policy_file(path)?)?.doc_string)
+}
+
 /// The graph as an allocation-free MLP, if it is a plain one (None: it needs tract).
 pub fn load_mlp(path: &Path) -> Result<Option<Mlp>, PolicyError> {
     load_mlp_bytes(path, &read_policy_file(path)?)

@@ -135,11 +135,13 @@ pub struct BsknTask {
     /// the shots the other two did (`tinker eval corners`): the ball has to come out along the
     /// end line there, a push the uniform draw shows a quarter as often as the open field.
     pub attacked_corner_share: Option<f64>,
-    /// Share of the standing starts with the robot 0.15–0.4 m from a wall (the rest, and every
-    /// get-up start, at least 0.4 m in). Why: in matches the robots spend much of the play by
-    /// the walls, where the ball goes, and the falls that chain into an unrecovered one were
-    /// there (seed-1 300 s match: ten get-ups 0.15–0.3 m from the side wall, each falling
-    /// again within a second) — a strip no start covered.
+    /// Share of the standing starts with the robot 0.2–0.4 m from a wall
+    /// (`starts::WALL_STRIP_M`; the rest, and every get-up start, at least 0.4 m in). Why: in
+    /// matches the robots spend much of the play by the walls, where the ball goes, and the
+    /// falls that chain into an unrecovered one were there (seed-1 300 s match: ten get-ups
+    /// 0.15–0.3 m from the side wall, each falling again within a second) — a strip no start
+    /// covered. Standing starts only, so it reaches those chains at one remove: the walking
+    /// near a wall, not the hand-over there.
     pub wall_start_share: f64,
     /// Keep the seek point this far inside the walls, m (None: as the first runs, unclamped).
     pub seek_clearance: Option<f64>,

@@ -52,6 +52,15 @@ impl RunningNorm {
             .collect()
     }
 
+    /// A normaliser with these statistics, counted as `count` samples seen.
+    pub fn from_mean_std(mean: &[f32], std: &[f32], count: f64) -> Self {
+        Self {
+            mean: mean.iter().map(|m| *m as f64).collect(),
+            var: std.iter().map(|s| (*s as f64).powi(2)).collect(),
+            count,
+        }
+    }
+
     pub fn mean_f32(&self) -> Vec<f32> {
         self.mean.iter().map(|m| *m as f32).collect()
     }
@@ -155,17 +164,8 @@ impl ActorCritic {
     pub fn actor_dense(&self) -> Result<Vec<Dense>> {
         let data = self.varmap.data().lock().expect("varmap lock");
         let mut out = Vec::new();
-        for i in 0..3 {
-            let w = data
-                .get(&format!("actor.l{i}.weight"))
-                .expect("actor weight")
-                .as_tensor()
-                .clone();
-            let b = data
-                .get(&format!("actor.l{i}.bias"))
-                .expect("actor bias")
-                .as_tensor()
-                .clone();
+        for i in 0..LAYERS {
+            let (w, b) = layer(&data, "actor", i)?;
             let (outputs, inputs) = w.dims2()?;
             out.push(Dense {
                 inputs,
@@ -175,6 +175,26 @@ impl ActorCritic {
             });
         }
         Ok(out)
+    }
+
+    /// Sets the actor's layers from row-major f32 (the inverse of `actor_dense`; a layer of
+    /// another shape is an error).
+    pub fn set_actor_dense(&self, layers: &[Dense]) -> Result<()> {
+        if layers.len() != LAYERS {
+            candle_core::bail!("{} layers, the actor has {LAYERS}", layers.len());
+        }
+        let data = self.varmap.data().lock().expect("varmap lock");
+        for (i, l) in layers.iter().enumerate() {
+            let (w, b) = layer(&data, "actor", i)?;
+            let device = w.device();
+            w.set(&Tensor::from_slice(
+                &l.weight,
+                (l.outputs, l.inputs),
+                device,
+            )?)?;
+            b.set(&Tensor::from_slice(&l.bias, l.outputs, device)?)?;
+        }
+        Ok(())
     }
 
     /// The runtime network: this actor with `norm` baked in.
@@ -207,13 +227,8 @@ fn seeded_init(varmap: &VarMap, seed: u64, device: &Device) -> Result<()> {
     rng.set_stream(1);
     let data = varmap.data().lock().expect("varmap lock");
     for net in ["actor", "critic"] {
-        for layer in 0..3 {
-            let (Some(w), Some(b)) = (
-                data.get(&format!("{net}.l{layer}.weight")),
-                data.get(&format!("{net}.l{layer}.bias")),
-            ) else {
-                candle_core::bail!("no layer {net}.l{layer}");
-            };
+        for i in 0..LAYERS {
+            let (w, b) = layer(&data, net, i)?;
             let (outputs, inputs) = w.dims2()?;
             let fan_in = inputs as f32;
             let normal = Normal::new(0.0f32, (2.0 / fan_in).sqrt())
@@ -230,4 +245,22 @@ fn seeded_init(varmap: &VarMap, seed: u64, device: &Device) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Dense layers in the actor and in the critic.
+const LAYERS: usize = 3;
+
+/// Layer `i`'s weight and bias of `net` ("actor" or "critic").
+fn layer<'a>(
+    data: &'a std::collections::HashMap<String, Var>,
+    net: &str,
+    i: usize,
+) -> Result<(&'a Var, &'a Var)> {
+    match (
+        data.get(&format!("{net}.l{i}.weight")),
+        data.get(&format!("{net}.l{i}.bias")),
+    ) {
+        (Some(w), Some(b)) => Ok((w, b)),
+        _ => candle_core::bail!("no layer {net}.l{i}"),
+    }
 }

@@ -128,7 +128,7 @@ impl<T: Task> Trainer<T> {
                     mlp.clone(),
                     norm.clone(),
                     log_std,
-                    config.seed * 1000 + i as u64,
+                    config.seed.wrapping_mul(1000).wrapping_add(i as u64),
                 )));
                 make_env(i, sampler)
             })

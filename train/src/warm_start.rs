@@ -7,10 +7,10 @@
 //! A fresh critic makes the first advantages noise, so `PpoConfig::critic_warmup` iterations
 //! train the critic alone before the actor moves.
 
-use candle_core::Tensor;
 use tinker_controller::mlp::{Activation, Mlp};
 
 use crate::env::Task;
+use crate::net::{OBS_CLIP, RunningNorm};
 use crate::ppo::Trainer;
 
 /// How many samples a warm-started normaliser counts as seen: of the order of a long run's, so
@@ -37,6 +37,10 @@ pub enum WarmStartError {
     Activation { found: Activation },
     #[error("the policy scales its outputs (an ML-Agents export); the trainer's actor does not")]
     OutputScale,
+    #[error(
+        "the policy clips its normalised observations at ±{found}, the trainer's actor at ±{OBS_CLIP}"
+    )]
+    Clip { found: f32 },
     #[error("setting the weights: {0}")]
     Weights(String),
 }
@@ -52,6 +56,11 @@ impl<T: Task> Trainer<T> {
         }
         if policy.output_clamp().is_some() {
             return Err(WarmStartError::OutputScale);
+        }
+        if policy.clip() != OBS_CLIP {
+            return Err(WarmStartError::Clip {
+                found: policy.clip(),
+            });
         }
         let ours = self
             .net
@@ -75,28 +84,11 @@ impl<T: Task> Trainer<T> {
                 });
             }
         }
-        let weights = |e: candle_core::Error| WarmStartError::Weights(e.to_string());
-        let data = self.net.varmap.data().lock().expect("varmap lock");
-        for (i, layer) in theirs.iter().enumerate() {
-            let device = candle_core::Device::Cpu;
-            let (Some(w), Some(b)) = (
-                data.get(&format!("actor.l{i}.weight")),
-                data.get(&format!("actor.l{i}.bias")),
-            ) else {
-                return Err(WarmStartError::Weights(format!("no actor layer {i}")));
-            };
-            // Row-major [outputs, inputs], as candle's Linear stores it.
-            let wt = Tensor::from_slice(&layer.weight, (layer.outputs, layer.inputs), &device)
-                .map_err(weights)?;
-            let bt = Tensor::from_slice(&layer.bias, layer.outputs, &device).map_err(weights)?;
-            w.set(&wt).map_err(weights)?;
-            b.set(&bt).map_err(weights)?;
-        }
-        drop(data);
+        self.net
+            .set_actor_dense(theirs)
+            .map_err(|e| WarmStartError::Weights(e.to_string()))?;
         let (mean, std) = policy.normalisation();
-        self.norm.mean = mean.iter().map(|m| *m as f64).collect();
-        self.norm.var = std.iter().map(|s| (*s as f64).powi(2)).collect();
-        self.norm.count = WARM_NORM_COUNT;
+        self.norm = RunningNorm::from_mean_std(&mean, &std, WARM_NORM_COUNT);
         Ok(())
     }
 }

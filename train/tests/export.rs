@@ -8,11 +8,9 @@ use tinker_shared::NUM_JOINTS;
 use tinker_train::export::mlp_to_onnx;
 use tinker_train::net::{ActorCritic, RunningNorm};
 
-fn scratch(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("tinker-train-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
+mod common;
+
+use common::scratch;
 
 #[test]
 fn fast_path_agrees_with_tract() {

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{frn_trainer, small_ppo};
+use common::{frn_trainer, scratch, small_ppo};
 use tinker_controller::observation::OBS_DIM;
 use tinker_controller::onnx::load_mlp;
 use tinker_shared::NUM_JOINTS;
@@ -13,12 +13,6 @@ use tinker_train::export::mlp_to_onnx;
 use tinker_train::frn::FrnTask;
 use tinker_train::ppo::{PpoConfig, Trainer};
 use tinker_train::warm_start::WarmStartError;
-
-fn scratch(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("tinker-warm-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
 
 /// Trains two iterations (so the normaliser and the weights are not the initial ones) and
 /// exports the actor as `tinker train` does.
@@ -58,7 +52,19 @@ fn a_warm_start_acts_as_the_exported_policy() {
     let path = exported_policy("a.onnx");
     let policy = load_mlp(&path).unwrap().expect("a plain MLP");
     let mut t = frn_trainer(small_ppo(12));
+    let log_std = t.net.log_std_values().unwrap();
     t.warm_start(&policy).unwrap();
+    // The normaliser is the file's (not only the outputs: with few samples behind it many
+    // inputs clip, which would hide a wrong one), and the log-std stays the configured one.
+    let (mean, std) = policy.normalisation();
+    assert_eq!(t.norm.mean_f32(), mean);
+    for (a, b) in t.norm.std().iter().zip(&std) {
+        assert!(
+            (a - b).abs() <= 1e-6 * b.abs(),
+            "std {a} against the file's {b}"
+        );
+    }
+    assert_eq!(t.net.log_std_values().unwrap(), log_std);
     let mut ours = t.net.runtime_mlp(&t.norm).unwrap();
     let mut theirs = policy.clone();
     let mut worst = 0.0f32;
@@ -85,8 +91,14 @@ fn the_critic_warms_up_alone() {
     });
     t.warm_start(&policy).unwrap();
     let (actor0, critic0) = (actor_weights(&t), critic_weights(&t));
+    let log_std0 = t.net.log_std_values().unwrap();
     t.iterate().unwrap();
     assert_eq!(actor_weights(&t), actor0, "the actor moved in the warm-up");
+    assert_eq!(
+        t.net.log_std_values().unwrap(),
+        log_std0,
+        "the log-std moved in the warm-up"
+    );
     assert_ne!(critic_weights(&t), critic0, "the critic did not learn");
     t.iterate().unwrap();
     assert_ne!(

@@ -27,8 +27,8 @@ pub struct BsknArgs {
     /// (default: the four corners alike, as the shipped run).
     #[arg(long)]
     attacked_corner_share: Option<f64>,
-    /// Share of the standing starts with the robot 0.15–0.4 m from a wall (default 0: at
-    /// least 0.4 m in, as the shipped run).
+    /// Share of the standing starts with the robot 0.2–0.4 m from a wall (default 0: at least
+    /// 0.4 m in, as the shipped run; get-up starts always stay 0.4 m in).
     #[arg(long, default_value_t = 0.0)]
     wall_start_share: f64,
     /// Share of the environments with an opponent robot on the field (the frozen runtime stack
@@ -219,7 +219,13 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
         task.weights = weights;
         task.opponent = opponent;
         task.getup = getup_frn.clone().map(|frn| (frn, args.getup_share));
-        Env::new(world, task, sampler, 2000, common.seed * 7919 + i as u64)
+        Env::new(
+            world,
+            task,
+            sampler,
+            2000,
+            common.seed.wrapping_mul(7919).wrapping_add(i as u64),
+        )
     })?;
     train_loop(trainer, BsknRun, common, steps, DEFAULT_BSKN)
 }

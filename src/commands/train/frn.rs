@@ -126,7 +126,13 @@ pub(super) fn run(args: FrnArgs) -> anyhow::Result<()> {
         task.fallen_cost = args.fallen_cost;
         task.weak_share = args.weak_share;
         task.rise = rise;
-        Env::new(world, task, sampler, 1000, common.seed * 7919 + i as u64)
+        Env::new(
+            world,
+            task,
+            sampler,
+            1000,
+            common.seed.wrapping_mul(7919).wrapping_add(i as u64),
+        )
     })?;
     let run = FrnRun {
         curriculum: AssistCurriculum::new(

@@ -11,7 +11,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, ensure};
-use tinker_controller::onnx::load_mlp;
+use tinker_controller::onnx::{load_mlp, model_doc};
 use tinker_train::env::{Env, Task};
 use tinker_train::export::mlp_to_onnx;
 use tinker_train::ppo::{IterationStats, PpoConfig, Trainer};
@@ -78,15 +78,16 @@ pub struct CommonArgs {
     /// --init-log-std. The curve and the step count start at 0. Not with --resume.
     #[arg(long)]
     init_policy: Option<PathBuf>,
-    /// Iterations at the start in which only the critic learns (for --init-policy: a fresh
-    /// critic's first advantages are noise).
-    #[arg(long, default_value_t = 0)]
-    critic_warmup: usize,
-    /// Adam's learning rate at iteration 0 (decays linearly to 30 % of it over 800
-    /// iterations, then held). A fine-tune from --init-policy wants the rate the run it
-    /// continues ended at (9e-5 for the default).
-    #[arg(long, default_value_t = 3e-4)]
-    lr: f64,
+    /// Iterations at the start of the run in which only the critic learns (default: 20 with
+    /// --init-policy, whose fresh critic's first advantages are noise; else 0; a resumed run:
+    /// the checkpoint's). Counted from the run's first iteration, a resumed run's too.
+    #[arg(long)]
+    critic_warmup: Option<usize>,
+    /// Adam's learning rate at iteration 0, decaying linearly to 30 % of it over 800
+    /// iterations, then held (default 3e-4; a resumed run: the checkpoint's). A fine-tune from
+    /// --init-policy wants the rate the run it continues ended at (9e-5 for the default).
+    #[arg(long)]
+    lr: Option<f64>,
     /// Write the ONNX, the curve and the checkpoint every this many iterations.
     #[arg(long, default_value_t = 10)]
     save_every: usize,
@@ -108,6 +109,25 @@ pub fn run(cmd: Train) -> anyhow::Result<()> {
             eprintln!("wrote {}", png.display());
             Ok(())
         }
+    }
+}
+
+/// A fresh run's learning rate (STACK.md A8's working set).
+const DEFAULT_LR: f64 = 3e-4;
+/// Critic-only iterations after a warm start (the first fine-tune's choice: its rollout reward
+/// stayed at the shipped run's level through the warm-up and after it, BENCHMARKS.md).
+const DEFAULT_CRITIC_WARMUP: usize = 20;
+
+/// Keys the shared loop adds to the run's checkpoint state.
+const STARTED_FROM: &str = "started_from";
+const LR: &str = "lr";
+const CRITIC_WARMUP: &str = "critic_warmup";
+
+/// Whether `a` and `b` name one file (false when either does not exist yet).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
     }
 }
 
@@ -162,19 +182,26 @@ fn trainer<T: Task>(
             "--max-std must be in [0.01, 5], got {max_std}"
         );
     }
-    ensure!(
-        common.lr.is_finite() && common.lr > 0.0 && common.lr <= 0.01,
-        "--lr must be in (0, 0.01], got {}",
-        common.lr
-    );
+    if let Some(lr) = common.lr {
+        ensure!(
+            lr.is_finite() && lr > 0.0 && lr <= 0.01,
+            "--lr must be in (0, 0.01], got {lr}"
+        );
+    }
     ensure!(
         !(common.resume && common.init_policy.is_some()),
         "--init-policy starts a new run; --resume carries on a checkpoint: give one of them"
     );
     let mut ppo = PpoConfig {
         envs: common.envs,
-        lr: common.lr,
-        critic_warmup: common.critic_warmup,
+        lr: common.lr.unwrap_or(DEFAULT_LR),
+        critic_warmup: common
+            .critic_warmup
+            .unwrap_or(if common.init_policy.is_some() {
+                DEFAULT_CRITIC_WARMUP
+            } else {
+                0
+            }),
         seed: common.seed,
         entropy_coef: common.entropy,
         init_log_std,
@@ -191,7 +218,7 @@ fn trainer<T: Task>(
             .with_context(|| format!("--init-policy {}", path.display()))?
             .with_context(|| {
                 format!(
-                    "--init-policy {}: not a plain MLP (only this project's own exports warm-start)",
+                    "--init-policy {}: not a plain 58 → … → 10 MLP (only this project's own exports warm-start)",
                     path.display()
                 )
             })?;
@@ -201,7 +228,7 @@ fn trainer<T: Task>(
         eprintln!(
             "warm start from {} (critic alone for {} iterations)",
             path.display(),
-            common.critic_warmup
+            trainer.config.critic_warmup
         );
     }
     Ok((trainer, steps))
@@ -233,11 +260,33 @@ fn train_loop<T: Task, R: Run<T>>(
         .checkpoint
         .clone()
         .unwrap_or_else(|| beside(out, "_ckpt"));
+    if let Some(init) = &common.init_policy
+        && same_file(init, out)
+    {
+        anyhow::bail!(
+            "--out {} is the --init-policy file: the run would overwrite what it starts from (and its curve); give another --out",
+            out.display()
+        );
+    }
+    // What the run started from, carried in the checkpoint so a resumed fine-tune's ONNX
+    // still says it is one (None: fresh weights).
+    let mut started_from = common.init_policy.as_ref().map(|p| {
+        let doc = model_doc(p).unwrap_or_default();
+        format!("{} ({doc})", p.display())
+    });
     let mut csv = if common.resume {
         let state = trainer
             .load_checkpoint(&ckpt_dir)
             .with_context(|| format!("resuming from {}", ckpt_dir.display()))?;
         run.resume(&state);
+        started_from = state[STARTED_FROM].as_str().map(str::to_string);
+        // The rate and the warm-up the run was started with, unless given again.
+        if let (None, Some(lr)) = (common.lr, state[LR].as_f64()) {
+            trainer.config.lr = lr;
+        }
+        if let (None, Some(w)) = (common.critic_warmup, state[CRITIC_WARMUP].as_u64()) {
+            trainer.config.critic_warmup = w as usize;
+        }
         eprintln!(
             "resumed {} at {} env steps, iteration {}",
             ckpt_dir.display(),
@@ -274,9 +323,9 @@ fn train_loop<T: Task, R: Run<T>>(
             .net
             .actor_dense()
             .map_err(|e| anyhow::anyhow!("{e}"))?;
-        let state = run.checkpoint_state();
-        let start = match &common.init_policy {
-            Some(p) => format!(", warm-started from {}", p.display()),
+        let mut state = run.checkpoint_state();
+        let start = match &started_from {
+            Some(from) => format!(" of a fine-tune of {from}"),
             None => String::new(),
         };
         let doc = format!(
@@ -284,6 +333,11 @@ fn train_loop<T: Task, R: Run<T>>(
             R::NAME,
             trainer.env_steps
         );
+        if let Some(from) = &started_from {
+            state[STARTED_FROM] = serde_json::json!(from);
+        }
+        state[LR] = serde_json::json!(trainer.config.lr);
+        state[CRITIC_WARMUP] = serde_json::json!(trainer.config.critic_warmup);
         let bytes = mlp_to_onnx(&layers, &trainer.norm.mean_f32(), &trainer.norm.std(), &doc);
         std::fs::write(out, bytes).with_context(|| format!("writing {}", out.display()))?;
         trainer

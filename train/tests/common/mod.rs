@@ -44,3 +44,10 @@ pub fn small_frn_trainer(seed: u64, max_std: Option<f32>, threads: usize) -> Tra
         ..small_ppo(seed)
     })
 }
+
+/// A file `name` in this test process's scratch directory.
+pub fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("tinker-train-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
