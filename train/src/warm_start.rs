@@ -13,10 +13,13 @@ use crate::env::Task;
 use crate::net::{OBS_CLIP, RunningNorm};
 use crate::ppo::Trainer;
 
-/// How many samples a warm-started normaliser counts as seen: of the order of a long run's, so
-/// that the first rollouts (9 600 samples each) move the statistics the actor was trained on
-/// by about 0.1 % per iteration instead of replacing them.
-pub const WARM_NORM_COUNT: f64 = 1e7;
+/// How many samples a warm-started normaliser counts as seen: more than a long run's (the
+/// shipped BSKN saw 45 M), so the statistics the actor was trained on barely move (0.01 % per
+/// 9 600-sample iteration). Why: the first fine-tune counted 1e7 and lost play over its first
+/// 4.4 M steps, by when a third of its statistics came from the new starts; a shifted
+/// normaliser is one way that happens (it changes what every input means to the actor with no
+/// gradient behind it), so a fine-tune now keeps the actor's statistics nearly as they were.
+pub const WARM_NORM_COUNT: f64 = 1e8;
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
