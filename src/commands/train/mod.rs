@@ -78,7 +78,7 @@ pub struct CommonArgs {
     /// --init-log-std. The curve and the step count start at 0. Not with --resume.
     #[arg(long)]
     init_policy: Option<PathBuf>,
-    /// Iterations at the start of the run in which only the critic learns (default: 20 with
+    /// Iterations at the start of the run in which only the critic learns (default: 200 with
     /// --init-policy, whose fresh critic's first advantages are noise; else 0; a resumed run:
     /// the checkpoint's). Counted from the run's first iteration, a resumed run's too.
     #[arg(long)]
@@ -114,9 +114,10 @@ pub fn run(cmd: Train) -> anyhow::Result<()> {
 
 /// A fresh run's learning rate (STACK.md A8's working set).
 const DEFAULT_LR: f64 = 3e-4;
-/// Critic-only iterations after a warm start (the first fine-tune's choice: its rollout reward
-/// stayed at the shipped run's level through the warm-up and after it, BENCHMARKS.md).
-const DEFAULT_CRITIC_WARMUP: usize = 20;
+/// Critic-only iterations after a warm start (1.9 M steps at 24 × 400). A fine-tune of the
+/// shipped BSKN with 20 lost play fast (training fall share 0.67 → 0.80 in 4.4 M steps); with
+/// 200 (and the normaliser held, `WARM_NORM_COUNT`) its curve held level (BENCHMARKS.md).
+const DEFAULT_CRITIC_WARMUP: usize = 200;
 
 /// Keys the shared loop adds to the run's checkpoint state.
 const STARTED_FROM: &str = "started_from";
