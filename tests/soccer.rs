@@ -166,31 +166,28 @@ fn train_bskn_smoke_writes_a_loadable_policy_and_its_curve() {
 fn a_fine_tune_of_the_shipped_bskn_says_so_and_resumes_as_one() {
     let dir = scratch("bskn-fine-tune");
     let out = dir.join("ft.onnx");
-    let args = |steps: &'static str| {
-        vec![
-            "train",
-            "bskn",
-            "--init-policy",
-            "assets/policies/bskn.onnx",
-            "--init-log-std",
-            "-1.386",
-            "--lr",
-            "9e-5",
-            "--critic-warmup",
-            "1",
-            "--steps",
-            steps,
-            "--envs",
-            "2",
-            "--wall-start-share",
-            "0.5",
-            "--attacked-corner-share",
-            "1",
-        ]
-    };
-    let mut first = args("1600");
-    first.extend(["--out", out.to_str().unwrap()]);
-    run_tinker(&first);
+    run_tinker(&[
+        "train",
+        "bskn",
+        "--init-policy",
+        "assets/policies/bskn.onnx",
+        "--init-log-std",
+        "-1.386",
+        "--lr",
+        "9e-5",
+        "--critic-warmup",
+        "1",
+        "--steps",
+        "1600",
+        "--envs",
+        "2",
+        "--wall-start-share",
+        "0.5",
+        "--attacked-corner-share",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let doc = tinker_controller::onnx::model_doc(&out).unwrap();
     assert!(
         doc.contains("fine-tune of assets/policies/bskn.onnx (Tinker BSKN, PPO, 44736000"),
@@ -213,10 +210,11 @@ fn a_fine_tune_of_the_shipped_bskn_says_so_and_resumes_as_one() {
         doc.contains("env steps of a fine-tune of assets/policies/bskn.onnx"),
         "{doc}"
     );
-    let state = std::fs::read_to_string(dir.join("ft_ckpt/state.json")).unwrap();
-    assert!(
-        state.contains("9e-5") || state.contains("0.00009"),
-        "{state}"
-    );
+    let state: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("ft_ckpt/state.json")).unwrap())
+            .unwrap();
+    let run = &state["curriculum"];
+    assert_eq!(run["lr"].as_f64(), Some(9e-5), "{state}");
+    assert_eq!(run["critic_warmup"].as_u64(), Some(1), "{state}");
     let _ = std::fs::remove_dir_all(&dir);
 }
