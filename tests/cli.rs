@@ -112,6 +112,14 @@ fn a_rise_rule_looser_than_the_fall_rule_is_refused() {
         "0.1",
     ]);
     assert_clean_failure(&out, &["--rise-height-m", "0.1"]);
+    // The match refuses it before starting any process, naming the one option at fault; the
+    // trainers and evaluations, which take the tilt only, name theirs.
+    let out = tinker(&["match", "--lockstep", "--rise-height-m", "0.1"]);
+    assert_clean_failure(&out, &["--rise-height-m", "0.1"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("--rise-tilt-deg"), "{stderr}");
+    let out = tinker(&["eval", "corners", "--rise-tilt-deg", "30"]);
+    assert_clean_failure(&out, &["--rise-tilt-deg", "30"]);
 }
 
 #[test]

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 use crate::clock;
 use crate::onnx::{PolicyError, load_policy_bytes, read_policy_file};
-use crate::posture::{RiseRule, RiseRuleError};
+use crate::posture::RiseRule;
 use crate::recorder::Recorder;
 use crate::runner::{self, Pacing, RunLimits, RunReport};
 use crate::safety::RejectionCounts;
@@ -117,10 +117,7 @@ struct Slot {
 /// The rise rule from its two options, refused with the option's name.
 fn rise_rule(tilt_deg: f64, height_m: f64) -> Result<RiseRule, AppError> {
     RiseRule::new(tilt_deg, height_m).map_err(|e| AppError::Option {
-        option: match e {
-            RiseRuleError::Height(_) => "--rise-height-m",
-            _ => "--rise-tilt-deg",
-        },
+        option: e.option_name(),
         reason: e.to_string(),
     })
 }

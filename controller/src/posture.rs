@@ -66,6 +66,17 @@ pub enum RiseRuleError {
     Height(f64),
 }
 
+impl RiseRuleError {
+    /// The command-line option that sets the refused line, so that every binary taking the
+    /// rule (controller, match, trainers, evaluations) names the same one.
+    pub fn option_name(&self) -> &'static str {
+        match self {
+            Self::Tilt(_) => "--rise-tilt-deg",
+            Self::Height(_) => "--rise-height-m",
+        }
+    }
+}
+
 /// What counts as up again once fallen: hysteresis under the fall rule, which is still the
 /// paper's (tilt > 25° or torso below 0.22 m).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -38,7 +38,7 @@ impl RiseArgs {
     pub fn rule(&self) -> anyhow::Result<tinker_controller::posture::RiseRule> {
         use tinker_controller::posture::{FALL_HEIGHT_M, RiseRule};
         RiseRule::new(self.rise_tilt_deg, FALL_HEIGHT_M)
-            .map_err(|e| anyhow::anyhow!("--rise-tilt-deg: {e}"))
+            .map_err(|e| anyhow::anyhow!("{}: {e}", e.option_name()))
     }
 }
 

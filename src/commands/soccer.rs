@@ -138,7 +138,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.rise_height_m
             .unwrap_or(tinker_controller::posture::FALL_HEIGHT_M),
     )
-    .map_err(|e| anyhow::anyhow!("--rise-tilt-deg / --rise-height-m: {e}"))?;
+    .map_err(|e| anyhow::anyhow!("{}: {e}", e.option_name()))?;
     ensure!(
         args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 86_400.0,
         "--seconds must be in (0, 86400], got {}",
