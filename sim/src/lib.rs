@@ -24,6 +24,7 @@ pub mod falls;
 pub mod faults;
 pub mod field;
 pub mod hardware;
+pub mod hops;
 pub mod model;
 pub mod perception;
 pub mod process;

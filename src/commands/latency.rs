@@ -8,8 +8,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, ensure};
 use hdrhistogram::Histogram;
-use serde::Serialize;
 use serde_json::{Value, json};
+
+use tinker_sim::hops::Percentiles;
 
 use super::pingpong::{self, Transport};
 use super::run::{self, Supervised};
@@ -44,29 +45,6 @@ pub struct Args {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
-}
-
-/// Percentiles of a histogram of ns, in µs.
-#[derive(Serialize, Clone, Copy)]
-struct H {
-    p50: f64,
-    p90: f64,
-    p99: f64,
-    p999: f64,
-    max: f64,
-    count: u64,
-}
-
-fn summarize(h: &Histogram<u64>) -> H {
-    let us = |q: f64| h.value_at_quantile(q) as f64 / 1e3;
-    H {
-        p50: us(0.5),
-        p90: us(0.9),
-        p99: us(0.99),
-        p999: us(0.999),
-        max: h.max() as f64 / 1e3,
-        count: h.len(),
-    }
 }
 
 fn read_file(path: &str) -> String {
@@ -222,9 +200,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         l.stop();
     }
 
-    let hops: BTreeMap<&String, H> = hop_hists.iter().map(|(k, h)| (k, summarize(h))).collect();
-    let base: BTreeMap<&str, H> = baselines.iter().map(|(k, h)| (*k, summarize(h))).collect();
-    let ratio = |a: &str, b: &str, q: fn(&H) -> f64| -> Value {
+    let hops: BTreeMap<&String, Percentiles> = hop_hists
+        .iter()
+        .map(|(k, h)| (k, Percentiles::of(h)))
+        .collect();
+    let base: BTreeMap<&str, Percentiles> = baselines
+        .iter()
+        .map(|(k, h)| (*k, Percentiles::of(h)))
+        .collect();
+    let ratio = |a: &str, b: &str, q: fn(&Percentiles) -> f64| -> Value {
         match (base.get(a), base.get(b)) {
             (Some(x), Some(y)) if q(x) > 0.0 => json!(q(y) / q(x)),
             _ => Value::Null,
