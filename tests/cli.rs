@@ -167,3 +167,12 @@ fn a_warm_start_that_cannot_work_is_refused() {
     assert_clean_failure(&out, &["--init-policy", "assets/tinker.urdf"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_reward_price_out_of_range_is_refused() {
+    for (option, value) in [("--own-goal-penalty", "-5"), ("--fall-penalty", "NaN")] {
+        let given = format!("{option}={value}");
+        let out = tinker(&["train", "bskn", &given, "--steps", "100"]);
+        assert_clean_failure(&out, &[option, value]);
+    }
+}

@@ -147,6 +147,8 @@ fn train_bskn_smoke_writes_a_loadable_policy_and_its_curve() {
         "2000",
         "--envs",
         "4",
+        "--own-goal-penalty",
+        "40",
         "--out",
         out.to_str().unwrap(),
     ]);

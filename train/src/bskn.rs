@@ -26,7 +26,8 @@
 //! - R_face = 0.3·cos(bearing of the ball). Added because turning was the bottleneck of the
 //!   reference probe (balls at > 40° bearing mostly missed, A10).
 //! - R_kick = 3·clamp(ball velocity toward the goal, 0, 1.5) m/s: what a kick is.
-//! - A goal: +50 and the episode ends (success); a ball in the own goal ends it (failure).
+//! - A goal: +50 and the episode ends (success); a ball in the own goal ends it (failure), at
+//!   the price `own_goal` (0 by default, as the shipped run).
 //! - A fall: −20 and the episode ends. Not a per-step cost (that would teach falling early, A9)
 //!   but a price on the fall itself: with γ = 0.99 at 100 Hz the critic sees ~1 s ahead, and
 //!   the forgone alive reward alone left the first policy falling every ~5 s in matches.
@@ -72,6 +73,10 @@ pub struct BsknWeights {
     pub goal: f64,
     /// Paid (negative) on the step that ends the episode with a fall.
     pub fall: f64,
+    /// Paid (negative) on the step the ball enters the goal robot 0 defends. 0 in the shipped
+    /// run, where the lost future reward was the only price: in the corner scenario its policy
+    /// put the ball in its own goal in 48 of 200 trials (a trial ends there, shot or not).
+    pub own_goal: f64,
 }
 
 impl Default for BsknWeights {
@@ -87,6 +92,7 @@ impl Default for BsknWeights {
             kick: 3.0,
             goal: 50.0,
             fall: 20.0,
+            own_goal: 0.0,
         }
     }
 }
@@ -316,7 +322,7 @@ impl Task for BsknTask {
             }
             Some(_) => {
                 e.own_goal = true;
-                return (0.0, Outcome::Failure);
+                return (-w.own_goal as f32, Outcome::Failure);
             }
             None => {}
         }

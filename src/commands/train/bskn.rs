@@ -53,6 +53,10 @@ pub struct BsknArgs {
     /// train/src/bskn.rs).
     #[arg(long)]
     fall_penalty: Option<f64>,
+    /// Price of an own goal, paid on the step the ball enters the defended goal (default 0, as
+    /// the shipped run: the lost future reward was the only price; see train/src/bskn.rs).
+    #[arg(long)]
+    own_goal_penalty: Option<f64>,
     /// Keep the seek term's point (0.25 m behind the ball) this far inside the walls, m
     /// (default: unclamped, as the shipped run's stages before its last; see train/src/bskn.rs).
     #[arg(long)]
@@ -155,6 +159,13 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
             "--fall-penalty must be in [0, 200], got {fall}"
         );
         weights.fall = fall;
+    }
+    if let Some(own) = args.own_goal_penalty {
+        ensure!(
+            own.is_finite() && (0.0..=200.0).contains(&own),
+            "--own-goal-penalty must be in [0, 200], got {own}"
+        );
+        weights.own_goal = own;
     }
     if let Some(c) = args.seek_clearance {
         ensure!(
