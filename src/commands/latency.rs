@@ -9,7 +9,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context, ensure};
 use hdrhistogram::Histogram;
 use serde_json::{Value, json};
-
 use tinker_sim::hops::Percentiles;
 
 use super::pingpong::{self, Transport};

@@ -125,6 +125,15 @@ impl Run<BsknTask> for BsknRun {
     }
 }
 
+/// A price the reward pays on an episode's last step (a fall, an own goal), from its option.
+fn price(option: &str, value: f64) -> anyhow::Result<f64> {
+    ensure!(
+        value.is_finite() && (0.0..=200.0).contains(&value),
+        "{option} must be in [0, 200], got {value}"
+    );
+    Ok(value)
+}
+
 pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
     ensure!(
         (0.0..=1.0).contains(&args.corner_share),
@@ -154,18 +163,10 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
     );
     let mut weights = BsknWeights::default();
     if let Some(fall) = args.fall_penalty {
-        ensure!(
-            fall.is_finite() && (0.0..=200.0).contains(&fall),
-            "--fall-penalty must be in [0, 200], got {fall}"
-        );
-        weights.fall = fall;
+        weights.fall = price("--fall-penalty", fall)?;
     }
     if let Some(own) = args.own_goal_penalty {
-        ensure!(
-            own.is_finite() && (0.0..=200.0).contains(&own),
-            "--own-goal-penalty must be in [0, 200], got {own}"
-        );
-        weights.own_goal = own;
+        weights.own_goal = price("--own-goal-penalty", own)?;
     }
     if let Some(c) = args.seek_clearance {
         ensure!(
