@@ -2,12 +2,14 @@
 //! up, and only from the posture FSM's hand-over on is anything rewarded — the policy under
 //! training is handed the robot the way a match hands it over.
 
+mod common;
+
 use std::sync::{Arc, Mutex};
 
 use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::onnx::load_mlp;
 use tinker_controller::posture::tilt_deg;
-use tinker_sim::{FieldSpec, Placement, RobotModel, Scene, SimConfig, SimWorld};
+use tinker_sim::FieldSpec;
 use tinker_train::bskn::BsknTask;
 use tinker_train::env::{Env, Sampler};
 use tinker_train::net::RunningNorm;
@@ -20,13 +22,8 @@ fn asset(relative: &str) -> std::path::PathBuf {
 
 #[test]
 fn getup_starts_reward_nothing_until_the_frn_hands_over() {
-    let model = RobotModel::load(asset("assets/tinker.urdf")).unwrap();
     let field = FieldSpec::default();
-    let scene = Scene {
-        robots: vec![Placement::default()],
-        field: Some(field),
-    };
-    let world = SimWorld::build(&model, &SimConfig::default(), &scene).unwrap();
+    let world = common::field_world(field);
     let frn = load_mlp(&asset("assets/policies/frn.onnx"))
         .unwrap()
         .unwrap();

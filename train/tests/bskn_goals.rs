@@ -2,26 +2,18 @@
 //! ends the episode in success; the defended one ends it in failure at the own-goal price (0
 //! unless set, as the shipped run).
 
+mod common;
+
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use tinker_sim::{FieldSpec, GoalSide, Placement, RobotModel, Scene, SimConfig, SimWorld};
+use tinker_sim::{FieldSpec, GoalSide};
 use tinker_train::bskn::{BsknTask, BsknWeights};
 use tinker_train::env::{Outcome, Task};
-
-fn world(field: FieldSpec) -> SimWorld {
-    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
-    let model = RobotModel::load(urdf).unwrap();
-    let scene = Scene {
-        robots: vec![Placement::default()],
-        field: Some(field),
-    };
-    SimWorld::build(&model, &SimConfig::default(), &scene).unwrap()
-}
 
 /// The step reward and outcome with the ball at rest deep inside the goal on `side`.
 fn ball_in(side: GoalSide, weights: BsknWeights) -> (f32, Outcome) {
     let field = FieldSpec::default();
-    let mut world = world(field);
+    let mut world = common::field_world(field);
     let mut task = BsknTask::new(field);
     task.weights = weights;
     task.reset(&mut world, &mut ChaCha8Rng::seed_from_u64(1));

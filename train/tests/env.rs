@@ -2,11 +2,13 @@
 //! each transition is exactly one action of the policy under training, and every episode ends in
 //! exactly one terminal or truncated transition.
 
+mod common;
+
 use std::sync::{Arc, Mutex};
 
 use candle_core::Device;
 use tinker_shared::NUM_JOINTS;
-use tinker_sim::{RobotModel, SimConfig, SimWorld};
+use tinker_sim::{SimConfig, SimWorld};
 use tinker_train::curriculum::Assist;
 use tinker_train::env::{Env, Sampler};
 use tinker_train::frn::FrnTask;
@@ -14,8 +16,7 @@ use tinker_train::net::{ActorCritic, RunningNorm};
 
 #[test]
 fn transitions_are_policy_actions_and_episodes_end_once() {
-    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
-    let model = RobotModel::load(&urdf).unwrap();
+    let model = common::model();
     let net = ActorCritic::new(32, 0.0, 1, &Device::Cpu).unwrap();
     let norm = RunningNorm::default();
     let sampler = Arc::new(Mutex::new(Sampler::new(

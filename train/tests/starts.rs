@@ -1,20 +1,16 @@
 //! A robot started in the strip by a wall stands clear of it: placed at the strip's inner edge
 //! at any heading, the first physics steps do not push it out of the wall.
 
-use tinker_sim::{FieldSpec, Placement, RobotModel, Scene, SimConfig, SimWorld};
+mod common;
+
+use tinker_sim::{FieldSpec, Placement};
 use tinker_train::starts::WALL_STRIP_M;
 
 /// How far the base slides in the first 0.1 s after a standing placement `gap` m from the
 /// north wall, facing `yaw`, m.
 fn start_shift(gap: f64, yaw: f64) -> f64 {
-    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
-    let model = RobotModel::load(&urdf).unwrap();
     let field = FieldSpec::default();
-    let scene = Scene {
-        robots: vec![Placement::default()],
-        field: Some(field),
-    };
-    let mut world = SimWorld::build(&model, &SimConfig::default(), &scene).unwrap();
+    let mut world = common::field_world(field);
     // The ball out of the way, in the far corner.
     world.place_ball(
         [-field.length / 2.0 + 0.2, -field.width / 2.0 + 0.2],

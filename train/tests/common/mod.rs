@@ -1,12 +1,28 @@
-//! A small FRN trainer for the tests: two environments, short rollouts, a narrow network.
+//! What the tests share: the robot model, a field with the robot on it, and a small FRN
+//! trainer (two environments, short rollouts, a narrow network).
 
 #![allow(dead_code)] // each test file uses its own part
 
-use tinker_sim::{RobotModel, SimConfig, SimWorld};
+use tinker_sim::{FieldSpec, Placement, RobotModel, Scene, SimConfig, SimWorld};
 use tinker_train::curriculum::Assist;
 use tinker_train::env::Env;
 use tinker_train::frn::FrnTask;
 use tinker_train::ppo::{PpoConfig, Trainer};
+
+/// The project's robot description.
+pub fn model() -> RobotModel {
+    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
+    RobotModel::load(&urdf).unwrap()
+}
+
+/// The soccer field with one robot (robot 0) and the ball, default configuration.
+pub fn field_world(field: FieldSpec) -> SimWorld {
+    let scene = Scene {
+        robots: vec![Placement::default()],
+        field: Some(field),
+    };
+    SimWorld::build(&model(), &SimConfig::default(), &scene).unwrap()
+}
 
 /// The small settings: 2 environments × 16 steps, 32 hidden units, one rollout thread.
 pub fn small_ppo(seed: u64) -> PpoConfig {
@@ -21,8 +37,7 @@ pub fn small_ppo(seed: u64) -> PpoConfig {
 }
 
 pub fn frn_trainer(ppo: PpoConfig) -> Trainer<FrnTask> {
-    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
-    let model = RobotModel::load(&urdf).unwrap();
+    let model = model();
     let config = SimConfig::default();
     Trainer::new(ppo, |i, sampler| {
         let world = SimWorld::new(&model, &config).unwrap();
