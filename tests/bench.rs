@@ -114,14 +114,29 @@ fn train_frn_smoke_writes_a_loadable_policy() {
     assert!(csv.lines().count() >= 2, "{csv}");
     let png = std::fs::read(dir.join("frn_curve.png")).expect("the curve PNG is written");
     assert_eq!(&png[1..4], b"PNG");
-    // Resumable: the checkpoint carries the run on, and the curve grows.
+    // A run stopped after an iteration it had not saved yet leaves a row the checkpoint does
+    // not hold: write one, as such a run would have.
+    let last = csv.lines().last().unwrap();
+    let (iteration, rest) = last.split_once(',').unwrap();
+    let unsaved = format!("{},{rest}\n", iteration.parse::<u64>().unwrap() + 1);
+    std::fs::write(dir.join("frn_curve.csv"), format!("{csv}{unsaved}")).unwrap();
+    // Resumable: the checkpoint carries the run on, and the curve grows — without the unsaved
+    // row, whose iteration runs again (dropped, and said so).
     let resumed = run_tinker(&[
         "train", "frn", "--steps", "4000", "--envs", "4", "--out", out_arg, "--resume",
     ]);
     let stderr = String::from_utf8_lossy(&resumed.stderr);
     assert!(stderr.contains("resumed"), "{stderr}");
+    assert!(stderr.contains("dropped 1 rows"), "{stderr}");
     let grown = std::fs::read_to_string(dir.join("frn_curve.csv")).unwrap();
     assert!(grown.lines().count() > csv.lines().count(), "{grown}");
+    let iterations: Vec<u64> = grown
+        .lines()
+        .skip(1)
+        .map(|row| row.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    let expected: Vec<u64> = (1..=iterations.len() as u64).collect();
+    assert_eq!(iterations, expected, "one row per iteration: {grown}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -5,6 +5,7 @@
 //! `bskn.rs`.
 
 mod bskn;
+mod curve;
 mod frn;
 
 use std::io::Write;
@@ -18,6 +19,7 @@ use tinker_train::ppo::{IterationStats, PpoConfig, Trainer};
 
 use super::{RiseArgs, SimOptions};
 use bskn::{BSKN_HEADER, BsknArgs, plot_bskn_curve};
+use curve::{plot_csv, resumed_curve};
 use frn::{FrnArgs, plot_curve};
 
 #[derive(clap::Subcommand, Debug)]
@@ -294,13 +296,17 @@ fn train_loop<T: Task, R: Run<T>>(
             trainer.env_steps,
             trainer.iteration,
         );
-        // A curve from an older build keeps its rows under today's header (new columns last).
         let text = std::fs::read_to_string(&csv_path)
             .with_context(|| format!("reading {}", csv_path.display()))?;
-        if text.lines().next() != Some(R::HEADER) {
-            let rows: Vec<&str> = text.lines().skip(1).collect();
-            std::fs::write(&csv_path, format!("{}\n{}\n", R::HEADER, rows.join("\n")))
-                .with_context(|| format!("rewriting {}", csv_path.display()))?;
+        let (text, dropped) = resumed_curve(&text, R::HEADER, trainer.iteration as u64);
+        std::fs::write(&csv_path, text)
+            .with_context(|| format!("rewriting {}", csv_path.display()))?;
+        if dropped > 0 {
+            eprintln!(
+                "dropped {dropped} rows of {} past the checkpoint's iteration {} (they run again)",
+                csv_path.display(),
+                trainer.iteration
+            );
         }
         std::fs::OpenOptions::new()
             .append(true)
@@ -388,29 +394,4 @@ fn train_loop<T: Task, R: Run<T>>(
         ckpt_dir.display()
     );
     Ok(())
-}
-
-/// A training curve PNG from its CSV: the reward (column 4) and one secondary column (index,
-/// label) over env steps (column 1).
-fn plot_csv(
-    csv: &Path,
-    png: &Path,
-    title: &str,
-    y_desc: &str,
-    (column, label): (usize, &str),
-) -> anyhow::Result<()> {
-    let text =
-        std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
-    let mut reward = Vec::new();
-    let mut secondary = Vec::new();
-    for line in text.lines().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
-        if let (Some(steps), Some(r), Some(y)) = (num(1), num(4), num(column)) {
-            reward.push((steps, r));
-            secondary.push((steps, y));
-        }
-    }
-    crate::plot::training_curve(png, title, y_desc, &reward, Some((label, &secondary)))
-        .with_context(|| format!("writing {}", png.display()))
 }
