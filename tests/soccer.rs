@@ -129,6 +129,13 @@ fn eval_corners_prints_the_documented_json_and_draws_the_paths() {
         let (shots, goals) = (c["shots"].as_u64().unwrap(), c["goals"].as_u64().unwrap());
         assert!(shots <= 1 && goals <= 1, "{c}");
         assert!(c.get("mean_shot_time_s").is_some());
+        // Every trial is a shot or a miss of one kind.
+        let m = &c["misses"];
+        let misses: u64 = ["own_goal", "late_goal", "no_shot"]
+            .iter()
+            .map(|k| m[k].as_u64().unwrap_or_else(|| panic!("misses.{k}: {c}")))
+            .sum();
+        assert_eq!(shots + misses, 1, "{c}");
     }
     let rate = v["shot_rate"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&rate));

@@ -104,7 +104,34 @@ struct CornerSummary {
     own_goals: usize,
     falls: u64,
     unrecovered_falls: u64,
+    /// The trials without a shot, by how they ended.
+    misses: Misses,
     details: Vec<Trial>,
+}
+
+/// Where the trials without a shot went: what to work on to raise the shot rate.
+#[derive(Debug, Default, PartialEq, Serialize)]
+struct Misses {
+    /// The ball went into the robot's own goal first (a trial ends there).
+    own_goal: usize,
+    /// A goal, but later than the shot limit (30 s) and without a shot before it.
+    late_goal: usize,
+    /// Neither: the ball never came 1 m closer to the goal within 30 s.
+    no_shot: usize,
+}
+
+impl Misses {
+    fn of(trials: &[Trial]) -> Self {
+        let mut misses = Self::default();
+        for t in trials.iter().filter(|t| t.shot_s.is_none()) {
+            match (t.own_goal, t.goal_s) {
+                (true, _) => misses.own_goal += 1,
+                (false, Some(_)) => misses.late_goal += 1,
+                (false, None) => misses.no_shot += 1,
+            }
+        }
+        misses
+    }
 }
 
 #[derive(Debug, Serialize)]
@@ -257,6 +284,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
             own_goals: details.iter().filter(|t| t.own_goal).count(),
             falls: details.iter().map(|t| t.falls).sum(),
             unrecovered_falls: details.iter().map(|t| t.unrecovered_falls).sum(),
+            misses: Misses::of(&details),
             details,
         });
     }
@@ -295,7 +323,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
     } else {
         for c in &report.corners {
             println!(
-                "{:<10} {} trials: {} shots, {} goals, mean shot time {}, {} own goals, {} falls ({} unrecovered)",
+                "{:<10} {} trials: {} shots, {} goals, mean shot time {}, {} own goals, {} falls ({} unrecovered); no shot: {} own goal first, {} goal after 30 s, {} neither",
                 c.corner,
                 c.trials,
                 c.shots,
@@ -304,7 +332,10 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
                     .map_or("-".into(), |t| format!("{t:.1} s")),
                 c.own_goals,
                 c.falls,
-                c.unrecovered_falls
+                c.unrecovered_falls,
+                c.misses.own_goal,
+                c.misses.late_goal,
+                c.misses.no_shot
             );
         }
         println!(
@@ -312,5 +343,41 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
             report.shot_rate, report.goal_rate
         );
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn trial(shot_s: Option<f64>, goal_s: Option<f64>, own_goal: bool) -> Trial {
+        Trial {
+            ball: [2.8, 1.8],
+            robot: [0.0, 0.0, 0.0],
+            shot_s,
+            goal_s,
+            own_goal,
+            falls: 0,
+            unrecovered_falls: 0,
+            paths: TrialPaths::default(),
+        }
+    }
+
+    #[test]
+    fn a_trial_without_a_shot_is_counted_by_how_it_ended() {
+        let trials = [
+            trial(Some(12.0), Some(20.0), false), // a shot: not a miss
+            trial(Some(12.0), None, true),        // a shot, then an own goal: not a miss
+            trial(None, None, true),
+            trial(None, Some(44.0), false),
+            trial(None, None, false),
+            trial(None, None, false),
+        ];
+        let expected = Misses {
+            own_goal: 1,
+            late_goal: 1,
+            no_shot: 2,
+        };
+        assert_eq!(Misses::of(&trials), expected);
     }
 }
