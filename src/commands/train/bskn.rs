@@ -13,7 +13,7 @@ use tinker_train::env::Env;
 use tinker_train::opponent::Opponent;
 use tinker_train::ppo::{IterationStats, Trainer};
 
-use super::{CommonArgs, Run, plot_csv, train_loop, trainer};
+use super::{CommonArgs, Run, RunFiles, plot_csv, train_loop, trainer};
 use crate::commands::default_asset;
 
 #[derive(clap::Args, Debug)]
@@ -202,6 +202,7 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
     } else {
         None
     };
+    let files = RunFiles::new(common, DEFAULT_BSKN)?;
     // std 0.61 as the reference walk and ball probes (STACK.md A9, A10).
     let (trainer, steps) = trainer(common, 30_000_000, -0.5, |i, sampler| {
         // The first environments have the opponent: robot 1 of a two-robot scene.
@@ -239,7 +240,7 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
             common.seed.wrapping_mul(7919).wrapping_add(i as u64),
         )
     })?;
-    train_loop(trainer, BsknRun, common, steps, DEFAULT_BSKN)
+    train_loop(trainer, BsknRun, common, steps, files)
 }
 
 /// The paper's Fig. 6 from the BSKN curve CSV: reward per step and the goal rate.

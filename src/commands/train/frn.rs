@@ -10,7 +10,7 @@ use tinker_train::env::Env;
 use tinker_train::frn::{FrnTask, Start};
 use tinker_train::ppo::{IterationStats, Trainer};
 
-use super::{CommonArgs, Run, plot_csv, train_loop, trainer};
+use super::{CommonArgs, Run, RunFiles, plot_csv, train_loop, trainer};
 
 #[derive(clap::Args, Debug)]
 pub struct FrnArgs {
@@ -120,6 +120,7 @@ pub(super) fn run(args: FrnArgs) -> anyhow::Result<()> {
     let config = common.sim.load_config()?;
     let assist = Assist::new(args.assist);
     let rise = common.rise.rule()?;
+    let files = RunFiles::new(common, DEFAULT_FRN)?;
     let (trainer, steps) = trainer(common, 8_000_000, 0.0, |i, sampler| {
         let world = SimWorld::new(&model, &config).expect("world builds from a validated model");
         let mut task = FrnTask::new(assist.clone());
@@ -143,7 +144,7 @@ pub(super) fn run(args: FrnArgs) -> anyhow::Result<()> {
         ),
         assist,
     };
-    train_loop(trainer, run, common, steps, DEFAULT_FRN)
+    train_loop(trainer, run, common, steps, files)
 }
 
 /// The paper's Fig. 5 from the curve CSV: reward per step and the assist force over env steps.

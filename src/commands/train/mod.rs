@@ -191,10 +191,6 @@ fn trainer<T: Task>(
             "--lr must be in (0, 0.01], got {lr}"
         );
     }
-    ensure!(
-        !(common.resume && common.init_policy.is_some()),
-        "--init-policy starts a new run; --resume carries on a checkpoint: give one of them"
-    );
     let mut ppo = PpoConfig {
         envs: common.envs,
         lr: common.lr.unwrap_or(DEFAULT_LR),
@@ -237,6 +233,53 @@ fn trainer<T: Task>(
     Ok((trainer, steps))
 }
 
+/// Where a run writes: the ONNX policy, the curve CSV and PNG, the checkpoint directory.
+struct RunFiles {
+    out: PathBuf,
+    csv: PathBuf,
+    png: PathBuf,
+    ckpt: PathBuf,
+}
+
+impl RunFiles {
+    /// The paths from the options (the curve and checkpoint beside `--out` unless given),
+    /// checked before any work: a run starts from a policy or from its checkpoint, not both,
+    /// and must not overwrite the policy it starts from.
+    fn new(common: &CommonArgs, default_out: &str) -> anyhow::Result<Self> {
+        ensure!(
+            !(common.resume && common.init_policy.is_some()),
+            "--init-policy starts a new run; --resume carries on a checkpoint: give one of them"
+        );
+        let out = common
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(default_out));
+        if let Some(init) = &common.init_policy
+            && same_file(init, &out)
+        {
+            anyhow::bail!(
+                "--out {} is the --init-policy file: the run would overwrite what it starts from (and its curve); give another --out",
+                out.display()
+            );
+        }
+        let csv = common
+            .csv
+            .clone()
+            .unwrap_or_else(|| beside(&out, "_curve.csv"));
+        let png = csv.with_extension("png");
+        let ckpt = common
+            .checkpoint
+            .clone()
+            .unwrap_or_else(|| beside(&out, "_ckpt"));
+        Ok(Self {
+            out,
+            csv,
+            png,
+            ckpt,
+        })
+    }
+}
+
 /// The training loop every network shares: iterate, log the curve, save the ONNX, the curve
 /// PNG and the checkpoint every `save_every` iterations and at the end.
 fn train_loop<T: Task, R: Run<T>>(
@@ -244,32 +287,17 @@ fn train_loop<T: Task, R: Run<T>>(
     mut run: R,
     common: &CommonArgs,
     steps: u64,
-    default_out: &str,
+    files: RunFiles,
 ) -> anyhow::Result<()> {
-    let out = common
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(default_out));
+    let RunFiles {
+        out,
+        csv: csv_path,
+        png: png_path,
+        ckpt: ckpt_dir,
+    } = files;
     let out = out.as_path();
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    let csv_path = common
-        .csv
-        .clone()
-        .unwrap_or_else(|| beside(out, "_curve.csv"));
-    let png_path = csv_path.with_extension("png");
-    let ckpt_dir = common
-        .checkpoint
-        .clone()
-        .unwrap_or_else(|| beside(out, "_ckpt"));
-    if let Some(init) = &common.init_policy
-        && same_file(init, out)
-    {
-        anyhow::bail!(
-            "--out {} is the --init-policy file: the run would overwrite what it starts from (and its curve); give another --out",
-            out.display()
-        );
     }
     // What the run started from, carried in the checkpoint so a resumed fine-tune's ONNX
     // still says it is one (None: fresh weights).
