@@ -151,6 +151,7 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
         args.wall_start_share
     );
     let common = &args.common;
+    let files = RunFiles::new(common, DEFAULT_BSKN)?;
     let model = common.sim.load_model()?;
     let config = common.sim.load_config()?;
     ensure!(
@@ -202,7 +203,6 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
     } else {
         None
     };
-    let files = RunFiles::new(common, DEFAULT_BSKN)?;
     // std 0.61 as the reference walk and ball probes (STACK.md A9, A10).
     let (trainer, steps) = trainer(common, 30_000_000, -0.5, |i, sampler| {
         // The first environments have the opponent: robot 1 of a two-robot scene.

@@ -116,11 +116,11 @@ pub(super) fn run(args: FrnArgs) -> anyhow::Result<()> {
         "--weak-share must be in [0, 1]"
     );
     let common = &args.common;
+    let files = RunFiles::new(common, DEFAULT_FRN)?;
     let model = common.sim.load_model()?;
     let config = common.sim.load_config()?;
     let assist = Assist::new(args.assist);
     let rise = common.rise.rule()?;
-    let files = RunFiles::new(common, DEFAULT_FRN)?;
     let (trainer, steps) = trainer(common, 8_000_000, 0.0, |i, sampler| {
         let world = SimWorld::new(&model, &config).expect("world builds from a validated model");
         let mut task = FrnTask::new(assist.clone());
