@@ -123,6 +123,22 @@ fn a_rise_rule_looser_than_the_fall_rule_is_refused() {
 }
 
 #[test]
+fn a_getup_retry_wait_past_the_recovery_limit_is_refused() {
+    // Retrying after 12 s could not save a fall the match counts unrecovered at 10 s.
+    for cmd in [
+        &["controller", "--robot", "cli-retry"][..],
+        &["match", "--lockstep"][..],
+        &["eval", "corners"][..],
+        &["eval", "recovery"][..],
+    ] {
+        let mut argv = cmd.to_vec();
+        argv.extend(["--getup-retry-s", "12"]);
+        let out = tinker(&argv);
+        assert_clean_failure(&out, &["--getup-retry-s", "12"]);
+    }
+}
+
+#[test]
 fn a_warm_start_that_cannot_work_is_refused() {
     // Starting from the file it would overwrite (a copy: were the check broken, the shipped
     // file must not be what is lost).

@@ -16,6 +16,7 @@ use crate::clock;
 use crate::onnx::{PolicyError, load_policy_bytes, read_policy_file};
 use crate::posture::RiseRule;
 use crate::recorder::Recorder;
+use crate::retry::GetUpRetry;
 use crate::runner::{self, Pacing, RunLimits, RunReport};
 use crate::safety::RejectionCounts;
 use crate::tick::{Controller, TickConfig};
@@ -62,6 +63,10 @@ pub struct ControllerArgs {
     /// …and only above this base height, m (default 0.22: the fall rule's).
     #[arg(long, default_value_t = crate::posture::FALL_HEIGHT_M)]
     pub rise_height_m: f64,
+    /// A get-up not done after this long fallen is retried: the FRN's action held at zero for
+    /// 0.6 s, then the FRN again, s (0: off, the paper's FRN alone; why 5: `retry`).
+    #[arg(long, default_value_t = crate::retry::RETRY_AFTER_TICKS as f64 / 100.0)]
+    pub getup_retry_s: f64,
     /// States older than this when read are stale and rejected, ms (default 2 control
     /// periods). `tinker match --lockstep` widens it with the simulator's answer timeout, so a
     /// loaded machine's stall does not change a replay.
@@ -190,6 +195,8 @@ pub struct ControllerReport {
     pub posture_switches: u64,
     pub nonfinite_actions: u64,
     pub rate_limited_targets: u64,
+    /// Get-ups the FRN was stopped and restarted on (`retry`).
+    pub getup_retries: u64,
     pub max_lateness_us: f64,
     /// Tick indices of the first posture switches.
     pub posture_switch_ticks: Vec<u64>,
@@ -221,6 +228,7 @@ impl ControllerReport {
             posture_switches: r.tick.posture_switches,
             nonfinite_actions: r.tick.nonfinite_actions,
             rate_limited_targets: r.tick.rate_limited,
+            getup_retries: r.tick.getup_retries,
             max_lateness_us: r.max_lateness_ns as f64 / 1e3,
             posture_switch_ticks: r.posture_switch_ticks[..n].to_vec(),
             rejected: r.tick.rejected,
@@ -288,6 +296,13 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
         rise: rise_rule(args.rise_tilt_deg, args.rise_height_m)?,
         ..base
     };
+    config.getup_retry =
+        GetUpRetry::after_seconds(args.getup_retry_s, config.period_ns as f64 * 1e-9).map_err(
+            |e| AppError::Option {
+                option: "--getup-retry-s",
+                reason: e.to_string(),
+            },
+        )?;
     if let Some(ms) = args.max_state_age_ms {
         if !(ms.is_finite() && ms > 0.0 && ms <= 60_000.0) {
             return Err(AppError::Option {

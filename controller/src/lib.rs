@@ -15,6 +15,7 @@ pub mod policy;
 pub mod posture;
 pub mod recorder;
 pub mod replay;
+pub mod retry;
 pub mod runner;
 pub mod safety;
 pub mod tick;

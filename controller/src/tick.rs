@@ -1,7 +1,8 @@
 //! The controller tick: one pure step over (state, clock, internal state) → command.
 //!
 //! Order, as in DESIGN.md: check the newest state; posture (debounced); oscillator phase from the
-//! tick index; observation; policy (both during a switch, blended); low-pass the action;
+//! tick index; observation; policy (both during a switch, blended; the FRN's action held at
+//! zero while a get-up is retried, `retry`); low-pass the action;
 //! targets θ = d_h·u_f + d_0 + k·u, clamped to the limits and rate-limited; the command.
 //! No I/O, no clock reads, no allocation after construction, no panics on any input: the same
 //! code runs against the simulator, the real robot and unit tests.
@@ -13,6 +14,7 @@ use crate::observation::{self, OBS_DIM};
 use crate::oscillator::{self, OscillatorMode};
 use crate::policy::Policy;
 use crate::posture::{Posture, PostureFsm, RiseRule};
+use crate::retry::GetUpRetry;
 use crate::safety::{self, Rejection, RejectionCounts};
 
 /// Tunable figures of the tick (serialisable: a recording's header carries them, so a replay
@@ -45,6 +47,10 @@ pub struct TickConfig {
     /// field existed ran with the paper's rule alone).
     #[serde(default = "RiseRule::paper")]
     pub rise: RiseRule,
+    /// When a get-up that has not come is retried (`retry`; `None`: the paper's FRN alone,
+    /// what training and every recording made before this field existed ran with).
+    #[serde(default)]
+    pub getup_retry: Option<GetUpRetry>,
 }
 
 impl Default for TickConfig {
@@ -62,6 +68,7 @@ impl Default for TickConfig {
             bad_ticks_to_damping: 3,
             action_filter: 0.9,
             rise: RiseRule::default(),
+            getup_retry: Some(GetUpRetry::default()),
         }
     }
 }
@@ -105,6 +112,8 @@ pub struct TickStats {
     pub nonfinite_actions: u64,
     /// Targets the rate limiter had to slow.
     pub rate_limited: u64,
+    /// Get-ups retried (`TickConfig::getup_retry`).
+    pub getup_retries: u64,
 }
 
 /// A policy switch in progress.
@@ -138,6 +147,8 @@ pub struct Controller {
     obs_proprio: [f32; OBS_DIM],
     act_a: [f32; NUM_JOINTS],
     act_b: [f32; NUM_JOINTS],
+    /// Ticks since the posture turned fallen (0 while standing).
+    fallen_ticks: u32,
 }
 
 impl Controller {
@@ -169,6 +180,7 @@ impl Controller {
             obs_proprio: [0.0; OBS_DIM],
             act_a: [0.0; NUM_JOINTS],
             act_b: [0.0; NUM_JOINTS],
+            fallen_ticks: 0,
         }
     }
 
@@ -236,6 +248,10 @@ impl Controller {
             }
         }
         let active = Self::policy_for(self.fsm.state());
+        self.fallen_ticks = match active {
+            WirePolicy::Frn => self.fallen_ticks.saturating_add(1),
+            WirePolicy::Bskn => 0,
+        };
 
         // Phase, observation, policies.
         let phase = oscillator::phase(input.tick, self.config.t1);
@@ -284,6 +300,13 @@ impl Controller {
             WirePolicy::Frn => (&self.obs_proprio, &self.obs_full),
         };
         incoming.act(obs_in, &mut self.act_a);
+        if active == WirePolicy::Frn
+            && let Some(retry) = &self.config.getup_retry
+            && retry.relaxing(self.fallen_ticks)
+        {
+            self.stats.getup_retries += retry.starts(self.fallen_ticks) as u64;
+            self.act_a = [0.0; NUM_JOINTS];
+        }
         if blending {
             outgoing.act(obs_out, &mut self.act_b);
         }

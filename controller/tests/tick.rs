@@ -274,3 +274,85 @@ fn rate_limit_bounds_the_change_per_tick() {
     assert_eq!(prev, tinker_shared::joints::nominal_pose());
     assert!(c.stats().rate_limited > 0);
 }
+
+/// An FRN stuck on one action: what the get-up retry must interrupt.
+struct Constant(f32);
+
+impl tinker_controller::Policy for Constant {
+    fn name(&self) -> &str {
+        "constant"
+    }
+    fn act(
+        &mut self,
+        _: &[f32; tinker_controller::observation::OBS_DIM],
+        a: &mut [f32; NUM_JOINTS],
+    ) {
+        a.fill(self.0);
+    }
+}
+
+#[test]
+fn a_get_up_that_does_not_come_is_retried_from_the_crouch() {
+    use tinker_controller::retry::GetUpRetry;
+    use tinker_controller::{Controller, TickConfig, ZeroPolicy};
+    let retry = GetUpRetry::default();
+    let lying = |retry| {
+        let config = TickConfig {
+            getup_retry: retry,
+            ..TickConfig::default()
+        };
+        let mut c = Controller::new(config, Box::new(ZeroPolicy), Box::new(Constant(1.0)));
+        let cmds: Vec<_> = (1..=1200).map(|k| tick(&mut c, &tilted(k, 90.0))).collect();
+        (cmds, c.stats().getup_retries)
+    };
+    let (with, retries) = lying(Some(retry));
+    let (without, none) = lying(None);
+    assert_eq!(none, 0);
+    // Fallen from the first tick (a controller starts from the measured posture); the first
+    // retry 500 ticks later, the second 500 after its end.
+    let fallen_at = with
+        .iter()
+        .position(|c| c.posture == WirePosture::Fallen as u32)
+        .unwrap();
+    assert_eq!(fallen_at, 0);
+    assert_eq!(retries, 2);
+    let first = fallen_at + retry.after_ticks as usize;
+    let end_of_first = first + retry.relax_ticks as usize;
+    // Until the retry the two runs are the same tick for tick…
+    assert!(
+        with[..first]
+            .iter()
+            .zip(&without[..first])
+            .all(|(a, b)| a.q_target == b.q_target)
+    );
+    // …then the FRN's action is let go: the targets head back to where a zero action puts
+    // them (the recovery oscillator's crouch), while the run without the retry holds its pose.
+    let away = |c: &tinker_shared::JointCommand| {
+        let zero = &tinker_shared::joints::nominal_pose(); // where a zero action puts them
+        c.q_target
+            .iter()
+            .zip(zero)
+            .map(|(a, b)| (a - b).abs())
+            .sum::<f64>()
+    };
+    assert!(away(&with[end_of_first]) < 0.2 * away(&with[first - 1]));
+    assert_eq!(without[end_of_first].q_target, without[first - 1].q_target);
+    // Then the FRN acts again, and its pose returns.
+    let back = end_of_first + 200;
+    assert!((away(&with[back]) - away(&without[back])).abs() < 1e-6);
+    // A robot that stands up in time is never retried.
+    let mut c = tinker_controller::Controller::new(
+        TickConfig::default(),
+        Box::new(ZeroPolicy),
+        Box::new(Constant(1.0)),
+    );
+    for k in 1..=2000 {
+        let s = if k % 400 < 300 {
+            tilted(k, 90.0)
+        } else {
+            standing(k)
+        };
+        tick(&mut c, &s);
+    }
+    assert_eq!(c.stats().getup_retries, 0);
+}

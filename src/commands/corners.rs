@@ -27,7 +27,7 @@ use tinker_train::env::control_traced;
 use tinker_train::starts::{corner_ball, random_robot};
 
 use super::record::Recording;
-use super::{RiseArgs, SimOptions, print_json, required_policy};
+use super::{RetryArgs, RiseArgs, SimOptions, print_json, required_policy};
 use crate::plot::{TrialEnd, TrialPaths};
 
 #[derive(clap::Args, Debug)]
@@ -36,6 +36,8 @@ pub struct CornersArgs {
     sim: SimOptions,
     #[command(flatten)]
     rise: RiseArgs,
+    #[command(flatten)]
+    retry: RetryArgs,
     /// Trials per corner.
     #[arg(long, default_value_t = 5)]
     trials_per_corner: u32,
@@ -167,6 +169,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
     );
     let tick_config = TickConfig {
         rise: args.rise.rule()?,
+        getup_retry: args.retry.retry()?,
         ..TickConfig::walking()
     };
     let field = FieldSpec::default();

@@ -54,6 +54,8 @@ pub struct RecoveryArgs {
     zero_stand: bool,
     #[command(flatten)]
     rise: super::RiseArgs,
+    #[command(flatten)]
+    retry: super::RetryArgs,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -216,6 +218,7 @@ fn recovery(args: RecoveryArgs) -> anyhow::Result<()> {
         "--trials must be in 1..=10000"
     );
     args.rise.rule()?; // refused here, not in every trial's controller
+    args.retry.retry()?;
     let mut args = args;
     args.frn = policy_or_shipped(&args.frn, tinker_controller::app::DEFAULT_FRN, "FRN")?;
     if !args.zero_stand {
@@ -371,6 +374,8 @@ fn run_trial(
         "--lockstep".to_string(),
         "--rise-tilt-deg".into(),
         args.rise.rise_tilt_deg.to_string(),
+        "--getup-retry-s".into(),
+        args.retry.getup_retry_s.to_string(),
     ];
     if let Some(f) = &args.frn {
         ctl_flags.push("--frn".into());

@@ -42,6 +42,25 @@ impl RiseArgs {
     }
 }
 
+/// The controller's get-up retry (`tinker_controller::retry`), for the commands that build
+/// their own tick (the corner scenario) or pass it to a controller (the recovery evaluation).
+/// Not the trainers': the policies are trained without it.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RetryArgs {
+    /// A get-up not done after this long fallen is retried: the FRN's action held at zero for
+    /// 0.6 s, then the FRN again, s (default 5, the controller's; 0: off, the paper's FRN
+    /// alone).
+    #[arg(long, default_value_t = tinker_controller::retry::RETRY_AFTER_TICKS as f64 / 100.0)]
+    pub getup_retry_s: f64,
+}
+
+impl RetryArgs {
+    pub fn retry(&self) -> anyhow::Result<Option<tinker_controller::retry::GetUpRetry>> {
+        tinker_controller::retry::GetUpRetry::after_seconds(self.getup_retry_s, 0.01)
+            .map_err(|e| anyhow::anyhow!("--getup-retry-s: {e}"))
+    }
+}
+
 /// Options naming the robot description and simulator configuration.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SimOptions {

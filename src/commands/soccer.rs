@@ -67,6 +67,10 @@ pub struct Args {
     /// Both controllers: …and only above this base height, m (default: the controller's 0.22).
     #[arg(long)]
     pub rise_height_m: Option<f64>,
+    /// Both controllers: a get-up not done after this long fallen is retried, s (default: the
+    /// controller's 5; 0: off, the paper's FRN alone).
+    #[arg(long)]
+    pub getup_retry_s: Option<f64>,
     /// No status lines.
     #[arg(long)]
     pub quiet: bool,
@@ -95,6 +99,7 @@ impl Args {
             blend_ticks: None,
             rise_tilt_deg: None,
             rise_height_m: None,
+            getup_retry_s: None,
             quiet: false,
             json: false,
         }
@@ -139,6 +144,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .unwrap_or(tinker_controller::posture::FALL_HEIGHT_M),
     )
     .map_err(|e| anyhow::anyhow!("{}: {e}", e.option_name()))?;
+    if let Some(s) = args.getup_retry_s {
+        tinker_controller::retry::GetUpRetry::after_seconds(s, 0.01)
+            .map_err(|e| anyhow::anyhow!("--getup-retry-s: {e}"))?;
+    }
     ensure!(
         args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 86_400.0,
         "--seconds must be in (0, 86400], got {}",
@@ -216,6 +225,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         if let Some(m) = args.rise_height_m {
             a.extend(["--rise-height-m".into(), m.to_string()]);
+        }
+        if let Some(s) = args.getup_retry_s {
+            a.extend(["--getup-retry-s".into(), s.to_string()]);
         }
         if args.lockstep {
             // As the simulator's answer timeout: a stall of the machine is not a stale state.
@@ -308,6 +320,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "damping_ticks": report.get("damping_ticks"),
             "posture_switches": report.get("posture_switches"),
             "nonfinite_actions": report.get("nonfinite_actions"),
+            "getup_retries": report.get("getup_retries"),
         }));
         let status = match exited[i] {
             Some(s) => s,

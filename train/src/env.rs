@@ -185,19 +185,30 @@ pub struct Env<T: Task> {
 
 fn controller_for<T: Task>(task: &T, sampler: &Arc<Mutex<Sampler>>) -> Controller {
     let policy = || Box::new(SamplingPolicy(Arc::clone(sampler)));
+    let config = as_trained(task.tick_config());
     if task.fallen_slot_only() {
-        return Controller::new(task.tick_config(), Box::new(ZeroPolicy), policy());
+        return Controller::new(config, Box::new(ZeroPolicy), policy());
     }
     if let Some(frn) = task.frozen_fallen_policy() {
-        return Controller::new(task.tick_config(), policy(), frn);
+        return Controller::new(config, policy(), frn);
     }
     // Both slots hold the sampler and the blend window is 1 tick, so exactly one action is drawn
     // per tick whatever the posture does: the action recorded is the action applied.
     let config = TickConfig {
         blend_ticks: 1,
-        ..task.tick_config()
+        ..config
     };
     Controller::new(config, policy(), policy())
+}
+
+/// A tick as training runs it: without the get-up retry (`tinker_controller::retry`), which
+/// overrides the FRN's action — PPO must record the action applied, and the shipped policies,
+/// frozen ones included, were trained without it.
+pub fn as_trained(config: TickConfig) -> TickConfig {
+    TickConfig {
+        getup_retry: None,
+        ..config
+    }
 }
 
 impl<T: Task> Env<T> {

@@ -31,8 +31,9 @@ pub struct Opponent {
 
 impl Opponent {
     /// The opponent with the runtime's tick (`config`: `TickConfig::walking()`, with the
-    /// learner's rise rule).
+    /// learner's rise rule) as training runs it (`env::as_trained`).
     pub fn new(bskn: MlpPolicy, frn: MlpPolicy, config: TickConfig) -> Self {
+        let config = crate::env::as_trained(config);
         let controller = fresh_controller(&bskn, &frn, &config);
         Self {
             config,
