@@ -65,7 +65,7 @@ pub struct ControllerArgs {
     pub rise_height_m: f64,
     /// A get-up not done after this long fallen is retried: the FRN's action held at zero for
     /// 0.6 s, then the FRN again, s (0: off, the paper's FRN alone; why 5: `retry`).
-    #[arg(long, default_value_t = crate::retry::RETRY_AFTER_TICKS as f64 / 100.0)]
+    #[arg(long, default_value_t = crate::retry::RETRY_AFTER_S)]
     pub getup_retry_s: f64,
     /// States older than this when read are stale and rejected, ms (default 2 control
     /// periods). `tinker match --lockstep` widens it with the simulator's answer timeout, so a

@@ -14,8 +14,10 @@
 //! Only while fallen, only the FRN's action, and never in training (PPO must record the action
 //! applied, and the shipped policies were trained without it).
 
-/// After this many ticks fallen, the FRN's action is held at zero for [`RELAX_TICKS`]; then it
-/// acts again, and the pair repeats while the robot stays fallen (5 s: see [`GetUpRetry`]).
+/// After this long fallen, the FRN's action is held at zero for [`RELAX_TICKS`]; then it acts
+/// again, and the pair repeats while the robot stays fallen, s (why 5: see [`GetUpRetry`]).
+pub const RETRY_AFTER_S: f64 = 5.0;
+/// [`RETRY_AFTER_S`] in ticks of the 100 Hz loop.
 pub const RETRY_AFTER_TICKS: u32 = 500;
 /// How long the action is held at zero, ticks: the action filter (α = 0.9) brings u within 2 %
 /// of zero in 40 ticks, and the rate limit (20 rad/s) lets the targets reach the crouch from any
@@ -109,7 +111,7 @@ mod tests {
         assert!((501..=560).all(|t| r.relaxing(t)));
         assert!(!(561..=1060).any(|t| r.relaxing(t)));
         assert!(r.relaxing(1061));
-        assert_eq!(GetUpRetry::after_seconds(5.0, 0.01), Ok(Some(r)));
+        assert_eq!(GetUpRetry::after_seconds(RETRY_AFTER_S, 0.01), Ok(Some(r)));
     }
 
     #[test]

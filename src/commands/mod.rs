@@ -50,13 +50,15 @@ pub struct RetryArgs {
     /// A get-up not done after this long fallen is retried: the FRN's action held at zero for
     /// 0.6 s, then the FRN again, s (default 5, the controller's; 0: off, the paper's FRN
     /// alone).
-    #[arg(long, default_value_t = tinker_controller::retry::RETRY_AFTER_TICKS as f64 / 100.0)]
+    #[arg(long, default_value_t = tinker_controller::retry::RETRY_AFTER_S)]
     pub getup_retry_s: f64,
 }
 
 impl RetryArgs {
+    /// The retry at the tick's control period, refused with the option's name.
     pub fn retry(&self) -> anyhow::Result<Option<tinker_controller::retry::GetUpRetry>> {
-        tinker_controller::retry::GetUpRetry::after_seconds(self.getup_retry_s, 0.01)
+        let period_s = tinker_controller::TickConfig::default().period_ns as f64 * 1e-9;
+        tinker_controller::retry::GetUpRetry::after_seconds(self.getup_retry_s, period_s)
             .map_err(|e| anyhow::anyhow!("--getup-retry-s: {e}"))
     }
 }

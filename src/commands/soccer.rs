@@ -144,9 +144,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .unwrap_or(tinker_controller::posture::FALL_HEIGHT_M),
     )
     .map_err(|e| anyhow::anyhow!("{}: {e}", e.option_name()))?;
-    if let Some(s) = args.getup_retry_s {
-        tinker_controller::retry::GetUpRetry::after_seconds(s, 0.01)
-            .map_err(|e| anyhow::anyhow!("--getup-retry-s: {e}"))?;
+    if let Some(getup_retry_s) = args.getup_retry_s {
+        super::RetryArgs { getup_retry_s }.retry()?;
     }
     ensure!(
         args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 86_400.0,
