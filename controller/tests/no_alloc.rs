@@ -12,10 +12,12 @@ static GLOBAL: common::Counting = common::Counting;
 #[test]
 fn tick_allocates_nothing_in_steady_state() {
     let mut c = common::controller();
-    // Pre-build the inputs: standing, falling, fallen, bad, back up — every path of the tick.
+    // Pre-build the inputs: standing, falling, fallen, bad, back up, and down long enough for
+    // a get-up retry — every path of the tick.
     let mut states = Vec::new();
-    for k in 1..=3000u64 {
+    for k in 1..=3700u64 {
         let s = match (k / 100) % 5 {
+            _ if k > 3000 => common::tilted(k, 90.0),
             0 | 4 => common::standing(k),
             1 | 2 => common::tilted(k, 60.0),
             _ => {
@@ -39,10 +41,11 @@ fn tick_allocates_nothing_in_steady_state() {
     assert!(checksum.is_finite());
     assert!(c.stats().posture_switches >= 4, "{:?}", c.stats());
     assert!(c.stats().damping_ticks > 0);
+    assert!(c.stats().getup_retries > 0, "{:?}", c.stats());
     assert_eq!(
         after - before,
         0,
-        "the tick allocated {} times in 2800 ticks",
+        "the tick allocated {} times in 3500 ticks",
         after - before
     );
 }
