@@ -3,7 +3,7 @@
 //!
 //! Why: in 100 lockstep 300 s matches (shipped policies, BENCHMARKS.md "The get-up retry") 18
 //! of the 34 falls counted unrecovered were a robot down without a break for 10–58 s (one until
-//! the match ended, 205 s), on a side or face down, most of them within 0.2 m of a wall: the
+//! the match ended, 205 s), on a side or face down, 17 of them within 0.2 m of a wall: the
 //! FRN, a deterministic network, held a pose that hardly moved the robot, saw much the same
 //! state again, and so held the pose again — a fixed point of the closed loop that its training
 //! (10 s episodes from starts around the crouch, with exploration noise) never had to leave.
