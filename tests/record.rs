@@ -127,8 +127,21 @@ fn the_falls_of_a_recorded_match_are_found_and_sorted() {
     }
     assert_eq!(total, n);
     let half_width = 2.0;
-    for f in list {
+    for (i, f) in list.iter().enumerate() {
         assert!(f["standing_s"].as_f64().unwrap() >= 0.0, "{f}");
+        // Each fall ends at the hand-over before the robot's next fall; only a robot's last
+        // one may still be going on where the recording ends.
+        let next = list[i + 1..].iter().find(|g| g["robot"] == f["robot"]);
+        match (f["down_s"].as_f64(), next) {
+            (Some(down), next) => {
+                assert!(down > 0.0, "{f}");
+                if let Some(g) = next {
+                    let (t, tg) = (f["t"].as_f64().unwrap(), g["t"].as_f64().unwrap());
+                    assert!(t + down <= tg + 1e-9, "{f} then {g}");
+                }
+            }
+            (None, next) => assert!(next.is_none(), "{f} has no end but a later fall"),
+        }
         let wall = f["wall_m"]
             .as_f64()
             .expect("a match has the goals on the wire");

@@ -52,6 +52,9 @@ pub struct Fall {
     pub t: f64,
     /// Time up since the last hand-over from fallen (or since the recording began), s.
     pub standing_s: f64,
+    /// Time down, to the hand-over after it, s (`None`: still down where the recording ends).
+    /// What the match's unrecovered count is made of: one long spell, or a chain of short ones.
+    pub down_s: Option<f64>,
     /// Least distances over the second before, m (`None`: not on the wire). The wall's is
     /// negative inside a goal.
     pub opponent_m: Option<f64>,
@@ -118,6 +121,8 @@ struct Stream {
     fallen: Option<bool>,
     up_since: f64,
     handed_over: Option<HandOver>,
+    /// The fall going on, an index into the list.
+    down: Option<usize>,
 }
 
 fn least(window: &VecDeque<Seen>, pick: impl Fn(&Seen) -> Option<f64>) -> Option<f64> {
@@ -196,6 +201,10 @@ pub fn falls_in(path: &std::path::Path) -> anyhow::Result<Vec<Fall>> {
             None => s.up_since = t,
             Some(true) if !fallen => {
                 s.up_since = t;
+                if let Some(i) = s.down.take() {
+                    let fall: &mut Fall = &mut falls[i];
+                    fall.down_s = Some(t - fall.t);
+                }
                 s.handed_over = Some(HandOver {
                     t,
                     base_height_m: state.base_height,
@@ -204,15 +213,19 @@ pub fn falls_in(path: &std::path::Path) -> anyhow::Result<Vec<Fall>> {
                     rise_m_s: state.base_linear_velocity[2],
                 });
             }
-            Some(false) if fallen => falls.push(Fall {
-                robot: names[frame.stream as usize].clone(),
-                t,
-                standing_s: t - s.up_since,
-                opponent_m: least(&s.window, |x| x.opponent_m),
-                wall_m: least(&s.window, |x| x.wall_m),
-                ball_m: least(&s.window, |x| x.ball_m),
-                handed_over: s.handed_over,
-            }),
+            Some(false) if fallen => {
+                s.down = Some(falls.len());
+                falls.push(Fall {
+                    robot: names[frame.stream as usize].clone(),
+                    t,
+                    standing_s: t - s.up_since,
+                    down_s: None,
+                    opponent_m: least(&s.window, |x| x.opponent_m),
+                    wall_m: least(&s.window, |x| x.wall_m),
+                    ball_m: least(&s.window, |x| x.ball_m),
+                    handed_over: s.handed_over,
+                });
+            }
             _ => {}
         }
         s.fallen = Some(fallen);
@@ -256,18 +269,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let fmt = |d: Option<f64>| d.map_or("-".to_string(), |d| format!("{d:.2}"));
     println!(
-        "robot          t (s)  up (s)  opponent  wall  ball (m, least in the second before)  \
-         handed over at (tilt °, |gyro| rad/s)"
+        "robot          t (s)  up (s) down (s)  opponent  wall  ball (m, least in the second \
+         before)  handed over at (tilt °, |gyro| rad/s)"
     );
     for f in &list {
         let handed = f.handed_over.map_or("-".to_string(), |h| {
             format!("{:5.1} {:5.1}", h.tilt_deg, h.gyro_rad_s)
         });
         println!(
-            "{:<12} {:7.2} {:7.2} {:>9} {:>5} {:>5}  {handed}",
+            "{:<12} {:7.2} {:7.2} {:>8} {:>9} {:>5} {:>5}  {handed}",
             f.robot,
             f.t,
             f.standing_s,
+            fmt(f.down_s),
             fmt(f.opponent_m),
             fmt(f.wall_m),
             fmt(f.ball_m)
