@@ -297,12 +297,12 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
         ..base
     };
     config.getup_retry =
-        GetUpRetry::after_seconds(args.getup_retry_s, config.period_ns as f64 * 1e-9).map_err(
-            |e| AppError::Option {
-                option: "--getup-retry-s",
+        GetUpRetry::after_seconds(args.getup_retry_s, config.period_s()).map_err(|e| {
+            AppError::Option {
+                option: e.option_name(),
                 reason: e.to_string(),
-            },
-        )?;
+            }
+        })?;
     if let Some(ms) = args.max_state_age_ms {
         if !(ms.is_finite() && ms > 0.0 && ms <= 60_000.0) {
             return Err(AppError::Option {

@@ -18,7 +18,7 @@
 /// again, and the pair repeats while the robot stays fallen, s (why 5: see [`GetUpRetry`]).
 pub const RETRY_AFTER_S: f64 = 5.0;
 /// [`RETRY_AFTER_S`] in ticks of the 100 Hz loop.
-pub const RETRY_AFTER_TICKS: u32 = 500;
+pub const RETRY_AFTER_TICKS: u32 = (RETRY_AFTER_S * 100.0) as u32;
 /// How long the action is held at zero, ticks: the action filter (α = 0.9) brings u within 2 %
 /// of zero in 40 ticks, and the rate limit (20 rad/s) lets the targets reach the crouch from any
 /// joint limit in under 20.
@@ -54,6 +54,14 @@ impl Default for GetUpRetry {
 pub enum GetUpRetryError {
     #[error("get-up retry wait must be 0 (off) or in [1, {RETRY_AFTER_MAX_S}] s, got {0}")]
     After(f64),
+}
+
+impl GetUpRetryError {
+    /// The command-line option that sets the wait, so that every binary taking it names the
+    /// same one.
+    pub fn option_name(&self) -> &'static str {
+        "--getup-retry-s"
+    }
 }
 
 impl GetUpRetry {

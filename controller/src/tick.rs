@@ -74,6 +74,11 @@ impl Default for TickConfig {
 }
 
 impl TickConfig {
+    /// The control period, s.
+    pub fn period_s(&self) -> f64 {
+        self.period_ns as f64 * 1e-9
+    }
+
     /// The tick with a BSKN in the standing slot: the walk oscillator (d_h = 40°) while
     /// standing, recovery while fallen. Without a BSKN the default stands still instead (the
     /// walk oscillator alone falls within a second).
@@ -406,7 +411,7 @@ impl Controller {
         raw: &[f64; NUM_JOINTS],
         measured: &[f64; NUM_JOINTS],
     ) -> [f64; NUM_JOINTS] {
-        let step = self.config.max_target_rate * self.config.period_ns as f64 * 1e-9;
+        let step = self.config.max_target_rate * self.config.period_s();
         let previous = self.last_targets.unwrap_or(*measured);
         let mut out = [0.0; NUM_JOINTS];
         for (i, j) in JOINTS.iter().enumerate() {

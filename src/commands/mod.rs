@@ -57,9 +57,9 @@ pub struct RetryArgs {
 impl RetryArgs {
     /// The retry at the tick's control period, refused with the option's name.
     pub fn retry(&self) -> anyhow::Result<Option<tinker_controller::retry::GetUpRetry>> {
-        let period_s = tinker_controller::TickConfig::default().period_ns as f64 * 1e-9;
+        let period_s = tinker_controller::TickConfig::default().period_s();
         tinker_controller::retry::GetUpRetry::after_seconds(self.getup_retry_s, period_s)
-            .map_err(|e| anyhow::anyhow!("--getup-retry-s: {e}"))
+            .map_err(|e| anyhow::anyhow!("{}: {e}", e.option_name()))
     }
 }
 
