@@ -185,8 +185,12 @@ fn a_warm_start_that_cannot_work_is_refused() {
 }
 
 #[test]
-fn a_reward_price_out_of_range_is_refused() {
-    for (option, value) in [("--own-goal-penalty", "-5"), ("--fall-penalty", "NaN")] {
+fn a_reward_price_or_weight_out_of_range_is_refused() {
+    for (option, value) in [
+        ("--own-goal-penalty", "-5"),
+        ("--fall-penalty", "NaN"),
+        ("--height-weight", "11"),
+    ] {
         let given = format!("{option}={value}");
         let out = tinker(&["train", "bskn", &given, "--steps", "100"]);
         assert_clean_failure(&out, &[option, value]);

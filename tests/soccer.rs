@@ -194,6 +194,8 @@ fn a_fine_tune_of_the_shipped_bskn_says_so_and_resumes_as_one() {
         "0.5",
         "--attacked-corner-share",
         "1",
+        "--height-weight",
+        "1",
         "--out",
         out.to_str().unwrap(),
     ]);

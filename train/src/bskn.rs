@@ -26,6 +26,13 @@
 //! - R_face = 0.3·cos(bearing of the ball). Added because turning was the bottleneck of the
 //!   reference probe (balls at > 40° bearing mostly missed, A10).
 //! - R_kick = 3·clamp(ball velocity toward the goal, 0, 1.5) m/s: what a kick is.
+//! - R_height = −η·clamp((0.26 − z) / (0.26 − 0.22), 0, 1), z the torso height, m (`--height-weight`
+//!   η, 0 by default, as the shipped run). Added because 72 % of the fall onsets in matches
+//!   (seeds 1–20) were the posture test's height line alone, 44 % with the torso within 15° of
+//!   upright: the robot sinks rather than tips, and nothing before the line priced it (the fall
+//!   price comes at the line, R_stability sees pitch and roll only). 0.26 m: in matches the
+//!   standing robot's torso is below it 6 % of the ticks (median 0.31 m, seeds 1–2), so the term
+//!   is the walk's lower tail, ramping to η at the line.
 //! - A goal: +50 and the episode ends (success); a ball in the own goal ends it (failure), at
 //!   the price `own_goal` (0 by default, as the shipped run).
 //! - A fall: −20 and the episode ends. Not a per-step cost (that would teach falling early, A9)
@@ -47,7 +54,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::observation::gravity_in_body;
-use tinker_controller::posture::{Posture, PostureFsm, RiseRule, is_fallen_raw};
+use tinker_controller::posture::{FALL_HEIGHT_M, Posture, PostureFsm, RiseRule, is_fallen_raw};
 use tinker_controller::{Policy, TickConfig};
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::field::ground_distance;
@@ -70,6 +77,8 @@ pub struct BsknWeights {
     pub seek: f64,
     pub face: f64,
     pub kick: f64,
+    /// Weight of the torso-height term (0: off, as the shipped run).
+    pub height: f64,
     pub goal: f64,
     /// Paid (negative) on the step that ends the episode with a fall.
     pub fall: f64,
@@ -90,6 +99,7 @@ impl Default for BsknWeights {
             seek: 2.0,
             face: 0.3,
             kick: 3.0,
+            height: 0.0,
             goal: 50.0,
             fall: 20.0,
             own_goal: 0.0,
@@ -104,6 +114,13 @@ const SPEED_CAP: f64 = 0.3;
 pub const SHOT_GAIN_M: f64 = 1.0;
 /// How far behind the ball (away from the goal) the seek term aims, m.
 const BEHIND_BALL: f64 = 0.25;
+/// Torso height below which the height term starts to cost, m (the module doc).
+const HEIGHT_FLOOR_M: f64 = 0.26;
+
+/// The height term's shortfall: 0 at or above [`HEIGHT_FLOOR_M`], 1 at the posture test's line.
+fn height_shortfall(z: f64) -> f64 {
+    ((HEIGHT_FLOOR_M - z) / (HEIGHT_FLOOR_M - FALL_HEIGHT_M)).clamp(0.0, 1.0)
+}
 
 /// How one episode went, for the curve and the evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
@@ -356,7 +373,8 @@ impl Task for BsknTask {
             + w.alive
             + w.seek * closing.clamp(-SPEED_CAP, SPEED_CAP)
             + w.face * bearing_cos
-            + w.kick * toward_goal.clamp(0.0, 1.5);
+            + w.kick * toward_goal.clamp(0.0, 1.5)
+            - w.height * height_shortfall(z);
         (reward.max(0.0) as f32, Outcome::Continue)
     }
 
@@ -381,6 +399,15 @@ impl Task for BsknTask {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_height_term_costs_only_the_walks_lower_tail_and_all_of_it_at_the_fall_line() {
+        assert_eq!(height_shortfall(0.31), 0.0);
+        assert_eq!(height_shortfall(HEIGHT_FLOOR_M), 0.0);
+        assert!((height_shortfall(0.24) - 0.5).abs() < 1e-9);
+        assert_eq!(height_shortfall(FALL_HEIGHT_M), 1.0);
+        assert_eq!(height_shortfall(0.1), 1.0);
+    }
 
     #[test]
     fn the_seek_point_of_a_corner_ball_by_the_goal_stays_where_a_robot_can_stand() {

@@ -61,6 +61,11 @@ pub struct BsknArgs {
     /// (default: unclamped, as the shipped run's stages before its last; see train/src/bskn.rs).
     #[arg(long)]
     seek_clearance: Option<f64>,
+    /// Weight of the torso-height term: up to this much per step off the reward as the torso
+    /// sinks from 0.26 m to the fall line, 0.22 m (default 0, as the shipped run; see
+    /// train/src/bskn.rs).
+    #[arg(long)]
+    height_weight: Option<f64>,
 }
 
 pub(super) const BSKN_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_step,mean_episode_return,episodes,goal_rate,shot_rate,fall_rate,own_goal_rate,corner_goal_rate,mean_closest_ball_m,mean_std,opponent_fall_rate";
@@ -168,6 +173,13 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
     }
     if let Some(own) = args.own_goal_penalty {
         weights.own_goal = price("--own-goal-penalty", own)?;
+    }
+    if let Some(h) = args.height_weight {
+        ensure!(
+            h.is_finite() && (0.0..=10.0).contains(&h),
+            "--height-weight must be in [0, 10], got {h}"
+        );
+        weights.height = h;
     }
     if let Some(c) = args.seek_clearance {
         ensure!(
