@@ -185,11 +185,13 @@ fn a_warm_start_that_cannot_work_is_refused() {
 }
 
 #[test]
-fn a_reward_price_or_weight_out_of_range_is_refused() {
+fn a_reward_price_weight_or_learning_rate_out_of_range_is_refused() {
     for (option, value) in [
         ("--own-goal-penalty", "-5"),
         ("--fall-penalty", "NaN"),
         ("--height-weight", "11"),
+        ("--lr", "0"),
+        ("--critic-lr", "0.5"),
     ] {
         let given = format!("{option}={value}");
         let out = tinker(&["train", "bskn", &given, "--steps", "100"]);

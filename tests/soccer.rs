@@ -184,6 +184,8 @@ fn a_fine_tune_of_the_shipped_bskn_says_so_and_resumes_as_one() {
         "-1.386",
         "--lr",
         "9e-5",
+        "--critic-lr",
+        "3e-4",
         "--critic-warmup",
         "1",
         "--steps",
@@ -226,6 +228,7 @@ fn a_fine_tune_of_the_shipped_bskn_says_so_and_resumes_as_one() {
             .unwrap();
     let run = &state["curriculum"];
     assert_eq!(run["lr"].as_f64(), Some(9e-5), "{state}");
+    assert_eq!(run["critic_lr"].as_f64(), Some(3e-4), "{state}");
     assert_eq!(run["critic_warmup"].as_u64(), Some(1), "{state}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -29,6 +29,9 @@ pub struct PpoConfig {
     pub lambda: f32,
     pub clip: f32,
     pub lr: f64,
+    /// The critic's rate, when not `lr` (the same decay). Why apart: a fine-tune from a
+    /// trained actor wants a small actor rate, while its fresh critic has everything to learn.
+    pub critic_lr: Option<f64>,
     pub value_coef: f32,
     pub entropy_coef: f32,
     pub max_grad_norm: f32,
@@ -48,6 +51,13 @@ pub struct PpoConfig {
     pub critic_warmup: usize,
 }
 
+impl PpoConfig {
+    /// The critic's rate at iteration 0.
+    pub fn critic_lr(&self) -> f64 {
+        self.critic_lr.unwrap_or(self.lr)
+    }
+}
+
 impl Default for PpoConfig {
     fn default() -> Self {
         Self {
@@ -59,6 +69,7 @@ impl Default for PpoConfig {
             lambda: 0.95,
             clip: 0.2,
             lr: 3e-4,
+            critic_lr: None,
             value_coef: 0.5,
             entropy_coef: 0.005,
             max_grad_norm: 1.0,
@@ -139,7 +150,7 @@ impl<T: Task> Trainer<T> {
             ..ParamsAdamW::default()
         };
         let actor_opt = AdamW::new(net.actor_vars(), params(config.lr)).map_err(err)?;
-        let critic_opt = AdamW::new(net.critic_vars(), params(config.lr)).map_err(err)?;
+        let critic_opt = AdamW::new(net.critic_vars(), params(config.critic_lr())).map_err(err)?;
         Ok(Self {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             config,
@@ -331,7 +342,7 @@ impl<T: Task> Trainer<T> {
         // Learning rate: linear decay to 30 % over 800 iterations, then held.
         let frac = 1.0 - (self.iteration as f64 / 800.0).min(1.0) * 0.7;
         self.actor_opt.set_learning_rate(cfg.lr * frac);
-        self.critic_opt.set_learning_rate(cfg.lr * frac);
+        self.critic_opt.set_learning_rate(cfg.critic_lr() * frac);
 
         let mut idx: Vec<u32> = (0..n as u32).collect();
         let mb = n / cfg.minibatches.max(1);

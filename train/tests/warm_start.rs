@@ -1,7 +1,7 @@
 //! A run started from an exported policy acts as that policy did: the actor and the normaliser
 //! come back from the ONNX (the runtime network it exports again is the same), the critic's
-//! warm-up leaves the actor alone while the critic learns, and a policy of another shape is
-//! refused with both shapes named.
+//! warm-up leaves the actor alone while the critic learns, the critic's own rate moves the
+//! critic only, and a policy of another shape is refused with both shapes named.
 
 mod common;
 
@@ -106,6 +106,27 @@ fn the_critic_warms_up_alone() {
         actor0,
         "the actor did not learn after the warm-up"
     );
+}
+
+/// The critic's own rate moves the critic only: after one iteration the actor is the same bit
+/// for bit (its advantages are computed before any update), the critic is not; the critic's
+/// rate equal to the actor's is the same run as none given.
+#[test]
+fn the_critic_learns_at_its_own_rate() {
+    let run = |critic_lr: Option<f64>| {
+        let mut t = frn_trainer(PpoConfig {
+            critic_lr,
+            ..small_ppo(15)
+        });
+        t.iterate().unwrap();
+        (actor_weights(&t), critic_weights(&t))
+    };
+    let lr = small_ppo(15).lr;
+    let (actor, critic) = run(None);
+    let (actor_fast, critic_fast) = run(Some(lr * 10.0));
+    assert_eq!(actor_fast, actor, "the critic's rate moved the actor");
+    assert_ne!(critic_fast, critic, "the critic's rate changed nothing");
+    assert_eq!(run(Some(lr)), (actor, critic));
 }
 
 #[test]

@@ -90,6 +90,11 @@ pub struct CommonArgs {
     /// --init-policy wants the rate the run it continues ended at (9e-5 for the default).
     #[arg(long)]
     lr: Option<f64>,
+    /// The critic's learning rate, on the same decay (default: --lr's; a resumed run: the
+    /// checkpoint's). For a fine-tune from --init-policy: a small actor rate with a fresh
+    /// critic at a fresh run's rate (BENCHMARKS.md "A torso-height term").
+    #[arg(long)]
+    critic_lr: Option<f64>,
     /// Write the ONNX, the curve and the checkpoint every this many iterations.
     #[arg(long, default_value_t = 10)]
     save_every: usize,
@@ -124,6 +129,7 @@ const DEFAULT_CRITIC_WARMUP: usize = 200;
 /// Keys the shared loop adds to the run's checkpoint state.
 const STARTED_FROM: &str = "started_from";
 const LR: &str = "lr";
+const CRITIC_LR: &str = "critic_lr";
 const CRITIC_WARMUP: &str = "critic_warmup";
 
 /// Whether `a` and `b` name one file (false when either does not exist yet).
@@ -185,15 +191,18 @@ fn trainer<T: Task>(
             "--max-std must be in [0.01, 5], got {max_std}"
         );
     }
-    if let Some(lr) = common.lr {
-        ensure!(
-            lr.is_finite() && lr > 0.0 && lr <= 0.01,
-            "--lr must be in (0, 0.01], got {lr}"
-        );
+    for (option, lr) in [("--lr", common.lr), ("--critic-lr", common.critic_lr)] {
+        if let Some(lr) = lr {
+            ensure!(
+                lr.is_finite() && lr > 0.0 && lr <= 0.01,
+                "{option} must be in (0, 0.01], got {lr}"
+            );
+        }
     }
     let mut ppo = PpoConfig {
         envs: common.envs,
         lr: common.lr.unwrap_or(DEFAULT_LR),
+        critic_lr: common.critic_lr,
         critic_warmup: common
             .critic_warmup
             .unwrap_or(if common.init_policy.is_some() {
@@ -315,6 +324,9 @@ fn train_loop<T: Task, R: Run<T>>(
         if let (None, Some(lr)) = (common.lr, state[LR].as_f64()) {
             trainer.config.lr = lr;
         }
+        if let (None, Some(lr)) = (common.critic_lr, state[CRITIC_LR].as_f64()) {
+            trainer.config.critic_lr = Some(lr);
+        }
         if let (None, Some(w)) = (common.critic_warmup, state[CRITIC_WARMUP].as_u64()) {
             trainer.config.critic_warmup = w as usize;
         }
@@ -372,6 +384,7 @@ fn train_loop<T: Task, R: Run<T>>(
             state[STARTED_FROM] = serde_json::json!(from);
         }
         state[LR] = serde_json::json!(trainer.config.lr);
+        state[CRITIC_LR] = serde_json::json!(trainer.config.critic_lr);
         state[CRITIC_WARMUP] = serde_json::json!(trainer.config.critic_warmup);
         let bytes = mlp_to_onnx(&layers, &trainer.norm.mean_f32(), &trainer.norm.std(), &doc);
         std::fs::write(out, bytes).with_context(|| format!("writing {}", out.display()))?;
