@@ -130,11 +130,16 @@ impl Run<BsknTask> for BsknRun {
     }
 }
 
-/// A price the reward pays on an episode's last step (a fall, an own goal), from its option.
-fn price(option: &str, value: f64) -> anyhow::Result<f64> {
+/// Largest price the reward may pay on an episode's last step (a fall, an own goal).
+const MAX_PRICE: f64 = 200.0;
+/// Largest weight of the per-step height term (at 10 it outweighs every other term).
+const MAX_HEIGHT_WEIGHT: f64 = 10.0;
+
+/// A reward weight or price from its option, in [0, `max`].
+fn reward_weight(option: &str, value: f64, max: f64) -> anyhow::Result<f64> {
     ensure!(
-        value.is_finite() && (0.0..=200.0).contains(&value),
-        "{option} must be in [0, 200], got {value}"
+        value.is_finite() && (0.0..=max).contains(&value),
+        "{option} must be in [0, {max}], got {value}"
     );
     Ok(value)
 }
@@ -169,17 +174,13 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
     );
     let mut weights = BsknWeights::default();
     if let Some(fall) = args.fall_penalty {
-        weights.fall = price("--fall-penalty", fall)?;
+        weights.fall = reward_weight("--fall-penalty", fall, MAX_PRICE)?;
     }
     if let Some(own) = args.own_goal_penalty {
-        weights.own_goal = price("--own-goal-penalty", own)?;
+        weights.own_goal = reward_weight("--own-goal-penalty", own, MAX_PRICE)?;
     }
     if let Some(h) = args.height_weight {
-        ensure!(
-            h.is_finite() && (0.0..=10.0).contains(&h),
-            "--height-weight must be in [0, 10], got {h}"
-        );
-        weights.height = h;
+        weights.height = reward_weight("--height-weight", h, MAX_HEIGHT_WEIGHT)?;
     }
     if let Some(c) = args.seek_clearance {
         ensure!(
