@@ -149,6 +149,39 @@ fn the_falls_of_a_recorded_match_are_found_and_sorted() {
         assert!((-0.6..=half_width).contains(&wall), "{f}");
         assert!(f["opponent_m"].as_f64().unwrap() >= 0.0, "{f}");
     }
+    // The poses through the spells down: each taken 1 s or more into a fall of the list,
+    // while it lasted, and a file the FRN's starts load from.
+    let poses_path = dir.join("poses.json");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tinker"))
+        .args(["falls", path.to_str().unwrap(), "--poses"])
+        .arg(&poses_path)
+        .args(["--poses-after-s", "1", "--poses-every-s", "0.5"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let field = tinker_sim::FieldSpec::default();
+    let poses = tinker_train::recorded::load_recorded_starts(&poses_path, &field)
+        .expect("the poses load as recorded starts");
+    for p in &poses {
+        let fall = list
+            .iter()
+            .find(|f| f["robot"] == p.robot.as_str() && f["t"].as_f64() == Some(p.fall_t))
+            .unwrap_or_else(|| panic!("{p:?} is of no fall in the list"));
+        assert!(p.t >= p.fall_t + 1.0 - 1e-9, "{p:?}");
+        assert_eq!(fall["down_s"].as_f64(), p.down_s, "{p:?} vs {fall}");
+        if let Some(down) = p.down_s {
+            assert!(p.t < p.fall_t + down, "{p:?} taken after its hand-over");
+        }
+    }
+    for pair in poses.windows(2) {
+        if (pair[0].robot.as_str(), pair[0].fall_t) == (pair[1].robot.as_str(), pair[1].fall_t) {
+            assert!(pair[1].t - pair[0].t >= 0.5 - 1e-9, "{pair:?}");
+        }
+    }
     // A file that is not a recording is refused, not panicked on.
     let bad = dir.join("bad.tlog");
     std::fs::write(&bad, b"not a tlog").unwrap();

@@ -234,19 +234,7 @@ pub fn place_robot(
 
     // Lowest point of the robot in this pose (the soles when upright, the torso or a limb when
     // lying), then lift/lower the whole robot onto the ground.
-    let mut min_z = Real::MAX;
-    let all: Vec<ColliderHandle> = robot
-        .links
-        .iter()
-        .flat_map(|&b| bodies[b].colliders().to_vec())
-        .collect();
-    for &h in &all {
-        let c = &colliders[h];
-        let parent = c.parent().expect("feet are attached");
-        let local = c.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
-        let world = bodies[parent].position() * local;
-        min_z = min_z.min(c.shape().compute_aabb(&world).mins.z);
-    }
+    let min_z = robot_bounds(robot, bodies, colliders).mins.z;
     set_root(bodies, 1.0 - min_z + clearance as Real);
     mb.forward_kinematics(bodies, true);
     mb.update_rigid_bodies(bodies, true);
@@ -257,6 +245,20 @@ pub fn place_robot(
         b.reset_forces(true);
         b.reset_torques(true);
     }
+}
+
+/// The world-axis box around every collider of the robot where its bodies are now.
+pub fn robot_bounds(robot: &RobotHandles, bodies: &RigidBodySet, colliders: &ColliderSet) -> Aabb {
+    let mut bounds = Aabb::new_invalid();
+    for &b in &robot.links {
+        for &h in bodies[b].colliders() {
+            let c = &colliders[h];
+            let local = c.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
+            let world = bodies[b].position() * local;
+            bounds.merge(&c.shape().compute_aabb(&world));
+        }
+    }
+    bounds
 }
 
 /// How far inside the current position a speculative stop is placed, rad: just enough for rapier

@@ -170,6 +170,23 @@ impl SimWorld {
         self.sample_sensors();
     }
 
+    /// The ground-plane box robot `index` covers now, `[min, max]` of x and y, m: where a start
+    /// placed by a wall must keep its limbs (a lying robot reaches 0.5 m from its torso).
+    ///
+    /// # Panics
+    /// If `index` is not a robot of this scene (a programming error).
+    pub fn robot_footprint(&self, index: usize) -> [[f64; 2]; 2] {
+        let b = robot::robot_bounds(
+            &self.robots[index].handles,
+            &self.physics.bodies,
+            &self.physics.colliders,
+        );
+        [
+            [b.mins.x as f64, b.mins.y as f64],
+            [b.maxs.x as f64, b.maxs.y as f64],
+        ]
+    }
+
     /// Puts the ball at rest (or rolling with `velocity`, m/s) at ground point `xy`. No-op
     /// without a field.
     pub fn place_ball(&mut self, xy: [f64; 2], velocity: [f64; 2]) {

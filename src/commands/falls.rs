@@ -21,6 +21,7 @@ use tinker_shared::messages::{WirePosture, state_flags};
 use tinker_sim::field::ground_distance;
 use tinker_sim::perception::pose_from_goals;
 use tinker_sim::{FieldSpec, GoalSide};
+use tinker_train::recorded::RecordedStart;
 
 use super::print_json;
 
@@ -35,6 +36,24 @@ pub struct Args {
     /// Print one JSON object (with every fall).
     #[arg(long)]
     pub json: bool,
+    /// Write the robot's pose through every spell down longer than --poses-after-s into this
+    /// JSON file, every --poses-every-s from then to the hand-over: starts for the fall-recovery
+    /// network's check in the training environment (`frn_check --recorded`).
+    #[arg(long)]
+    pub poses: Option<PathBuf>,
+    /// How long into a spell down the first pose is taken, s.
+    #[arg(long, default_value_t = 3.0)]
+    pub poses_after_s: f64,
+    /// Time between the poses of one spell, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub poses_every_s: f64,
+}
+
+/// When a spell's poses are taken (`--poses`).
+#[derive(Debug, Clone, Copy)]
+pub struct PoseTimes {
+    pub after_s: f64,
+    pub every_s: f64,
 }
 
 /// How near counts as "near" in the second before a fall, m.
@@ -123,6 +142,8 @@ struct Stream {
     handed_over: Option<HandOver>,
     /// The fall going on, an index into the list.
     down: Option<usize>,
+    /// When the fall going on has its next pose taken (`--poses`).
+    next_pose_t: f64,
 }
 
 fn least(window: &VecDeque<Seen>, pick: impl Fn(&Seen) -> Option<f64>) -> Option<f64> {
@@ -149,8 +170,12 @@ impl Summary {
     }
 }
 
-/// Every fall in the recording at `path`, in file order.
-pub fn falls_in(path: &std::path::Path) -> anyhow::Result<Vec<Fall>> {
+/// Every fall in the recording at `path`, in file order, and with `poses` the robot's pose
+/// through each spell down at those times (each with its spell's time down).
+pub fn falls_in(
+    path: &std::path::Path,
+    poses: Option<PoseTimes>,
+) -> anyhow::Result<(Vec<Fall>, Vec<RecordedStart>)> {
     let mut reader =
         TlogReader::open(path).with_context(|| format!("opening {}", path.display()))?;
     let names: Vec<String> = reader
@@ -166,6 +191,8 @@ pub fn falls_in(path: &std::path::Path) -> anyhow::Result<Vec<Fall>> {
     let mut streams: Vec<Stream> = names.iter().map(|_| Stream::default()).collect();
     let spec = FieldSpec::default();
     let mut falls = Vec::new();
+    // Each pose with the index of its fall, to give it the spell's time down at the end.
+    let mut taken: Vec<(usize, RecordedStart)> = Vec::new();
     while let Some(frame) = reader
         .next_frame()
         .with_context(|| format!("reading {}", path.display()))?
@@ -184,14 +211,14 @@ pub fn falls_in(path: &std::path::Path) -> anyhow::Result<Vec<Fall>> {
         let seen_ball = state.flags & state_flags::BALL_VALID != 0;
         let seen_opponent = state.flags & state_flags::OPPONENT_VALID != 0;
         let norm = |v: [f64; 2]| ground_distance(v, [0.0, 0.0]);
+        let on_field = seen_ball.then(|| {
+            let side = sides[frame.stream as usize];
+            pose_from_goals(&spec, side, state.target_goal, state.own_goal).0
+        });
         s.window.push_back(Seen {
             opponent_m: seen_opponent.then(|| norm(state.opponent_position)),
             ball_m: seen_ball.then(|| norm(state.ball_position)),
-            wall_m: seen_ball.then(|| {
-                let side = sides[frame.stream as usize];
-                let (xy, _) = pose_from_goals(&spec, side, state.target_goal, state.own_goal);
-                spec.distance_to_walls(xy)
-            }),
+            wall_m: on_field.map(|xy| spec.distance_to_walls(xy)),
         });
         if s.window.len() > WINDOW_TICKS {
             s.window.pop_front();
@@ -215,6 +242,7 @@ pub fn falls_in(path: &std::path::Path) -> anyhow::Result<Vec<Fall>> {
             }
             Some(false) if fallen => {
                 s.down = Some(falls.len());
+                s.next_pose_t = t + poses.map_or(0.0, |p| p.after_s);
                 falls.push(Fall {
                     robot: names[frame.stream as usize].clone(),
                     t,
@@ -228,9 +256,33 @@ pub fn falls_in(path: &std::path::Path) -> anyhow::Result<Vec<Fall>> {
             }
             _ => {}
         }
+        if let (Some(times), Some(i), Some(xy), true) = (poses, s.down, on_field, fallen)
+            && t >= s.next_pose_t
+        {
+            s.next_pose_t += times.every_s;
+            taken.push((
+                i,
+                RecordedStart {
+                    robot: names[frame.stream as usize].clone(),
+                    fall_t: falls[i].t,
+                    t,
+                    down_s: None,
+                    joints: state.joint_q,
+                    orientation: state.imu_orientation,
+                    xy,
+                },
+            ));
+        }
         s.fallen = Some(fallen);
     }
-    Ok(falls)
+    let poses = taken
+        .into_iter()
+        .map(|(i, pose)| RecordedStart {
+            down_s: falls[i].down_s,
+            ..pose
+        })
+        .collect();
+    Ok((falls, poses))
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -239,7 +291,36 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "--after-getup-s must be finite and ≥ 0, got {}",
         args.after_getup_s
     );
-    let list = falls_in(&args.file)?;
+    let times = PoseTimes {
+        after_s: args.poses_after_s,
+        every_s: args.poses_every_s,
+    };
+    anyhow::ensure!(
+        times.after_s.is_finite() && times.after_s >= 0.0,
+        "--poses-after-s must be finite and ≥ 0, got {}",
+        times.after_s
+    );
+    anyhow::ensure!(
+        times.every_s.is_finite() && times.every_s > 0.0,
+        "--poses-every-s must be finite and > 0, got {}",
+        times.every_s
+    );
+    let (list, poses) = falls_in(&args.file, args.poses.is_some().then_some(times))?;
+    if let Some(out) = &args.poses {
+        let text = serde_json::to_string_pretty(&poses).context("encoding the poses")?;
+        std::fs::write(out, text).with_context(|| format!("writing {}", out.display()))?;
+        eprintln!(
+            "{} poses from {} spells down longer than {} s written to {}",
+            poses.len(),
+            poses
+                .iter()
+                .map(|p| (p.robot.as_str(), p.fall_t.to_bits()))
+                .collect::<std::collections::BTreeSet<_>>()
+                .len(),
+            times.after_s,
+            out.display()
+        );
+    }
     let mut summary = Summary::default();
     let mut robots: Vec<(String, Summary)> = Vec::new();
     for f in &list {

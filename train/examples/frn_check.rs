@@ -3,8 +3,10 @@
 //! or y): success (the zero stand held it 1 s after the hand-over) and the episode's ticks, or
 //! the last tilt and torso height.
 //!
-//! `cargo run --release -p tinker-train --example frn_check -- runs/frn/frn.onnx 48 [EFFORT]`
-//! (EFFORT: the share of rated motor effort, 1 by default; 0.5 is the weak-motors fault).
+//! `cargo run --release -p tinker-train --example frn_check -- runs/frn/frn.onnx 48 [EFFORT]
+//! [--wall | --recorded STARTS.json]` (EFFORT: the share of rated motor effort, 1 by default;
+//! 0.5 is the weak-motors fault; `--wall`: every start moved against a wall of the soccer
+//! field; `--recorded`: every start a pose from a match's spell down, `tinker falls --poses`).
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
@@ -12,19 +14,50 @@ use std::sync::{Arc, Mutex};
 use tinker_controller::onnx::load_mlp;
 use tinker_controller::posture::tilt_deg;
 use tinker_shared::NUM_JOINTS;
-use tinker_sim::{RobotModel, SimConfig, SimWorld};
+use tinker_sim::{FieldSpec, RobotModel, Scene, SimConfig, SimWorld};
 use tinker_train::curriculum::Assist;
 use tinker_train::env::{Env, Sampler};
-use tinker_train::frn::FrnTask;
+use tinker_train::frn::{FrnTask, Site};
 use tinker_train::net::RunningNorm;
+use tinker_train::recorded::load_recorded_starts;
 
 type Outcome = (bool, Option<u32>, f64, f64);
 
 fn main() -> Result<(), String> {
-    let mut args = std::env::args().skip(1);
-    let path = args
-        .next()
-        .ok_or("usage: frn_check POLICY.onnx [EPISODES] [EFFORT]")?;
+    let mut all: Vec<String> = std::env::args().skip(1).collect();
+    let field = FieldSpec::default();
+    let mut site = Site::Open;
+    if let Some(i) = all.iter().position(|a| a == "--wall") {
+        all.remove(i);
+        site = Site::AgainstAWall(field);
+    }
+    if let Some(i) = all.iter().position(|a| a == "--recorded") {
+        all.remove(i);
+        let file = all
+            .get(i)
+            .cloned()
+            .ok_or("--recorded needs a starts file")?;
+        all.remove(i);
+        let starts =
+            load_recorded_starts(std::path::Path::new(&file), &field).map_err(|e| e.to_string())?;
+        site = Site::Recorded(field, starts.into());
+    }
+    // The policy's own exploration noise instead of its mean action (the shipped FRN ended
+    // training at std 0.72).
+    let mut noise_std: Option<f32> = None;
+    if let Some(i) = all.iter().position(|a| a == "--noise") {
+        all.remove(i);
+        let v = all.get(i).cloned().ok_or("--noise needs a std")?;
+        all.remove(i);
+        noise_std = Some(
+            v.parse()
+                .map_err(|_| format!("--noise {v}: not a number"))?,
+        );
+    }
+    let mut args = all.into_iter();
+    let path = args.next().ok_or(
+        "usage: frn_check POLICY.onnx [EPISODES] [EFFORT] [--wall | --recorded STARTS.json]",
+    )?;
     let episodes: usize = args.next().and_then(|v| v.parse().ok()).unwrap_or(48);
     let effort: f64 = args.next().and_then(|v| v.parse().ok()).unwrap_or(1.0);
     let mlp = load_mlp(std::path::Path::new(&path))
@@ -35,22 +68,37 @@ fn main() -> Result<(), String> {
     let config = SimConfig::default();
     let mut envs: Vec<Env<FrnTask>> = (0..episodes)
         .map(|i| {
+            let log_std = noise_std.map_or(0.0, f32::ln);
             let mut s = Sampler::new(
                 mlp.clone(),
                 RunningNorm::default(),
-                [0.0; NUM_JOINTS],
+                [log_std; NUM_JOINTS],
                 i as u64,
             );
-            s.deterministic = true;
-            let mut world = SimWorld::new(&model, &config).expect("world");
-            world.set_effort_scale(effort);
-            Env::new(
+            s.deterministic = noise_std.is_none();
+            let scene = Scene {
+                field: site.field(),
+                ..Scene::default()
+            };
+            let world = SimWorld::build(&model, &config, &scene).expect("world");
+            let mut task = FrnTask::new(Assist::new(0.0));
+            // Recorded starts: each episode its own, in the file's order (cycling).
+            task.site = match &site {
+                Site::Recorded(field, starts) => {
+                    Site::Recorded(*field, [starts[i % starts.len()].clone()].into())
+                }
+                other => other.clone(),
+            };
+            let mut env = Env::new(
                 world,
-                FrnTask::new(Assist::new(0.0)),
+                task,
                 Arc::new(Mutex::new(s)),
                 1000,
                 10_000 + i as u64,
-            )
+            );
+            // After the reset `Env::new` ran: it sets the effort its weak-motor draw gives (full).
+            env.world.set_effort_scale(effort);
+            env
         })
         .collect();
     let threads = std::thread::available_parallelism().map_or(2, |n| n.get());

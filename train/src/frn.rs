@@ -33,11 +33,18 @@
 //!   R_up + R_act + R_height ≈ +0.7 per step, a comfortable place to stay. With the cost, every
 //!   step not standing costs, which also rewards getting up sooner.
 //!
+//! Wall starts (`Site::AgainstAWall`; `frn_check --wall`): the same starts moved against a wall of
+//! the soccer field, because the matches' long spells down were by walls, where the open-ground
+//! training never put the robot (BENCHMARKS.md "The get-up retry"). Measured: the shipped FRN
+//! gets up from them as often as in the open (BENCHMARKS.md "Where a get-up fails"), so no run
+//! trains on them.
+//!
 //! Assist: an upward force on the torso while the robot is down, from 90 N (A7: 85–90 N lifts
 //! the robot from every side with the crouch held; above the 96.9 N weight it floats), moved per
 //! start by the success-driven curriculum in `curriculum.rs`.
 
 use std::f64::consts::FRAC_PI_2;
+use std::sync::Arc;
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -45,10 +52,13 @@ use tinker_controller::TickConfig;
 use tinker_controller::observation::gravity_in_body;
 use tinker_controller::posture::RiseRule;
 use tinker_shared::NUM_JOINTS;
-use tinker_sim::{Placement, SensorReadings, SimWorld};
+use tinker_sim::field::ground_distance;
+use tinker_sim::{FieldSpec, Placement, SensorReadings, SimWorld};
 
 use crate::curriculum::Assist;
 use crate::env::{Outcome, Prelude, Task, recovery_config};
+use crate::recorded::{RecordedStart, clear_of_the_walls};
+use crate::starts::{against_a_wall, random_ball};
 
 pub struct FrnTask {
     pub assist: Assist,
@@ -74,6 +84,8 @@ pub struct FrnTask {
     /// The controller's rise rule: the line R_stand and the assist's release follow, and the
     /// tick's own (the shipped FRN was trained under `RiseRule::PAPER`).
     pub rise: RiseRule,
+    /// Where the episodes start (the world must be built with the site's field).
+    pub site: Site,
     /// Whether the last state passed the posture test (the assist is off while it does).
     standing_now: bool,
     /// Episodes ended since the curriculum last read them: start and success.
@@ -99,6 +111,7 @@ impl FrnTask {
             runtime_handover: true,
             weak_share: 0.0,
             rise: RiseRule::default(),
+            site: Site::Open,
             standing_now: false,
             ended: Vec::new(),
         }
@@ -177,26 +190,101 @@ pub fn uprightness(r: &SensorReadings) -> f64 {
     -gravity_in_body(r.imu.orientation)[2]
 }
 
+/// Where an FRN episode starts.
+#[derive(Debug, Clone, Default)]
+pub enum Site {
+    /// Flat open ground, as the shipped FRN was trained.
+    #[default]
+    Open,
+    /// The training starts moved against a wall of this field (`starts::against_a_wall`).
+    AgainstAWall(FieldSpec),
+    /// A pose of a recorded spell down (`recorded.rs`), drawn uniformly, on this field.
+    Recorded(FieldSpec, Arc<[RecordedStart]>),
+}
+
+impl Site {
+    /// The field the world must hold, if any.
+    pub fn field(&self) -> Option<FieldSpec> {
+        match self {
+            Site::Open => None,
+            Site::AgainstAWall(f) | Site::Recorded(f, _) => Some(*f),
+        }
+    }
+}
+
+impl FrnTask {
+    /// Places the robot: as drawn on open ground, or against a wall, with the ball at least
+    /// [`BALL_CLEAR_M`] away (its draws only then, so open-ground runs draw as before).
+    fn place(&self, world: &mut SimWorld, rng: &mut ChaCha8Rng, placement: &Placement) {
+        let Site::AgainstAWall(field) = &self.site else {
+            world.place(placement);
+            return;
+        };
+        let placed = against_a_wall(world, field, rng, placement);
+        place_ball_away(world, field, rng, placed.xy);
+    }
+
+    /// A recorded start: the pose put down clear of the walls, the ball away.
+    fn place_recorded(
+        &mut self,
+        world: &mut SimWorld,
+        rng: &mut ChaCha8Rng,
+        field: &FieldSpec,
+        starts: &[RecordedStart],
+    ) {
+        let start = &starts[rng.random_range(0..starts.len())];
+        let placed = clear_of_the_walls(world, field, &start.placement());
+        place_ball_away(world, field, rng, placed.xy);
+        self.start = start.class();
+        self.knock_down = None;
+    }
+}
+
+/// The ball at a random point of `field` at least [`BALL_CLEAR_M`] from `xy`.
+fn place_ball_away(world: &mut SimWorld, field: &FieldSpec, rng: &mut ChaCha8Rng, xy: [f64; 2]) {
+    let mut ball = random_ball(field, rng, false);
+    for _ in 0..100 {
+        if ground_distance(ball, xy) >= BALL_CLEAR_M {
+            break;
+        }
+        ball = random_ball(field, rng, false);
+    }
+    world.place_ball(ball, [0.0, 0.0]);
+}
+
+/// How far from a wall start's torso the ball is put, m: out of the limbs' reach (0.5 m).
+pub const BALL_CLEAR_M: f64 = 1.0;
+
 impl Task for FrnTask {
     fn reset(&mut self, world: &mut SimWorld, rng: &mut ChaCha8Rng) {
+        self.standing_now = false;
+        if let Site::Recorded(field, starts) = &self.site {
+            let (field, starts) = (*field, starts.clone());
+            self.place_recorded(world, rng, &field, &starts);
+            world.set_effort_scale(1.0);
+            return;
+        }
         let mut joints = tinker_shared::joints::nominal_pose();
         let yaw = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
-        self.standing_now = false;
         if rng.random_bool(self.knock_down_share) {
             // Standing, then a knock-down push (A7: ~1.25x the measured thresholds).
             for (q, j) in joints.iter_mut().zip(tinker_shared::JOINTS.iter()) {
                 *q = j.clamp(*q + rng.random_range(-0.05..0.05));
             }
-            world.place(&Placement {
-                joints,
-                yaw,
-                ..Placement::default()
-            });
+            self.place(
+                world,
+                rng,
+                &Placement {
+                    joints,
+                    yaw,
+                    ..Placement::default()
+                },
+            );
             self.knock_down = Some(knock_down_impulse(rng, yaw));
             self.start = Start::KnockDown;
         } else {
             let (placement, start) = lying(rng, [0.0; 2], yaw);
-            world.place(&placement);
+            self.place(world, rng, &placement);
             self.start = start;
             self.knock_down = None;
         }

@@ -10,5 +10,6 @@ pub mod frn;
 pub mod net;
 pub mod opponent;
 pub mod ppo;
+pub mod recorded;
 pub mod starts;
 pub mod warm_start;

@@ -1,13 +1,13 @@
 //! Where the BSKN's episodes start: the ball (anywhere, or near a corner, the corners weighted
 //! toward one end if asked) and the standing robot (anywhere 0.4 m in, or in the strip by a
 //! wall). The corner scenario (`tinker eval corners`) and the training opponent draw from here
-//! too, so a trial and a training episode start alike.
+//! too, so a trial and a training episode start alike; and the FRN's starts against a wall.
 
 use std::f64::consts::PI;
 
 use rand::Rng;
 use tinker_sim::field::{CORNERS, ground_distance};
-use tinker_sim::{FieldSpec, GoalSide, Placement};
+use tinker_sim::{FieldSpec, GoalSide, Placement, SimWorld};
 
 /// A ball within 0.3 m of corner `sign` (one of [`CORNERS`]): its centre 3 cm clear of both
 /// walls up to 0.3 m in from each.
@@ -117,6 +117,54 @@ fn away_from<R: Rng>(
         xy = draw(rng);
     }
     xy
+}
+
+/// How far a start [`against_a_wall`] leaves the robot's ground box from the wall, m: touching
+/// (1 cm: a placement must not start inside it) to 0.15 m, within reach of a flailing limb.
+pub const AGAINST_WALL_GAP_M: std::ops::Range<f64> = 0.01..0.15;
+
+/// `placement` moved against a wall of `field`, in `world` (robot 0): its pose kept, its torso
+/// shifted so that the box its limbs cover on the ground is [`AGAINST_WALL_GAP_M`] from one of
+/// the four walls (each alike) and anywhere along it, clear of the walls beside it — where 17
+/// of the 18 long spells down in the matches began (BENCHMARKS.md "The get-up retry"). The
+/// robot is left placed there. A goal mouth counts as wall: a robot there lies on the goal line.
+pub fn against_a_wall(
+    world: &mut SimWorld,
+    field: &FieldSpec,
+    rng: &mut impl Rng,
+    placement: &Placement,
+) -> Placement {
+    world.place(placement);
+    let [lo, hi] = world.robot_footprint(0);
+    // The box's reach from the torso origin, per axis.
+    let (below, above) = (
+        [placement.xy[0] - lo[0], placement.xy[1] - lo[1]],
+        [hi[0] - placement.xy[0], hi[1] - placement.xy[1]],
+    );
+    let half = [field.length / 2.0, field.width / 2.0];
+    let along_margin = AGAINST_WALL_GAP_M.start;
+    let across = rng.random_range(0..2);
+    let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+    let gap = rng.random_range(AGAINST_WALL_GAP_M);
+    let mut xy = [0.0; 2];
+    xy[across] = if side > 0.0 {
+        half[across] - gap - above[across]
+    } else {
+        -half[across] + gap + below[across]
+    };
+    let along = 1 - across;
+    let (from, to) = (
+        -half[along] + along_margin + below[along],
+        half[along] - along_margin - above[along],
+    );
+    xy[along] = if from < to {
+        rng.random_range(from..to)
+    } else {
+        0.0
+    };
+    let moved = Placement { xy, ..*placement };
+    world.place(&moved);
+    moved
 }
 
 /// Standing at `xy` at a random heading, joints jittered ±0.05 rad around the crouch.

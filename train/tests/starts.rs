@@ -1,10 +1,15 @@
 //! A robot started in the strip by a wall stands clear of it: placed at the strip's inner edge
-//! at any heading, the first physics steps do not push it out of the wall.
+//! at any heading, the first physics steps do not push it out of the wall. The FRN's starts
+//! against a wall lie or stand right by one, inside the field.
 
 mod common;
 
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use tinker_sim::{FieldSpec, Placement};
-use tinker_train::starts::WALL_STRIP_M;
+use tinker_train::frn::lying;
+use tinker_train::recorded::{WALL_CLEARANCE_M, clear_of_the_walls};
+use tinker_train::starts::{AGAINST_WALL_GAP_M, WALL_STRIP_M, against_a_wall};
 
 /// How far the base slides in the first 0.1 s after a standing placement `gap` m from the
 /// north wall, facing `yaw`, m.
@@ -44,4 +49,76 @@ fn a_start_at_the_strips_inner_edge_is_clear_of_the_wall() {
             WALL_STRIP_M.start
         );
     }
+}
+
+/// Gaps between the robot's ground box and the four walls, m (+x, −x, +y, −y).
+fn wall_gaps(field: &FieldSpec, [lo, hi]: [[f64; 2]; 2]) -> [f64; 4] {
+    let (hx, hy) = (field.length / 2.0, field.width / 2.0);
+    [hx - hi[0], lo[0] + hx, hy - hi[1], lo[1] + hy]
+}
+
+#[test]
+fn starts_against_a_wall_lie_by_one_and_inside_the_field() {
+    let field = FieldSpec::default();
+    let mut world = common::field_world(field);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for k in 0..60 {
+        let yaw = rand::Rng::random_range(&mut rng, -std::f64::consts::PI..std::f64::consts::PI);
+        let drawn = if k % 3 == 0 {
+            Placement {
+                yaw,
+                ..Placement::default()
+            }
+        } else {
+            lying(&mut rng, [0.0; 2], yaw).0
+        };
+        let placed = against_a_wall(&mut world, &field, &mut rng, &drawn);
+        assert_eq!(
+            (placed.yaw, placed.roll, placed.pitch),
+            (drawn.yaw, drawn.roll, drawn.pitch)
+        );
+        let gaps = wall_gaps(&field, world.robot_footprint(0));
+        let nearest = gaps.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(
+            AGAINST_WALL_GAP_M.contains(&nearest)
+                || (nearest - AGAINST_WALL_GAP_M.end).abs() < 1e-6,
+            "start {k}: {nearest:.3} m from the nearest wall, gaps {gaps:?}"
+        );
+        assert!(
+            gaps.iter().all(|g| *g >= AGAINST_WALL_GAP_M.start - 1e-6),
+            "start {k}: reaches into a wall, gaps {gaps:?}"
+        );
+    }
+}
+
+#[test]
+fn a_recorded_pose_reaching_into_a_wall_is_moved_just_clear_of_it() {
+    let field = FieldSpec::default();
+    let mut world = common::field_world(field);
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let (hx, hy) = (field.length / 2.0, field.width / 2.0);
+    for (k, xy) in [[hx - 0.05, 0.3], [-hx + 0.02, -hy + 0.02], [0.2, hy - 0.1]]
+        .into_iter()
+        .enumerate()
+    {
+        let yaw = k as f64 * 1.1;
+        let drawn = Placement {
+            xy,
+            ..lying(&mut rng, xy, yaw).0
+        };
+        let placed = clear_of_the_walls(&mut world, &field, &drawn);
+        let gaps = wall_gaps(&field, world.robot_footprint(0));
+        assert!(
+            gaps.iter().all(|g| *g >= WALL_CLEARANCE_M - 1e-6),
+            "{xy:?} → {:?}: gaps {gaps:?}",
+            placed.xy
+        );
+        assert!(
+            gaps.iter().any(|g| (*g - WALL_CLEARANCE_M).abs() < 1e-6),
+            "moved further than needed: gaps {gaps:?}"
+        );
+    }
+    // In the open it stays where it was.
+    let open = lying(&mut rng, [0.5, 0.5], 0.3).0;
+    assert_eq!(clear_of_the_walls(&mut world, &field, &open), open);
 }
