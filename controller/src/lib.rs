@@ -8,6 +8,7 @@ pub mod app;
 pub mod clock;
 pub mod io;
 pub mod mlp;
+pub mod noise;
 pub mod observation;
 pub mod onnx;
 pub mod oscillator;

@@ -356,3 +356,57 @@ fn a_get_up_that_does_not_come_is_retried_from_the_crouch() {
     }
     assert_eq!(c.stats().getup_retries, 0);
 }
+
+#[test]
+fn the_frn_acts_with_its_noise_only_while_fallen_and_as_seeded() {
+    use tinker_controller::noise::FrnNoise;
+    use tinker_controller::{Controller, TickConfig, ZeroPolicy};
+    let run = |noise: Option<FrnNoise>| {
+        let config = TickConfig {
+            frn_noise: noise,
+            getup_retry: None,
+            ..TickConfig::default()
+        };
+        let mut c = Controller::new(config, Box::new(ZeroPolicy), Box::new(Constant(0.5)));
+        // Standing 100 ticks, fallen 300, standing again 200.
+        (1..=600u64)
+            .map(|k| {
+                let s = if (101..=400).contains(&k) {
+                    tilted(k, 90.0)
+                } else {
+                    standing(k)
+                };
+                tick(&mut c, &s)
+            })
+            .collect::<Vec<_>>()
+    };
+    let noise = FrnNoise::new(0.72, 0.0, 5, 0.01).unwrap();
+    let (mean, noisy, again) = (run(None), run(noise), run(noise));
+    let same = |a: &[tinker_shared::JointCommand], b: &[tinker_shared::JointCommand]| {
+        a.iter().zip(b).all(|(x, y)| x.q_target == y.q_target)
+    };
+    assert!(same(&noisy, &again), "one seed, one run");
+    // Standing: the BSKN's mean, untouched, until the fall is declared (3 ticks).
+    assert!(same(&mean[..102], &noisy[..102]));
+    // Fallen: the FRN's action carries the noise…
+    let differs = (110..400)
+        .filter(|&k| mean[k].q_target != noisy[k].q_target)
+        .count();
+    assert!(differs > 250, "{differs} of 290 fallen ticks differ");
+    let other = run(FrnNoise::new(0.72, 0.0, 6, 0.01).unwrap());
+    assert!(
+        !same(&noisy[110..400], &other[110..400]),
+        "another seed, other noise"
+    );
+    // From 1 s fallen on only: the mean action until then.
+    let late = run(FrnNoise::new(0.72, 1.0, 5, 0.01).unwrap());
+    let fallen_at = 102; // tick 103 (index 102): the third tilted sample
+    assert!(same(&mean[..fallen_at + 100], &late[..fallen_at + 100]));
+    assert!(!same(
+        &mean[fallen_at + 101..400],
+        &late[fallen_at + 101..400]
+    ));
+    for c in &noisy {
+        assert_safe(c);
+    }
+}
