@@ -123,22 +123,6 @@ fn a_rise_rule_looser_than_the_fall_rule_is_refused() {
 }
 
 #[test]
-fn an_frn_noise_past_the_trained_range_is_refused() {
-    for cmd in [
-        &["controller", "--robot", "cli-noise"][..],
-        &["match", "--lockstep"][..],
-    ] {
-        for bad in ["1.5", "-0.2", "NaN"] {
-            let mut argv = cmd.to_vec();
-            let given = format!("--frn-noise={bad}");
-            argv.push(&given);
-            let out = tinker(&argv);
-            assert_clean_failure(&out, &["--frn-noise", bad]);
-        }
-    }
-}
-
-#[test]
 fn a_getup_retry_wait_past_the_recovery_limit_is_refused() {
     // Retrying after 12 s could not save a fall the match counts unrecovered at 10 s.
     for cmd in [

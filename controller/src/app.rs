@@ -13,7 +13,6 @@ use tinker_shared::services::DEFAULT_ROBOT_ID;
 use std::path::{Path, PathBuf};
 
 use crate::clock;
-use crate::noise::FrnNoise;
 use crate::onnx::{PolicyError, load_policy_bytes, read_policy_file};
 use crate::posture::RiseRule;
 use crate::recorder::Recorder;
@@ -68,17 +67,6 @@ pub struct ControllerArgs {
     /// 0.6 s, then the FRN again, s (0: off, the paper's FRN alone; why 5: `retry`).
     #[arg(long, default_value_t = crate::retry::RETRY_AFTER_S)]
     pub getup_retry_s: f64,
-    /// The FRN acts with Gaussian noise of this std on its action, as it was trained, instead
-    /// of its mean action (0: off, the mean; the shipped FRN ended training at 0.72; why:
-    /// `noise`).
-    #[arg(long, default_value_t = 0.0)]
-    pub frn_noise: f64,
-    /// Seed of the FRN's noise (a lockstep run is a function of it).
-    #[arg(long, default_value_t = 0)]
-    pub frn_noise_seed: u64,
-    /// The FRN's noise starts only after this long fallen, s.
-    #[arg(long, default_value_t = 0.0)]
-    pub frn_noise_after_s: f64,
     /// States older than this when read are stale and rejected, ms (default 2 control
     /// periods). `tinker match --lockstep` widens it with the simulator's answer timeout, so a
     /// loaded machine's stall does not change a replay.
@@ -315,16 +303,6 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
                 reason: e.to_string(),
             }
         })?;
-    config.frn_noise = FrnNoise::new(
-        args.frn_noise,
-        args.frn_noise_after_s,
-        args.frn_noise_seed,
-        config.period_s(),
-    )
-    .map_err(|e| AppError::Option {
-        option: e.option_name(),
-        reason: e.to_string(),
-    })?;
     if let Some(ms) = args.max_state_age_ms {
         if !(ms.is_finite() && ms > 0.0 && ms <= 60_000.0) {
             return Err(AppError::Option {

@@ -8,7 +8,6 @@ pub mod app;
 pub mod clock;
 pub mod io;
 pub mod mlp;
-pub mod noise;
 pub mod observation;
 pub mod onnx;
 pub mod oscillator;

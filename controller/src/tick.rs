@@ -2,8 +2,7 @@
 //!
 //! Order, as in DESIGN.md: check the newest state; posture (debounced); oscillator phase from the
 //! tick index; observation; policy (both during a switch, blended; the FRN's action held at
-//! zero while a get-up is retried, `retry`, else with its training noise if asked, `noise`);
-//! low-pass the action;
+//! zero while a get-up is retried, `retry`); low-pass the action;
 //! targets θ = d_h·u_f + d_0 + k·u, clamped to the limits and rate-limited; the command.
 //! No I/O, no clock reads, no allocation after construction, no panics on any input: the same
 //! code runs against the simulator, the real robot and unit tests.
@@ -11,7 +10,6 @@
 use tinker_shared::messages::{WirePolicy, WirePosture, WireServoMode};
 use tinker_shared::{JOINTS, JointCommand, LAYOUT_VERSION, NUM_JOINTS, RobotState};
 
-use crate::noise::{FrnNoise, NoiseSource};
 use crate::observation::{self, OBS_DIM};
 use crate::oscillator::{self, OscillatorMode};
 use crate::policy::Policy;
@@ -53,10 +51,6 @@ pub struct TickConfig {
     /// what training and every recording made before this field existed ran with).
     #[serde(default)]
     pub getup_retry: Option<GetUpRetry>,
-    /// The FRN acting with its training noise (`noise`; `None`: its mean action, what every
-    /// recording made before this field existed ran with).
-    #[serde(default)]
-    pub frn_noise: Option<FrnNoise>,
 }
 
 impl Default for TickConfig {
@@ -75,7 +69,6 @@ impl Default for TickConfig {
             action_filter: 0.9,
             rise: RiseRule::default(),
             getup_retry: Some(GetUpRetry::default()),
-            frn_noise: None,
         }
     }
 }
@@ -161,8 +154,6 @@ pub struct Controller {
     act_b: [f32; NUM_JOINTS],
     /// Ticks since the posture turned fallen (0 while standing).
     fallen_ticks: u32,
-    /// The FRN's noise generator (`TickConfig::frn_noise`).
-    noise: Option<NoiseSource>,
 }
 
 impl Controller {
@@ -172,6 +163,7 @@ impl Controller {
         let kp = tinker_shared::joints::per_joint(config.kp);
         let kd = tinker_shared::joints::per_joint(config.kd);
         Self {
+            config,
             bskn,
             frn,
             nominal: tinker_shared::joints::nominal_pose(),
@@ -194,8 +186,6 @@ impl Controller {
             act_a: [0.0; NUM_JOINTS],
             act_b: [0.0; NUM_JOINTS],
             fallen_ticks: 0,
-            noise: config.frn_noise.as_ref().map(NoiseSource::new),
-            config,
         }
     }
 
@@ -315,15 +305,12 @@ impl Controller {
             WirePolicy::Frn => (&self.obs_proprio, &self.obs_full),
         };
         incoming.act(obs_in, &mut self.act_a);
-        if active == WirePolicy::Frn {
-            if let Some(retry) = &self.config.getup_retry
-                && retry.relaxing(self.fallen_ticks)
-            {
-                self.stats.getup_retries += retry.starts(self.fallen_ticks) as u64;
-                self.act_a = [0.0; NUM_JOINTS];
-            } else if let Some(noise) = &mut self.noise {
-                noise.perturb(self.fallen_ticks, &mut self.act_a);
-            }
+        if active == WirePolicy::Frn
+            && let Some(retry) = &self.config.getup_retry
+            && retry.relaxing(self.fallen_ticks)
+        {
+            self.stats.getup_retries += retry.starts(self.fallen_ticks) as u64;
+            self.act_a = [0.0; NUM_JOINTS];
         }
         if blending {
             outgoing.act(obs_out, &mut self.act_b);

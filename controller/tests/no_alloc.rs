@@ -11,15 +11,7 @@ static GLOBAL: common::Counting = common::Counting;
 
 #[test]
 fn tick_allocates_nothing_in_steady_state() {
-    // With the FRN's noise: its generator draws on every fallen tick.
-    let mut c = tinker_controller::Controller::new(
-        tinker_controller::TickConfig {
-            frn_noise: tinker_controller::noise::FrnNoise::new(0.72, 0.0, 1, 0.01).unwrap(),
-            ..tinker_controller::TickConfig::default()
-        },
-        Box::new(tinker_controller::ZeroPolicy),
-        Box::new(tinker_controller::ZeroPolicy),
-    );
+    let mut c = common::controller();
     // Pre-build the inputs: standing, falling, fallen, bad, back up, and down long enough for
     // a get-up retry — every path of the tick.
     let mut states = Vec::new();

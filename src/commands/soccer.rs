@@ -71,14 +71,6 @@ pub struct Args {
     /// controller's 5; 0: off, the paper's FRN alone).
     #[arg(long)]
     pub getup_retry_s: Option<f64>,
-    /// Both controllers: the FRN acts with Gaussian noise of this std on its action, as it was
-    /// trained (default: the controller's, 0 — the mean action), each robot's drawn from the
-    /// match's seed.
-    #[arg(long)]
-    pub frn_noise: Option<f64>,
-    /// Both controllers: the FRN's noise starts only after this long fallen, s.
-    #[arg(long)]
-    pub frn_noise_after_s: Option<f64>,
     /// No status lines.
     #[arg(long)]
     pub quiet: bool,
@@ -108,8 +100,6 @@ impl Args {
             rise_tilt_deg: None,
             rise_height_m: None,
             getup_retry_s: None,
-            frn_noise: None,
-            frn_noise_after_s: None,
             quiet: false,
             json: false,
         }
@@ -157,14 +147,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(getup_retry_s) = args.getup_retry_s {
         super::RetryArgs { getup_retry_s }.retry()?;
     }
-    let period_s = tinker_controller::TickConfig::default().period_s();
-    tinker_controller::noise::FrnNoise::new(
-        args.frn_noise.unwrap_or(0.0),
-        args.frn_noise_after_s.unwrap_or(0.0),
-        0,
-        period_s,
-    )
-    .map_err(|e| anyhow::anyhow!("{}: {e}", e.option_name()))?;
     ensure!(
         args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 86_400.0,
         "--seconds must be in (0, 86400], got {}",
@@ -223,7 +205,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let tlog = super::record::tlog_for(&args.record, &args.rrd);
     let recording = tlog.as_ref().map(|(p, _)| Recording::new(p)).transpose()?;
-    let controller_args = |index: usize, id: &str| {
+    let controller_args = |id: &str| {
         let mut a: Vec<String> = vec![
             "controller".into(),
             "--robot".into(),
@@ -245,18 +227,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         if let Some(s) = args.getup_retry_s {
             a.extend(["--getup-retry-s".into(), s.to_string()]);
-        }
-        if let Some(std) = args.frn_noise {
-            let seed = tinker_controller::noise::FrnNoise::seed_for(index, args.seed);
-            a.extend([
-                "--frn-noise".into(),
-                std.to_string(),
-                "--frn-noise-seed".into(),
-                seed.to_string(),
-            ]);
-        }
-        if let Some(s) = args.frn_noise_after_s {
-            a.extend(["--frn-noise-after-s".into(), s.to_string()]);
         }
         if args.lockstep {
             // As the simulator's answer timeout: a stall of the machine is not a stale state.
@@ -286,8 +256,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let mut sim = start(&sim_args)?;
     let mut controllers = Vec::new();
-    for (index, id) in ids.iter().enumerate() {
-        match start(&controller_args(index, id)) {
+    for id in &ids {
+        match start(&controller_args(id)) {
             Ok(c) => controllers.push(c),
             Err(e) => {
                 terminate(&sim);

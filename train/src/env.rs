@@ -202,13 +202,11 @@ fn controller_for<T: Task>(task: &T, sampler: &Arc<Mutex<Sampler>>) -> Controlle
 }
 
 /// A tick as training runs it: without the get-up retry (`tinker_controller::retry`), which
-/// overrides the FRN's action, and without the runtime's FRN noise (`tinker_controller::noise`),
-/// which changes it — PPO must record the action applied (its sampler draws the training
-/// noise itself), and the shipped policies, frozen ones included, were trained without either.
+/// overrides the FRN's action — PPO must record the action applied, and the shipped policies,
+/// frozen ones included, were trained without it.
 pub fn as_trained(config: TickConfig) -> TickConfig {
     TickConfig {
         getup_retry: None,
-        frn_noise: None,
         ..config
     }
 }
