@@ -123,6 +123,15 @@ fn a_rise_rule_looser_than_the_fall_rule_is_refused() {
 }
 
 #[test]
+fn a_pose_spacing_that_cannot_work_is_refused() {
+    for (option, value) in [("--poses-every-s", "0"), ("--poses-after-s", "-1")] {
+        let given = format!("{option}={value}");
+        let out = tinker(&["falls", "none.tlog", "--poses", "p.json", &given]);
+        assert_clean_failure(&out, &[option, value]);
+    }
+}
+
+#[test]
 fn a_getup_retry_wait_past_the_recovery_limit_is_refused() {
     // Retrying after 12 s could not save a fall the match counts unrecovered at 10 s.
     for cmd in [

@@ -3,9 +3,13 @@
 //! A goal is scored when the whole ball is past the end line inside a goal's mouth
 //! ([`FieldSpec::goal_containing`]); the robot attacking that goal gets it. `kickoff_delay_s`
 //! after a goal the ball goes back to the centre and both robots to their kick-off poses
-//! ([`kickoff_placement`]) — the only teleport in a match: falls are the FRN's business. The match
-//! ends when a robot reaches `goals_to_win` or at the time limit. Pure logic over (time, ball),
-//! so it is tested without physics and replays exactly.
+//! ([`kickoff_placement`]). The match ends when a robot reaches `goals_to_win` or at the time
+//! limit. Pure logic over (time, ball), so it is tested without physics and replays exactly.
+//!
+//! The one other teleport: a robot standing off the field — the walls are low, and one walked
+//! over a wall and played 110 s outside it (BENCHMARKS.md "Where a get-up fails") — is put back
+//! inside by the wall it crossed ([`put_back_placement`]), counted. Never a fallen one: falls are
+//! the FRN's business.
 
 use serde::Serialize;
 
@@ -142,9 +146,57 @@ pub fn kickoff_placement(index: usize) -> Placement {
     }
 }
 
+/// How far past a wall line a standing robot's torso must be to have left the field, m: past
+/// the 0.1 m wall and more, where no robot on the field can reach with its torso (its base box
+/// is 0.18 m from the torso origin at most).
+pub const OFF_FIELD_MARGIN_M: f64 = 0.25;
+/// How far inside the wall it crossed a robot that left the field is put back, m (the open
+/// field's margin, where the training's starts begin).
+pub const PUT_BACK_INSET_M: f64 = 0.4;
+
+/// Whether a robot's torso at ground point `xy` is off the field: more than
+/// [`OFF_FIELD_MARGIN_M`] past a wall line, and not in a goal (a robot may walk into one).
+pub fn is_off_field(field: &FieldSpec, xy: [f64; 2]) -> bool {
+    let in_a_goal = xy[0].abs() <= field.length / 2.0 + field.goal_depth
+        && xy[1].abs() <= field.goal_width / 2.0;
+    !in_a_goal && !field.contains(xy, -OFF_FIELD_MARGIN_M)
+}
+
+/// Where robot `index`, off the field at `xy`, is put back: the nearest point
+/// [`PUT_BACK_INSET_M`] inside the walls, standing, facing the goal it attacks.
+pub fn put_back_placement(field: &FieldSpec, index: usize, xy: [f64; 2]) -> Placement {
+    let (hx, hy) = (
+        field.length / 2.0 - PUT_BACK_INSET_M,
+        field.width / 2.0 - PUT_BACK_INSET_M,
+    );
+    Placement {
+        xy: [xy[0].clamp(-hx, hx), xy[1].clamp(-hy, hy)],
+        ..kickoff_placement(index)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_robot_past_a_wall_is_off_the_field_and_put_back_inside_by_it() {
+        let field = FieldSpec::default();
+        // On the field, by a wall, leaning over it, and in a goal: not off.
+        for xy in [[0.0, 0.0], [2.9, 1.9], [0.5, 2.2], [3.4, 0.3]] {
+            assert!(!is_off_field(&field, xy), "{xy:?}");
+        }
+        // Beyond a side wall, beyond an end wall beside the goal, behind a goal.
+        for xy in [[0.8, 2.49], [3.5, 1.2], [-3.7, 0.0], [-1.0, -3.0]] {
+            assert!(is_off_field(&field, xy), "{xy:?}");
+            let p = put_back_placement(&field, 1, xy);
+            assert!(field.contains(p.xy, PUT_BACK_INSET_M - 1e-9), "{:?}", p.xy);
+            assert!(!is_off_field(&field, p.xy));
+            assert_eq!(p.yaw, kickoff_placement(1).yaw);
+        }
+        // By the wall it crossed: only the coordinate across that wall moves.
+        assert_eq!(put_back_placement(&field, 0, [0.8, 2.49]).xy, [0.8, 1.6]);
+    }
 
     const IN_EAST: [f64; 3] = [3.2, 0.0, 0.07];
     const IN_WEST: [f64; 3] = [-3.2, 0.0, 0.07];

@@ -2,7 +2,8 @@
 //! teleport, and each robot's falls and recoveries, judged from its controller's posture.
 //!
 //! The kick-off waits until no robot is down (up to [`falls::RECOVERY_LIMIT_S`]): a fallen
-//! robot must get up by itself — the FRN's job — not be stood up by the reset.
+//! robot must get up by itself — the FRN's job — not be stood up by the reset. A robot standing
+//! off the field is put back inside (`referee::is_off_field`), and counted.
 
 use std::time::{Duration, Instant};
 
@@ -13,7 +14,9 @@ use crate::falls::{self, FallTracker};
 use crate::field::FieldSpec;
 use crate::perception::heading;
 use crate::process::SceneHook;
-use crate::referee::{Call, Goal, MatchRules, Referee, kickoff_placement};
+use crate::referee::{
+    Call, Goal, MatchRules, Referee, is_off_field, kickoff_placement, put_back_placement,
+};
 use crate::world::SimWorld;
 
 /// How often a postponed kick-off is looked at again, s.
@@ -27,6 +30,8 @@ pub struct MatchHook {
     /// When the kick-off due now was first called (it may wait for fallen robots).
     kickoff_called: Option<f64>,
     pub kickoffs: u32,
+    /// Per robot: times it was put back on the field.
+    pub put_back: Vec<u32>,
     /// The newest posture and policy codes each controller sent.
     said: Vec<(u32, u32)>,
     /// Print a status line on stderr this often (wall clock), if set.
@@ -71,6 +76,8 @@ pub struct MatchResult {
     pub score: [u32; 2],
     pub goals: Vec<Goal>,
     pub kickoffs: u32,
+    /// Per robot: times it was put back after leaving the field.
+    pub put_back: Vec<u32>,
     /// Per robot.
     pub falls: Vec<FallTracker>,
     /// Falls still going on at the end, younger than the recovery limit (not judged).
@@ -85,6 +92,7 @@ impl MatchHook {
             falls: vec![FallTracker::default(); robots],
             kickoff_called: None,
             kickoffs: 0,
+            put_back: vec![0; robots],
             said: vec![(WirePosture::Standing as u32, WirePolicy::Bskn as u32); robots],
             status_every: None,
             last_status: Instant::now(),
@@ -139,12 +147,27 @@ impl MatchHook {
         world.place_ball([0.0, 0.0], [0.0, 0.0]);
     }
 
+    /// Puts every robot standing off the field back inside it.
+    fn put_back_off_field(&mut self, world: &mut SimWorld) {
+        for i in 0..world.robot_count() {
+            let p = world.robot(i).readings().truth.base_position;
+            let down = self.falls.get(i).is_some_and(FallTracker::is_down);
+            if !down && is_off_field(&self.field, [p[0], p[1]]) {
+                world.place_robot(i, &put_back_placement(&self.field, i, [p[0], p[1]]));
+                if let Some(n) = self.put_back.get_mut(i) {
+                    *n += 1;
+                }
+            }
+        }
+    }
+
     pub fn result(&self, world: &SimWorld) -> MatchResult {
         MatchResult {
             sim_seconds: world.time(),
             score: self.referee.score(),
             goals: self.referee.goals().to_vec(),
             kickoffs: self.kickoffs,
+            put_back: self.put_back.clone(),
             falls: self.falls.clone(),
             falls_pending: self.falls.iter().filter(|f| f.pending()).count() as u32,
         }
@@ -180,6 +203,7 @@ impl SceneHook for MatchHook {
                 eprintln!("{VIEW_PREFIX}{json}");
             }
         }
+        self.put_back_off_field(world);
         match self.referee.observe(&self.field, t, ball.position) {
             Call::Play | Call::Goal(_) => {}
             Call::KickOff => {

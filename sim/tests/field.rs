@@ -119,3 +119,51 @@ fn a_scene_holds_one_or_two_robots() {
     );
     assert!(matches!(r, Err(tinker_sim::SimError::Scene(_))));
 }
+
+/// A robot standing off the field (over the low wall) is put back inside by the wall it crossed
+/// and counted; a fallen one there is left to its FRN.
+#[test]
+fn the_referee_puts_a_robot_standing_off_the_field_back_inside() {
+    use tinker_shared::messages::{WirePolicy, WirePosture};
+    use tinker_sim::process::SceneHook;
+    use tinker_sim::referee::{MatchRules, PUT_BACK_INSET_M};
+    use tinker_sim::soccer::MatchHook;
+    let field = FieldSpec::default();
+    let outside = Placement {
+        xy: [0.8, field.width / 2.0 + 0.5],
+        ..Placement::default()
+    };
+    let mut world = field_world(vec![outside, far_robot()]);
+    let mut hook = MatchHook::new(field, MatchRules::default(), 2);
+    // Fallen out there: left alone.
+    hook.controller_said(0, WirePosture::Fallen as u32, WirePolicy::Frn as u32, 0.0);
+    world.step();
+    hook.after_step(&mut world);
+    assert_eq!(hook.put_back, vec![0, 0]);
+    // Standing out there: put back, 0.4 m inside the wall it crossed.
+    hook.controller_said(
+        0,
+        WirePosture::Standing as u32,
+        WirePolicy::Bskn as u32,
+        0.01,
+    );
+    hook.controller_said(
+        0,
+        WirePosture::Standing as u32,
+        WirePolicy::Bskn as u32,
+        1.5,
+    );
+    world.step();
+    hook.after_step(&mut world);
+    assert_eq!(hook.put_back, vec![1, 0]);
+    let p = world.robot(0).readings().truth.base_position;
+    assert!((p[0] - 0.8).abs() < 1e-3, "{p:?}");
+    assert!(
+        (p[1] - (field.width / 2.0 - PUT_BACK_INSET_M)).abs() < 1e-3,
+        "{p:?}"
+    );
+    // The robot on the field is not moved.
+    world.step();
+    hook.after_step(&mut world);
+    assert_eq!(hook.put_back, vec![1, 0]);
+}

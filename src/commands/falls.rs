@@ -9,6 +9,9 @@
 //! Each fall also carries the torso's state at the hand-over before it (tilt, spin, rise speed):
 //! that is what showed the walking network being handed robots still swinging up at 20–25° of
 //! tilt, and led to the controller's rise rule (`posture::RiseRule`).
+//!
+//! `--poses FILE` also writes the robot's pose through every long spell down — the starts
+//! `frn_check --recorded` puts the FRN back in, to ask whether the pose is what held it down.
 
 use std::collections::VecDeque;
 use std::path::PathBuf;

@@ -123,6 +123,8 @@ struct MatchReport {
     /// Mean recovery time of the recovered falls, s.
     mean_recovery_s: Option<f64>,
     kickoffs: u64,
+    /// Per robot: times the referee put it back after it left the field (standing off it).
+    robots_put_back: Value,
     seed: u64,
     mode: &'static str,
     policies: Vec<Value>,
@@ -391,6 +393,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         mean_recovery_s: (!times.is_empty())
             .then(|| times.iter().sum::<f64>() / times.len() as f64),
         kickoffs: m["kickoffs"].as_u64().unwrap_or(0),
+        robots_put_back: m["put_back"].clone(),
         seed: args.seed,
         mode: if args.lockstep {
             "lockstep"
