@@ -232,7 +232,16 @@ pub fn supervise(
         "--json".into(),
     ];
     if args.lockstep {
-        ctl_args.push("--lockstep".into());
+        // Lockstep is for exact replay, as in `tinker match`: wait out a loaded machine's
+        // stalls instead of stepping past a late answer (the simulator's default 30 ms) or
+        // rejecting a state as stale (the controller's default 20 ms) — either changes the run.
+        // Seen: two recordings of one 5 s run differed from tick 434 on a CI-like load.
+        ctl_args.extend([
+            "--lockstep".into(),
+            "--max-state-age-ms".into(),
+            "1000".into(),
+        ]);
+        sim_args.extend(["--answer-timeout".into(), "1".into()]);
     }
     for (flag, on) in [
         ("--walk", args.walk),
