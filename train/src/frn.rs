@@ -35,9 +35,10 @@
 //!
 //! Wall starts (`Site::AgainstAWall`; `frn_check --wall`): the same starts moved against a wall of
 //! the soccer field, because the matches' long spells down were by walls, where the open-ground
-//! training never put the robot (BENCHMARKS.md "The get-up retry"). Measured: the shipped FRN
-//! gets up from them as often as in the open (BENCHMARKS.md "Where a get-up fails"), so no run
-//! trains on them.
+//! training never put the robot (BENCHMARKS.md "The get-up retry"); and recorded starts
+//! (`Site::Recorded`; `frn_check --recorded`), the poses of those spells (`recorded.rs`).
+//! Measured: the shipped FRN gets up from either at least as often as from its own starts
+//! (BENCHMARKS.md "Where a get-up fails"), so no run trains on them.
 //!
 //! Assist: an upward force on the torso while the robot is down, from 90 N (A7: 85–90 N lifts
 //! the robot from every side with the crouch held; above the 96.9 N weight it floats), moved per
