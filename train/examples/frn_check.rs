@@ -27,33 +27,23 @@ fn main() -> Result<(), String> {
     let mut all: Vec<String> = std::env::args().skip(1).collect();
     let field = FieldSpec::default();
     let mut site = Site::Open;
-    if let Some(i) = all.iter().position(|a| a == "--wall") {
-        all.remove(i);
+    if take_flag(&mut all, "--wall") {
         site = Site::AgainstAWall(field);
     }
-    if let Some(i) = all.iter().position(|a| a == "--recorded") {
-        all.remove(i);
-        let file = all
-            .get(i)
-            .cloned()
-            .ok_or("--recorded needs a starts file")?;
-        all.remove(i);
+    if let Some(file) = take_value(&mut all, "--recorded")? {
         let starts =
             load_recorded_starts(std::path::Path::new(&file), &field).map_err(|e| e.to_string())?;
         site = Site::Recorded(field, starts.into());
     }
     // The policy's own exploration noise instead of its mean action (the shipped FRN ended
     // training at std 0.72).
-    let mut noise_std: Option<f32> = None;
-    if let Some(i) = all.iter().position(|a| a == "--noise") {
-        all.remove(i);
-        let v = all.get(i).cloned().ok_or("--noise needs a std")?;
-        all.remove(i);
-        noise_std = Some(
+    let noise_std: Option<f32> = match take_value(&mut all, "--noise")? {
+        Some(v) => Some(
             v.parse()
                 .map_err(|_| format!("--noise {v}: not a number"))?,
-        );
-    }
+        ),
+        None => None,
+    };
     let mut args = all.into_iter();
     let path = args.next().ok_or(
         "usage: frn_check POLICY.onnx [EPISODES] [EFFORT] [--wall | --recorded STARTS.json]",
@@ -132,6 +122,24 @@ fn main() -> Result<(), String> {
     }
     println!("all: {total_up}/{episodes}");
     Ok(())
+}
+
+/// Removes `flag` from `args`; whether it was there.
+fn take_flag(args: &mut Vec<String>, flag: &str) -> bool {
+    let at = args.iter().position(|a| a == flag);
+    at.map(|i| args.remove(i)).is_some()
+}
+
+/// Removes `option` and the value after it from `args`; the value, if the option was there.
+fn take_value(args: &mut Vec<String>, option: &str) -> Result<Option<String>, String> {
+    let Some(i) = args.iter().position(|a| a == option) else {
+        return Ok(None);
+    };
+    args.remove(i);
+    if i >= args.len() {
+        return Err(format!("{option} needs a value"));
+    }
+    Ok(Some(args.remove(i)))
 }
 
 fn run(e: &mut Env<FrnTask>) -> (String, Outcome) {

@@ -18,6 +18,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use tinker_shared::{JOINTS, NUM_JOINTS};
+use tinker_sim::perception::{heading, to_heading_frame};
 use tinker_sim::{FieldSpec, Placement, SimWorld};
 
 use crate::frn::Start;
@@ -49,7 +50,8 @@ impl RecordedStart {
         let [w, x, y, z] = self.orientation;
         let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
         let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
-        let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
+        // The ZYX yaw is the heading: where the torso's x axis points on the ground.
+        let yaw = heading(self.orientation);
         let mut joints = self.joints;
         for (q, j) in joints.iter_mut().zip(JOINTS.iter()) {
             *q = j.clamp(*q);
@@ -76,9 +78,7 @@ impl RecordedStart {
             return Start::KnockDown;
         }
         // In the heading frame: a lean along the heading is a pitch, across it a roll.
-        let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
-        let (s, c) = yaw.sin_cos();
-        let (forward, left) = (c * up[0] + s * up[1], -s * up[0] + c * up[1]);
+        let [forward, left] = to_heading_frame(heading(self.orientation), up);
         if forward.abs() >= left.abs() {
             Start::LyingPitch(if forward > 0.0 { 1 } else { -1 })
         } else {
@@ -165,8 +165,8 @@ pub fn load_recorded_starts(
 
 /// `placement` put down in `world` (robot 0) and, where its limbs would reach into a wall of
 /// `field` (a pose that leaned on one), shifted just clear of it, [`WALL_CLEARANCE_M`] away.
-/// A pose inside a goal or beyond a wall comes onto the field by that wall the same way. The robot is left placed there; returns the
-/// placement used.
+/// A pose inside a goal or beyond a wall comes onto the field by that wall the same way. The
+/// robot is left placed there; returns the placement used.
 pub fn clear_of_the_walls(
     world: &mut SimWorld,
     field: &FieldSpec,
