@@ -148,7 +148,29 @@ fn the_falls_of_a_recorded_match_are_found_and_sorted() {
         // Negative only inside a goal (0.6 m deep).
         assert!((-0.6..=half_width).contains(&wall), "{f}");
         assert!(f["opponent_m"].as_f64().unwrap() >= 0.0, "{f}");
+        // The spell's tally: a tick per 10 ms down, to the hand-over (or the end), and the
+        // opponent's near / down ticks among them.
+        let spell = &f["spell"];
+        let ticks = spell["ticks"].as_u64().unwrap();
+        let until = spell["until_t"].as_f64().unwrap();
+        let t = f["t"].as_f64().unwrap();
+        assert!(ticks >= 1 && until >= t, "{f}");
+        assert!(
+            ((until - t) * 100.0 + 1.0 - ticks as f64).abs() < 2.0,
+            "{f}"
+        );
+        let near = count(spell, "opponent_near_standing") + count(spell, "opponent_near_down");
+        assert!(
+            near <= ticks && count(spell, "opponent_down") <= ticks,
+            "{f}"
+        );
+        assert!(
+            count(spell, "opponent_near_down") <= count(spell, "opponent_down"),
+            "{f}"
+        );
+        assert!(spell["least_opponent_m"].as_f64().unwrap() >= 0.0, "{f}");
     }
+    assert!(count(summary, "long_spells") <= n);
     // The poses through the spells down: each taken 1 s or more into a fall of the list,
     // while it lasted, and a file the FRN's starts load from.
     let poses_path = dir.join("poses.json");

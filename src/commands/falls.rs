@@ -21,6 +21,7 @@ use serde::Serialize;
 use tinker_controller::posture::tilt_deg;
 use tinker_controller::tlog::{KIND_TICK, TlogReader};
 use tinker_shared::messages::{WirePosture, state_flags};
+use tinker_sim::falls::RECOVERY_LIMIT_S;
 use tinker_sim::field::ground_distance;
 use tinker_sim::perception::pose_from_goals;
 use tinker_sim::{FieldSpec, GoalSide};
@@ -84,6 +85,54 @@ pub struct Fall {
     pub ball_m: Option<f64>,
     /// The torso at the last hand-over from fallen (`None`: up since the recording began).
     pub handed_over: Option<HandOver>,
+    /// What was around through the spell down itself.
+    pub spell: Spell,
+}
+
+/// What was around a robot through one spell down, counted in ticks: whether the other robot
+/// lay near it (a scrum, both down), stood near it (over it, or pushing it), or was away. Why: a
+/// long spell's pose alone got up in the training environment as often as any (`frn_check
+/// --recorded`), so what held the robot down is looked for in what the recording can tell.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct Spell {
+    pub ticks: u64,
+    /// Robot time of its last tick down, s (for a spell the recording ends in).
+    pub until_t: f64,
+    /// Ticks with the opponent within [`NEAR_OPPONENT_M`] and standing, and down too.
+    pub opponent_near_standing: u64,
+    pub opponent_near_down: u64,
+    /// Ticks with the opponent down, near or not.
+    pub opponent_down: u64,
+    /// Least distances through the spell, m.
+    pub least_opponent_m: Option<f64>,
+    pub least_wall_m: Option<f64>,
+}
+
+impl Spell {
+    fn add(&mut self, t: f64, seen: Seen, opponent_fallen: Option<bool>) {
+        self.ticks += 1;
+        self.until_t = t;
+        let near = seen.opponent_m.is_some_and(|d| d < NEAR_OPPONENT_M);
+        let down = opponent_fallen == Some(true);
+        self.opponent_near_standing += (near && opponent_fallen == Some(false)) as u64;
+        self.opponent_near_down += (near && down) as u64;
+        self.opponent_down += down as u64;
+        let min = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        self.least_opponent_m = min(self.least_opponent_m, seen.opponent_m);
+        self.least_wall_m = min(self.least_wall_m, seen.wall_m);
+    }
+
+    /// Share of the spell's ticks, 0 for an empty spell.
+    pub fn share(&self, ticks: u64) -> f64 {
+        if self.ticks == 0 {
+            0.0
+        } else {
+            ticks as f64 / self.ticks as f64
+        }
+    }
 }
 
 /// The torso when the posture turned standing again: what the walking network was given.
@@ -109,6 +158,12 @@ pub struct Summary {
     pub near_ball: usize,
     /// Not after a get-up and nothing near.
     pub in_the_open: usize,
+    /// Spells down longer than the match's recovery limit (to the hand-over, or to the end of
+    /// the recording) — the unrecovered falls' spells — and of those, the ones the opponent spent most
+    /// of (over half the ticks) standing near, or lying near.
+    pub long_spells: usize,
+    pub long_opponent_standing_near: usize,
+    pub long_opponent_down_near: usize,
 }
 
 #[derive(Debug, Serialize)]
@@ -129,7 +184,7 @@ struct NearM {
 }
 
 /// What one tick contributes to the look-back window.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 struct Seen {
     opponent_m: Option<f64>,
     wall_m: Option<f64>,
@@ -156,6 +211,12 @@ fn least(window: &VecDeque<Seen>, pick: impl Fn(&Seen) -> Option<f64>) -> Option
 impl Summary {
     fn add(&mut self, f: &Fall, after_getup_s: f64) {
         self.falls += 1;
+        if f.down_s.unwrap_or(f.spell.until_t - f.t) > RECOVERY_LIMIT_S {
+            let most = |ticks: u64| f.spell.share(ticks) > 0.5;
+            self.long_spells += 1;
+            self.long_opponent_standing_near += most(f.spell.opponent_near_standing) as usize;
+            self.long_opponent_down_near += most(f.spell.opponent_near_down) as usize;
+        }
         if f.standing_s < after_getup_s {
             self.after_getup += 1;
             return;
@@ -209,6 +270,11 @@ pub fn falls_in(
         let Some(state) = record.state() else {
             continue; // a tick with no state yet
         };
+        // With two streams (a match), the other one is the opponent: its posture as last seen.
+        let opponent_fallen = match streams.len() {
+            2 => streams[1 - frame.stream as usize].fallen,
+            _ => None,
+        };
         let s = &mut streams[frame.stream as usize];
         let t = state.robot_time_ns as f64 * 1e-9;
         let seen_ball = state.flags & state_flags::BALL_VALID != 0;
@@ -218,11 +284,12 @@ pub fn falls_in(
             let side = sides[frame.stream as usize];
             pose_from_goals(&spec, side, state.target_goal, state.own_goal).0
         });
-        s.window.push_back(Seen {
+        let seen = Seen {
             opponent_m: seen_opponent.then(|| norm(state.opponent_position)),
             ball_m: seen_ball.then(|| norm(state.ball_position)),
             wall_m: on_field.map(|xy| spec.distance_to_walls(xy)),
-        });
+        };
+        s.window.push_back(seen);
         if s.window.len() > WINDOW_TICKS {
             s.window.pop_front();
         }
@@ -255,9 +322,13 @@ pub fn falls_in(
                     wall_m: least(&s.window, |x| x.wall_m),
                     ball_m: least(&s.window, |x| x.ball_m),
                     handed_over: s.handed_over,
+                    spell: Spell::default(),
                 });
             }
             _ => {}
+        }
+        if let (Some(i), true) = (s.down, fallen) {
+            falls[i].spell.add(t, seen, opponent_fallen);
         }
         if let (Some(times), Some(i), Some(xy), true) = (poses, s.down, on_field, fallen)
             && t >= s.next_pose_t
@@ -354,21 +425,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let fmt = |d: Option<f64>| d.map_or("-".to_string(), |d| format!("{d:.2}"));
     println!(
         "robot          t (s)  up (s) down (s)  opponent  wall  ball (m, least in the second \
-         before)  handed over at (tilt °, |gyro| rad/s)"
+         before)  handed over at (tilt °, |gyro| rad/s)  down: opponent near standing / near \
+         down (% of the spell)"
     );
     for f in &list {
         let handed = f.handed_over.map_or("-".to_string(), |h| {
             format!("{:5.1} {:5.1}", h.tilt_deg, h.gyro_rad_s)
         });
+        let pct = |ticks: u64| 100.0 * f.spell.share(ticks);
         println!(
-            "{:<12} {:7.2} {:7.2} {:>8} {:>9} {:>5} {:>5}  {handed}",
+            "{:<12} {:7.2} {:7.2} {:>8} {:>9} {:>5} {:>5}  {handed:>11}  {:3.0} / {:3.0}",
             f.robot,
             f.t,
             f.standing_s,
             fmt(f.down_s),
             fmt(f.opponent_m),
             fmt(f.wall_m),
-            fmt(f.ball_m)
+            fmt(f.ball_m),
+            pct(f.spell.opponent_near_standing),
+            pct(f.spell.opponent_near_down),
         );
     }
     let s = &summary;
@@ -383,5 +458,80 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         s.near_ball,
         s.in_the_open
     );
+    println!(
+        "{} spells down longer than {RECOVERY_LIMIT_S} s: the opponent stood within \
+         {NEAR_OPPONENT_M} m through most of {}, lay there through most of {}",
+        s.long_spells, s.long_opponent_standing_near, s.long_opponent_down_near
+    );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seen(opponent_m: f64) -> Seen {
+        Seen {
+            opponent_m: Some(opponent_m),
+            wall_m: Some(1.0),
+            ball_m: None,
+        }
+    }
+
+    #[test]
+    fn a_spell_counts_the_opponent_near_standing_and_near_down_apart() {
+        let mut spell = Spell::default();
+        assert_eq!(
+            spell.share(spell.ticks),
+            0.0,
+            "an empty spell has no shares"
+        );
+        spell.add(1.00, seen(0.3), Some(false)); // near, standing
+        spell.add(1.01, seen(0.4), Some(true)); // near, down
+        spell.add(1.02, seen(2.0), Some(true)); // away, down
+        spell.add(1.03, seen(0.2), None); // near, posture unknown (one stream)
+        assert_eq!((spell.ticks, spell.until_t), (4, 1.03));
+        assert_eq!(spell.opponent_near_standing, 1);
+        assert_eq!(spell.opponent_near_down, 1);
+        assert_eq!(spell.opponent_down, 2);
+        assert_eq!(spell.least_opponent_m, Some(0.2));
+        assert_eq!(spell.least_wall_m, Some(1.0));
+        assert_eq!(spell.share(spell.opponent_down), 0.5);
+    }
+
+    #[test]
+    fn only_spells_past_the_recovery_limit_count_as_long() {
+        let fall = |down_s: Option<f64>, spell: Spell| Fall {
+            robot: "r-0".into(),
+            t: 10.0,
+            standing_s: 5.0,
+            down_s,
+            opponent_m: None,
+            wall_m: None,
+            ball_m: None,
+            handed_over: None,
+            spell,
+        };
+        let pinned = Spell {
+            ticks: 10,
+            opponent_near_standing: 6,
+            ..Spell::default()
+        };
+        let mut summary = Summary::default();
+        summary.add(&fall(Some(3.0), pinned), 2.0);
+        assert_eq!(summary.long_spells, 0);
+        summary.add(&fall(Some(RECOVERY_LIMIT_S + 1.0), pinned), 2.0);
+        let at_the_end = |until_t: f64| Spell {
+            until_t,
+            ..Spell::default()
+        };
+        summary.add(&fall(None, at_the_end(12.0)), 2.0); // 2 s down when the recording ends
+        summary.add(&fall(None, at_the_end(25.0)), 2.0); // 15 s down
+        assert_eq!(
+            summary.long_spells, 2,
+            "one past the limit to its hand-over, one to the end"
+        );
+        assert_eq!(summary.long_opponent_standing_near, 1);
+        assert_eq!(summary.long_opponent_down_near, 0);
+    }
 }
