@@ -116,8 +116,8 @@ pub struct Summary {
     /// Not after a get-up and nothing near.
     pub in_the_open: usize,
     /// Spells down longer than the match's recovery limit (to the hand-over, or to the end of
-    /// the recording) — the unrecovered falls' spells — and of those, the ones the opponent spent most
-    /// of (over half the ticks) standing near, or lying near.
+    /// the recording) — the unrecovered falls' spells — and of those, the ones the opponent
+    /// spent most of (over half the ticks) standing near, or lying near.
     pub long_spells: usize,
     pub long_opponent_standing_near: usize,
     pub long_opponent_down_near: usize,
@@ -141,7 +141,7 @@ struct NearM {
 }
 
 /// What one tick contributes to the look-back window.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 struct Seen {
     opponent_m: Option<f64>,
     wall_m: Option<f64>,
