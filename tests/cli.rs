@@ -132,6 +132,39 @@ fn a_pose_spacing_that_cannot_work_is_refused() {
 }
 
 #[test]
+fn recorded_frn_starts_that_cannot_work_are_refused() {
+    let dir = std::env::temp_dir().join(format!("tinker-cli-recorded-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out_path = dir.join("frn.onnx");
+    let out_arg = out_path.to_str().unwrap();
+    let base = [
+        "train", "frn", "--steps", "100", "--envs", "4", "--out", out_arg,
+    ];
+    // Not a poses file.
+    let mut argv = base.to_vec();
+    argv.extend([
+        "--recorded-starts",
+        "assets/tinker.urdf",
+        "--recorded-envs",
+        "2",
+    ]);
+    assert_clean_failure(&tinker(&argv), &["assets/tinker.urdf"]);
+    // More recorded environments than environments, or none.
+    for n in ["0", "5"] {
+        let mut argv = base.to_vec();
+        argv.extend([
+            "--recorded-starts",
+            "assets/tinker.urdf",
+            "--recorded-envs",
+            n,
+        ]);
+        assert_clean_failure(&tinker(&argv), &["--recorded-envs"]);
+    }
+    assert!(!out_path.exists(), "nothing trained");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_getup_retry_wait_past_the_recovery_limit_is_refused() {
     // Retrying after 12 s could not save a fall the match counts unrecovered at 10 s.
     for cmd in [

@@ -4,9 +4,10 @@
 //! the last tilt and torso height.
 //!
 //! `cargo run --release -p tinker-train --example frn_check -- runs/frn/frn.onnx 48 [EFFORT]
-//! [--wall | --recorded STARTS.json]` (EFFORT: the share of rated motor effort, 1 by default;
-//! 0.5 is the weak-motors fault; `--wall`: every start moved against a wall of the soccer
-//! field; `--recorded`: every start a pose from a match's spell down, `tinker falls --poses`).
+//! [--wall | --recorded STARTS.json [--where-it-lay]]` (EFFORT: the share of rated motor effort,
+//! 1 by default; 0.5 is the weak-motors fault; `--wall`: every start moved against a wall of the
+//! soccer field; `--recorded`: every start a pose from a match's spell down, `tinker falls
+//! --poses`, moved clear of a wall it reached into, or with `--where-it-lay` dropped onto it).
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
@@ -30,10 +31,16 @@ fn main() -> Result<(), String> {
     if take_flag(&mut all, "--wall") {
         site = Site::AgainstAWall(field);
     }
+    let where_it_lay = take_flag(&mut all, "--where-it-lay");
     if let Some(file) = take_value(&mut all, "--recorded")? {
         let starts =
             load_recorded_starts(std::path::Path::new(&file), &field).map_err(|e| e.to_string())?;
-        site = Site::Recorded(field, starts.into());
+        site = match where_it_lay {
+            false => Site::Recorded(field, starts.into()),
+            true => Site::RecordedWhereItLay(field, starts.into()),
+        };
+    } else if where_it_lay {
+        return Err("--where-it-lay needs --recorded".into());
     }
     // The policy's own exploration noise instead of its mean action (the shipped FRN ended
     // training at std 0.72).
@@ -46,7 +53,8 @@ fn main() -> Result<(), String> {
     };
     let mut args = all.into_iter();
     let path = args.next().ok_or(
-        "usage: frn_check POLICY.onnx [EPISODES] [EFFORT] [--wall | --recorded STARTS.json]",
+        "usage: frn_check POLICY.onnx [EPISODES] [EFFORT] [--wall | --recorded STARTS.json \
+         [--where-it-lay]]",
     )?;
     let episodes: usize = args.next().and_then(|v| v.parse().ok()).unwrap_or(48);
     let effort: f64 = args.next().and_then(|v| v.parse().ok()).unwrap_or(1.0);
@@ -77,6 +85,9 @@ fn main() -> Result<(), String> {
                 Site::Recorded(field, starts) => {
                     Site::Recorded(*field, [starts[i % starts.len()].clone()].into())
                 }
+                Site::RecordedWhereItLay(field, starts) => {
+                    Site::RecordedWhereItLay(*field, [starts[i % starts.len()].clone()].into())
+                }
                 other => other.clone(),
             };
             let mut env = Env::new(
@@ -91,6 +102,18 @@ fn main() -> Result<(), String> {
             env
         })
         .collect();
+    // Counted now, after the episodes' own resets (an ended episode resets again).
+    let on_a_wall: Vec<bool> = envs.iter().map(|e| e.task.starts_on_a_wall > 0).collect();
+    // Of those, the ones still reaching past the wall line once settled (the others slid off).
+    let half = [field.length / 2.0, field.width / 2.0];
+    let still_across = envs
+        .iter()
+        .zip(&on_a_wall)
+        .filter(|(e, w)| {
+            let [lo, hi] = e.world.robot_footprint(0);
+            **w && (0..2).any(|a| hi[a] > half[a] || lo[a] < -half[a])
+        })
+        .count();
     let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
     let chunk = envs.len().div_ceil(threads);
     let outcomes: Vec<(String, Outcome)> = std::thread::scope(|scope| {
@@ -103,6 +126,12 @@ fn main() -> Result<(), String> {
             .flat_map(|h| h.join().expect("thread"))
             .collect()
     });
+    let walled = on_a_wall.iter().filter(|w| **w).count();
+    let walled_up = outcomes
+        .iter()
+        .zip(&on_a_wall)
+        .filter(|((_, o), w)| **w && o.0)
+        .count();
     let mut by_start: BTreeMap<String, Vec<Outcome>> = BTreeMap::new();
     for (start, o) in outcomes {
         by_start.entry(start).or_default().push(o);
@@ -121,6 +150,12 @@ fn main() -> Result<(), String> {
         }
     }
     println!("all: {total_up}/{episodes}");
+    if where_it_lay {
+        println!(
+            "{walled} of the {episodes} starts reached past a wall line, dropped onto it \
+             ({still_across} still across it once settled): {walled_up} got up"
+        );
+    }
     Ok(())
 }
 

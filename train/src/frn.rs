@@ -38,7 +38,9 @@
 //! training never put the robot (BENCHMARKS.md "The get-up retry"); and recorded starts
 //! (`Site::Recorded`; `frn_check --recorded`), the poses of those spells (`recorded.rs`).
 //! Measured: the shipped FRN gets up from either at least as often as from its own starts
-//! (BENCHMARKS.md "Where a get-up fails"), so no run trains on them.
+//! (BENCHMARKS.md "Where a get-up fails") — but not from the recorded poses left where they
+//! lay, across the wall (`Site::RecordedWhereItLay`; `frn_check --recorded … --where-it-lay`;
+//! `tinker train frn --recorded-starts`): 28 of 67 such poses of the long spells.
 //!
 //! Assist: an upward force on the torso while the robot is down, from 90 N (A7: 85–90 N lifts
 //! the robot from every side with the crouch held; above the 96.9 N weight it floats), moved per
@@ -58,7 +60,7 @@ use tinker_sim::{FieldSpec, Placement, SensorReadings, SimWorld};
 
 use crate::curriculum::Assist;
 use crate::env::{Outcome, Prelude, Task, recovery_config};
-use crate::recorded::{RecordedStart, clear_of_the_walls};
+use crate::recorded::{self, RecordedStart, clear_of_the_walls};
 use crate::starts::{against_a_wall, random_ball};
 
 pub struct FrnTask {
@@ -87,6 +89,8 @@ pub struct FrnTask {
     pub rise: RiseRule,
     /// Where the episodes start (the world must be built with the site's field).
     pub site: Site,
+    /// Recorded starts left where they lay that reached past a wall line (dropped onto it).
+    pub starts_on_a_wall: u64,
     /// Whether the last state passed the posture test (the assist is off while it does).
     standing_now: bool,
     /// Episodes ended since the curriculum last read them: start and success.
@@ -113,6 +117,7 @@ impl FrnTask {
             weak_share: 0.0,
             rise: RiseRule::default(),
             site: Site::Open,
+            starts_on_a_wall: 0,
             standing_now: false,
             ended: Vec::new(),
         }
@@ -199,8 +204,12 @@ pub enum Site {
     Open,
     /// The training starts moved against a wall of this field (`starts::against_a_wall`).
     AgainstAWall(FieldSpec),
-    /// A pose of a recorded spell down (`recorded.rs`), drawn uniformly, on this field.
+    /// A pose of a recorded spell down (`recorded.rs`), drawn uniformly, on this field, moved
+    /// clear of any wall it reached into.
     Recorded(FieldSpec, Arc<[RecordedStart]>),
+    /// The same, but left where it lay: a pose reaching past a wall line dropped onto the wall
+    /// (`recorded::where_it_lay`).
+    RecordedWhereItLay(FieldSpec, Arc<[RecordedStart]>),
 }
 
 impl Site {
@@ -208,7 +217,9 @@ impl Site {
     pub fn field(&self) -> Option<FieldSpec> {
         match self {
             Site::Open => None,
-            Site::AgainstAWall(f) | Site::Recorded(f, _) => Some(*f),
+            Site::AgainstAWall(f) | Site::Recorded(f, _) | Site::RecordedWhereItLay(f, _) => {
+                Some(*f)
+            }
         }
     }
 }
@@ -225,17 +236,25 @@ impl FrnTask {
         place_ball_away(world, field, rng, placed.xy);
     }
 
-    /// A recorded start: the pose put down clear of the walls, the ball away.
+    /// A recorded start: the pose put down clear of the walls (or, `where_it_lay`, on the wall
+    /// it reached past), the ball away.
     fn place_recorded(
         &mut self,
         world: &mut SimWorld,
         rng: &mut ChaCha8Rng,
         field: &FieldSpec,
         starts: &[RecordedStart],
+        where_it_lay: bool,
     ) {
         let start = &starts[rng.random_range(0..starts.len())];
-        let placed = clear_of_the_walls(world, field, &start.placement());
-        place_ball_away(world, field, rng, placed.xy);
+        let placement = start.placement();
+        let xy = if where_it_lay {
+            self.starts_on_a_wall += recorded::where_it_lay(world, field, &placement) as u64;
+            placement.xy
+        } else {
+            clear_of_the_walls(world, field, &placement).xy
+        };
+        place_ball_away(world, field, rng, xy);
         self.start = start.class();
         self.knock_down = None;
     }
@@ -259,9 +278,11 @@ pub const BALL_CLEAR_M: f64 = 1.0;
 impl Task for FrnTask {
     fn reset(&mut self, world: &mut SimWorld, rng: &mut ChaCha8Rng) {
         self.standing_now = false;
-        if let Site::Recorded(field, starts) = &self.site {
+        if let Site::Recorded(field, starts) | Site::RecordedWhereItLay(field, starts) = &self.site
+        {
+            let lay = matches!(self.site, Site::RecordedWhereItLay(..));
             let (field, starts) = (*field, starts.clone());
-            self.place_recorded(world, rng, &field, &starts);
+            self.place_recorded(world, rng, &field, &starts, lay);
             world.set_effort_scale(1.0);
             return;
         }

@@ -12,7 +12,8 @@
 //!
 //! What a recording cannot give back: velocities (the pose is put down at rest, as every start
 //! is), the other robot (it is not placed), and contacts with the wall the pose leaned on (the
-//! robot is moved just clear of any wall its limbs would reach into).
+//! robot is moved just clear of any wall its limbs would reach into — or, with
+//! [`where_it_lay`], dropped onto that wall from just above its top and left to settle there).
 
 use std::path::{Path, PathBuf};
 
@@ -191,6 +192,44 @@ pub fn clear_of_the_walls(
     world.place(&moved);
     moved
 }
+
+/// `placement` put down in `world` (robot 0) where it lay: if its limbs would reach past a wall
+/// line of `field` (a pose that leaned on or lay across a wall), dropped from just above the
+/// wall's top instead of shifted clear, and held in its pose until it has come to rest on the
+/// wall and the ground (or slid off it) — the contact [`clear_of_the_walls`] takes away. Returns
+/// whether it reached past a wall line (the goal mouths are not told apart: there it is just
+/// dropped).
+pub fn where_it_lay(world: &mut SimWorld, field: &FieldSpec, placement: &Placement) -> bool {
+    world.place(placement);
+    let [lo, hi] = world.robot_footprint(0);
+    let half = [field.length / 2.0, field.width / 2.0];
+    if (0..2).all(|axis| hi[axis] <= half[axis] && lo[axis] >= -half[axis]) {
+        return false;
+    }
+    world.place(&Placement {
+        clearance: field.wall_height + WALL_CLEARANCE_M,
+        ..*placement
+    });
+    let mut calm = 0;
+    for _ in 0..SETTLE_MAX_STEPS {
+        world.step();
+        let v = world.readings().truth.base_linear_velocity;
+        let speed = v.iter().map(|c| c * c).sum::<f64>().sqrt();
+        calm = if speed < SETTLED_M_S { calm + 1 } else { 0 };
+        if calm >= SETTLED_STEPS {
+            break;
+        }
+    }
+    true
+}
+
+/// A pose dropped onto a wall counts as at rest once its torso has moved slower than this for
+/// [`SETTLED_STEPS`] physics steps in a row, m/s; it is held at most [`SETTLE_MAX_STEPS`] (3 s
+/// at the default 10 ms step). Why not a fixed time: after 0.5 s a pose dropped on a wall's edge
+/// was often still sliding or tipping off it (0.4–2 m/s).
+pub const SETTLED_M_S: f64 = 0.05;
+pub const SETTLED_STEPS: u32 = 10;
+pub const SETTLE_MAX_STEPS: u32 = 300;
 
 /// How far outside the walls a recorded pose may lie, m: the 0.6 m of a goal's depth, or a
 /// robot fallen across a 0.25 m wall (seen: torso 0.49 m beyond a side wall).

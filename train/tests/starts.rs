@@ -8,7 +8,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use tinker_sim::{FieldSpec, Placement};
 use tinker_train::frn::lying;
-use tinker_train::recorded::{WALL_CLEARANCE_M, clear_of_the_walls};
+use tinker_train::recorded::{SETTLED_M_S, WALL_CLEARANCE_M, clear_of_the_walls, where_it_lay};
 use tinker_train::starts::{AGAINST_WALL_GAP_M, WALL_STRIP_M, against_a_wall};
 
 /// How far the base slides in the first 0.1 s after a standing placement `gap` m from the
@@ -121,4 +121,48 @@ fn a_recorded_pose_reaching_into_a_wall_is_moved_just_clear_of_it() {
     // In the open it stays where it was.
     let open = lying(&mut rng, [0.5, 0.5], 0.3).0;
     assert_eq!(clear_of_the_walls(&mut world, &field, &open), open);
+}
+
+#[test]
+fn a_recorded_pose_left_where_it_lay_rests_on_the_wall_it_reached_past() {
+    let field = FieldSpec::default();
+    let mut world = common::field_world(field);
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let hy = field.width / 2.0;
+    // Lying with its limbs across the north wall, the torso 10 cm inside, at eight headings:
+    // each dropped onto the wall from above its top (not moved clear) and held until at rest,
+    // on the wall or slid off it, where it fell.
+    let mut across = 0;
+    for k in 0..8 {
+        let xy = [0.2, hy - 0.1];
+        let drawn = Placement {
+            xy,
+            ..lying(&mut rng, xy, k as f64 * 0.8).0
+        };
+        assert!(where_it_lay(&mut world, &field, &drawn), "heading {k}");
+        let truth = world.readings().truth;
+        let speed = truth
+            .base_linear_velocity
+            .iter()
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt();
+        assert!(speed < SETTLED_M_S, "heading {k}: {speed} m/s at the start");
+        let [x, y, _] = truth.base_position;
+        assert!(
+            (x - xy[0]).hypot(y - xy[1]) < 0.5,
+            "heading {k}: {xy:?} → {:?}",
+            [x, y]
+        );
+        across += (world.robot_footprint(0)[1][1] > hy) as usize;
+    }
+    assert!(
+        across >= 2,
+        "only {across} of 8 came to rest across the wall"
+    );
+    // In the open it is only put down, as `world.place` puts it.
+    let open = lying(&mut rng, [0.5, 0.5], 0.3).0;
+    let before = world.steps();
+    assert!(!where_it_lay(&mut world, &field, &open));
+    assert_eq!(world.steps(), before, "no settling steps in the open");
 }

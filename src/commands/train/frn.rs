@@ -1,14 +1,16 @@
 //! `tinker train frn`: the fall-recovery network with the assist-force curriculum.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use anyhow::ensure;
 use tinker_controller::app::DEFAULT_FRN;
-use tinker_sim::SimWorld;
+use tinker_sim::{FieldSpec, Scene, SimWorld};
 use tinker_train::curriculum::{Assist, AssistCurriculum};
 use tinker_train::env::Env;
-use tinker_train::frn::{FrnTask, Start};
+use tinker_train::frn::{FrnTask, Site, Start};
 use tinker_train::ppo::{IterationStats, Trainer};
+use tinker_train::recorded::{RecordedStart, load_recorded_starts};
 
 use super::{CommonArgs, Run, RunFiles, plot_csv, train_loop, trainer};
 
@@ -34,6 +36,16 @@ pub struct FrnArgs {
     /// Share of episodes on weakened motors (effort uniform in [0.5, 1) of rated).
     #[arg(long, default_value_t = 0.0)]
     weak_share: f64,
+    /// Poses from matches' spells down (`tinker falls --poses`) for --recorded-envs of the
+    /// environments to start every episode from, on the soccer field, where they lay: a pose
+    /// reaching past a wall line is dropped onto the wall (`recorded::where_it_lay`; the
+    /// shipped FRN got up from 53 of 95 long-spell poses so, from 71 moved clear).
+    #[arg(long)]
+    recorded_starts: Option<PathBuf>,
+    /// How many of the environments start from --recorded-starts (the others from the open
+    /// ground's starts).
+    #[arg(long, default_value_t = 8)]
+    recorded_envs: usize,
 }
 
 pub(super) const FRN_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_action,mean_episode_return,episodes,standing_share,assist_n,mean_std,success_rate,assist_knock_down,assist_roll_pos,assist_roll_neg,assist_pitch_pos,assist_pitch_neg";
@@ -121,9 +133,33 @@ pub(super) fn run(args: FrnArgs) -> anyhow::Result<()> {
     let config = common.sim.load_config()?;
     let assist = Assist::new(args.assist);
     let rise = common.rise.rule()?;
+    let field = FieldSpec::default();
+    let recorded: Option<Arc<[RecordedStart]>> = match &args.recorded_starts {
+        Some(path) => {
+            ensure!(
+                (1..=common.envs).contains(&args.recorded_envs),
+                "--recorded-envs must be in 1..={} (--envs)",
+                common.envs
+            );
+            Some(load_recorded_starts(path, &field)?.into())
+        }
+        None => None,
+    };
     let (trainer, steps) = trainer(common, 8_000_000, 0.0, |i, sampler| {
-        let world = SimWorld::new(&model, &config).expect("world builds from a validated model");
+        let site = match &recorded {
+            Some(starts) if i < args.recorded_envs => {
+                Site::RecordedWhereItLay(field, starts.clone())
+            }
+            _ => Site::Open,
+        };
+        let scene = Scene {
+            field: site.field(),
+            ..Scene::default()
+        };
+        let world =
+            SimWorld::build(&model, &config, &scene).expect("world builds from a validated model");
         let mut task = FrnTask::new(assist.clone());
+        task.site = site;
         task.fallen_cost = args.fallen_cost;
         task.weak_share = args.weak_share;
         task.rise = rise;
