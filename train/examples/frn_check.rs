@@ -7,11 +7,14 @@
 //! [--wall | --recorded STARTS.json [--where-it-lay]]` (EFFORT: the share of rated motor effort,
 //! 1 by default; 0.5 is the weak-motors fault; `--wall`: every start moved against a wall of the
 //! soccer field; `--recorded`: every start a pose from a match's spell down, `tinker falls
-//! --poses`, moved clear of a wall it reached into, or with `--where-it-lay` dropped onto it).
+//! --poses`, moved clear of a wall it reached into, or with `--where-it-lay` dropped onto it;
+//! `--handover-bskn BSKN.onnx`: once up, the robot is handed to that walking network on the
+//! walk oscillator, as in a match, and a success is it holding the robot 1 s).
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 
+use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::onnx::load_mlp;
 use tinker_controller::posture::tilt_deg;
 use tinker_shared::NUM_JOINTS;
@@ -20,7 +23,7 @@ use tinker_train::curriculum::Assist;
 use tinker_train::env::{Env, Sampler};
 use tinker_train::frn::{FrnTask, Site};
 use tinker_train::net::RunningNorm;
-use tinker_train::recorded::load_recorded_starts;
+use tinker_train::recorded::{self, RecordedStart, load_recorded_starts};
 
 type Outcome = (bool, Option<u32>, f64, f64);
 
@@ -32,9 +35,20 @@ fn main() -> Result<(), String> {
         site = Site::AgainstAWall(field);
     }
     let where_it_lay = take_flag(&mut all, "--where-it-lay");
+    // The walking network that takes the robot once up, as in a match (default: the zero stand).
+    let handover_bskn = match take_value(&mut all, "--handover-bskn")? {
+        Some(file) => Some(MlpPolicy::new(
+            file.clone(),
+            load_mlp(std::path::Path::new(&file))
+                .map_err(|e| e.to_string())?
+                .ok_or("--handover-bskn: not a plain MLP")?,
+        )),
+        None => None,
+    };
     if let Some(file) = take_value(&mut all, "--recorded")? {
         let starts =
             load_recorded_starts(std::path::Path::new(&file), &field).map_err(|e| e.to_string())?;
+        let starts = lying_fallen(starts, &field, where_it_lay)?;
         site = match where_it_lay {
             false => Site::Recorded(field, starts.into()),
             true => Site::RecordedWhereItLay(field, starts.into()),
@@ -75,11 +89,12 @@ fn main() -> Result<(), String> {
             );
             s.deterministic = noise_std.is_none();
             let scene = Scene {
-                field: site.field(),
+                field: site.field().or(handover_bskn.is_some().then_some(field)),
                 ..Scene::default()
             };
             let world = SimWorld::build(&model, &config, &scene).expect("world");
             let mut task = FrnTask::new(Assist::new(0.0));
+            task.handover_bskn = handover_bskn.clone();
             // Recorded starts: each episode its own, in the file's order (cycling).
             task.site = match &site {
                 Site::Recorded(field, starts) => {
@@ -157,6 +172,44 @@ fn main() -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+/// The recorded starts that lie fallen once put down (as the episode would put them): the others,
+/// propped up by the wall they leaned on, would never hand the FRN the robot. Says how many
+/// were left out.
+fn lying_fallen(
+    starts: Vec<RecordedStart>,
+    field: &FieldSpec,
+    where_it_lay: bool,
+) -> Result<Vec<RecordedStart>, String> {
+    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
+    let model = RobotModel::load(&urdf).map_err(|e| e.to_string())?;
+    let scene = Scene {
+        field: Some(*field),
+        ..Scene::default()
+    };
+    let mut world =
+        SimWorld::build(&model, &SimConfig::default(), &scene).map_err(|e| e.to_string())?;
+    let n = starts.len();
+    let kept: Vec<RecordedStart> = starts
+        .into_iter()
+        .filter(|s| {
+            let placement = s.placement();
+            if where_it_lay {
+                recorded::where_it_lay(&mut world, field, &placement);
+            } else {
+                recorded::clear_of_the_walls(&mut world, field, &placement);
+            }
+            recorded::lies_fallen(&world)
+        })
+        .collect();
+    if kept.len() < n {
+        println!(
+            "{} of the {n} recorded starts stand once put down (propped on a wall): left out",
+            n - kept.len()
+        );
+    }
+    Ok(kept)
 }
 
 /// Removes `flag` from `args`; whether it was there.

@@ -145,6 +145,11 @@ pub trait Task: Send {
     fn fallen_slot_only(&self) -> bool {
         false
     }
+    /// With [`Task::fallen_slot_only`]: a frozen policy for the standing slot instead of the
+    /// zero-residual stand (the BSKN the matches hand the robot to). None: the zero stand.
+    fn frozen_standing_policy(&self) -> Option<Box<dyn Policy>> {
+        None
+    }
     /// The runtime's hand-over the other way: a frozen policy in the fallen slot (the FRN), the
     /// policy under training in the standing slot, with the runtime's blend — so the policy is
     /// handed the robot the FRN got up, as in a match. None: the policy fills both slots.
@@ -187,7 +192,10 @@ fn controller_for<T: Task>(task: &T, sampler: &Arc<Mutex<Sampler>>) -> Controlle
     let policy = || Box::new(SamplingPolicy(Arc::clone(sampler)));
     let config = as_trained(task.tick_config());
     if task.fallen_slot_only() {
-        return Controller::new(config, Box::new(ZeroPolicy), policy());
+        let standing = task
+            .frozen_standing_policy()
+            .unwrap_or_else(|| Box::new(ZeroPolicy));
+        return Controller::new(config, standing, policy());
     }
     if let Some(frn) = task.frozen_fallen_policy() {
         return Controller::new(config, policy(), frn);

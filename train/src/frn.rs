@@ -40,7 +40,8 @@
 //! Measured: the shipped FRN gets up from either at least as often as from its own starts
 //! (BENCHMARKS.md "Where a get-up fails") — but not from the recorded poses left where they
 //! lay, across the wall (`Site::RecordedWhereItLay`; `frn_check --recorded … --where-it-lay`;
-//! `tinker train frn --recorded-starts`): 28 of 67 such poses of the long spells.
+//! `tinker train frn --recorded-starts`): 28 of 67 such poses of the long spells. Two
+//! fine-tunes on them learned those poses and lost more falls in matches, so none shipped.
 //!
 //! Assist: an upward force on the torso while the robot is down, from 90 N (A7: 85–90 N lifts
 //! the robot from every side with the crouch held; above the 96.9 N weight it floats), moved per
@@ -52,7 +53,9 @@ use std::sync::Arc;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::TickConfig;
+use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::observation::gravity_in_body;
+use tinker_controller::policy::Policy;
 use tinker_controller::posture::RiseRule;
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::field::ground_distance;
@@ -91,6 +94,13 @@ pub struct FrnTask {
     pub site: Site,
     /// Recorded starts left where they lay that reached past a wall line (dropped onto it).
     pub starts_on_a_wall: u64,
+    /// The standing slot after the get-up: this frozen BSKN on the walk oscillator, as in a
+    /// match, instead of the zero stand (the world must hold the soccer field: the BSKN sees the
+    /// ball and the goals). Why: an FRN fine-tuned against the zero stand got up from far more
+    /// starts in this environment and lost more falls in matches — it handed the BSKN robots
+    /// still flying up (torso 0.37–0.41 m, up to 10–12 rad/s), which the zero stand holds and
+    /// the walking network does not (BENCHMARKS.md "Where it lay").
+    pub handover_bskn: Option<MlpPolicy>,
     /// Whether the last state passed the posture test (the assist is off while it does).
     standing_now: bool,
     /// Episodes ended since the curriculum last read them: start and success.
@@ -118,6 +128,7 @@ impl FrnTask {
             rise: RiseRule::default(),
             site: Site::Open,
             starts_on_a_wall: 0,
+            handover_bskn: None,
             standing_now: false,
             ended: Vec::new(),
         }
@@ -230,6 +241,10 @@ impl FrnTask {
     fn place(&self, world: &mut SimWorld, rng: &mut ChaCha8Rng, placement: &Placement) {
         let Site::AgainstAWall(field) = &self.site else {
             world.place(placement);
+            // On the open ground of a field (the BSKN hand-over), the ball out of reach too.
+            if let Some(field) = world.field().copied() {
+                place_ball_away(world, &field, rng, placement.xy);
+            }
             return;
         };
         let placed = against_a_wall(world, field, rng, placement);
@@ -246,16 +261,25 @@ impl FrnTask {
         starts: &[RecordedStart],
         where_it_lay: bool,
     ) {
-        let start = &starts[rng.random_range(0..starts.len())];
-        let placement = start.placement();
-        let xy = if where_it_lay {
-            self.starts_on_a_wall += recorded::where_it_lay(world, field, &placement) as u64;
-            placement.xy
-        } else {
-            clear_of_the_walls(world, field, &placement).xy
-        };
+        // A pose that, put down, does not lie fallen (propped up by the wall it leaned on) is
+        // no get-up for the FRN: drawn again, a few times. (The walking network would hold such
+        // a robot and the FRN never act.)
+        let mut xy = [0.0; 2];
+        for _ in 0..RECORDED_DRAWS {
+            let start = &starts[rng.random_range(0..starts.len())];
+            let placement = start.placement();
+            xy = if where_it_lay {
+                self.starts_on_a_wall += recorded::where_it_lay(world, field, &placement) as u64;
+                placement.xy
+            } else {
+                clear_of_the_walls(world, field, &placement).xy
+            };
+            self.start = start.class();
+            if recorded::lies_fallen(world) {
+                break;
+            }
+        }
         place_ball_away(world, field, rng, xy);
-        self.start = start.class();
         self.knock_down = None;
     }
 }
@@ -271,6 +295,9 @@ fn place_ball_away(world: &mut SimWorld, field: &FieldSpec, rng: &mut ChaCha8Rng
     }
     world.place_ball(ball, [0.0, 0.0]);
 }
+
+/// Draws of a recorded start until one lies fallen once put down.
+pub const RECORDED_DRAWS: usize = 20;
 
 /// How far from a wall start's torso the ball is put, m: out of the limbs' reach (0.5 m).
 pub const BALL_CLEAR_M: f64 = 1.0;
@@ -349,6 +376,12 @@ impl Task for FrnTask {
         let z = r.truth.base_position[2];
         let height = ((z - 0.15) / 0.16).clamp(0.0, 1.0);
         let standing = self.rise.is_up(r.imu.orientation, z);
+        // Handed to the walking network, the filtered action is its walk, not the FRN's effort.
+        let act = if standing && self.handover_bskn.is_some() {
+            0.0
+        } else {
+            act
+        };
         self.standing_now = standing;
         self.steps += 1;
         if standing {
@@ -366,10 +399,10 @@ impl Task for FrnTask {
     }
 
     fn tick_config(&self) -> TickConfig {
-        let base = if self.runtime_handover {
-            TickConfig::default()
-        } else {
-            recovery_config()
+        let base = match (self.runtime_handover, &self.handover_bskn) {
+            (true, Some(_)) => TickConfig::walking(),
+            (true, None) => TickConfig::default(),
+            (false, _) => recovery_config(),
         };
         TickConfig {
             rise: self.rise,
@@ -379,6 +412,12 @@ impl Task for FrnTask {
 
     fn fallen_slot_only(&self) -> bool {
         self.runtime_handover
+    }
+
+    fn frozen_standing_policy(&self) -> Option<Box<dyn Policy>> {
+        self.handover_bskn
+            .as_ref()
+            .map(|bskn| Box::new(bskn.clone()) as Box<dyn Policy>)
     }
 
     fn episode_end(&mut self, success: bool) {

@@ -18,6 +18,7 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use tinker_controller::posture::is_fallen_raw;
 use tinker_shared::{JOINTS, NUM_JOINTS};
 use tinker_sim::perception::{heading, to_heading_frame};
 use tinker_sim::{FieldSpec, Placement, SimWorld};
@@ -221,6 +222,14 @@ pub fn where_it_lay(world: &mut SimWorld, field: &FieldSpec, placement: &Placeme
         }
     }
     true
+}
+
+/// Whether robot 0, as put down, lies fallen by the controller's fall rule (tilt over 25° or
+/// torso under 0.22 m): a recorded pose propped up by a wall can stand by that rule once it is
+/// put down at rest.
+pub fn lies_fallen(world: &SimWorld) -> bool {
+    let r = world.readings();
+    is_fallen_raw(r.imu.orientation, r.truth.base_position[2])
 }
 
 /// A pose dropped onto a wall counts as at rest once its torso has moved slower than this for

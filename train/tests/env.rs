@@ -1,14 +1,17 @@
-//! The training environment's hand-over accounting: with the zero stand in the standing slot,
-//! each transition is exactly one action of the policy under training, and every episode ends in
-//! exactly one terminal or truncated transition.
+//! The training environment's hand-over accounting: with the zero stand in the standing slot (or
+//! a frozen walking network, `FrnTask::handover_bskn`), each transition is exactly one action of
+//! the policy under training, and every episode ends in exactly one terminal or truncated
+//! transition.
 
 mod common;
 
 use std::sync::{Arc, Mutex};
 
 use candle_core::Device;
+use tinker_controller::mlp::MlpPolicy;
+use tinker_controller::onnx::load_mlp;
 use tinker_shared::NUM_JOINTS;
-use tinker_sim::{SimConfig, SimWorld};
+use tinker_sim::{FieldSpec, SimConfig, SimWorld};
 use tinker_train::curriculum::Assist;
 use tinker_train::env::{Env, Sampler};
 use tinker_train::frn::FrnTask;
@@ -16,7 +19,23 @@ use tinker_train::net::{ActorCritic, RunningNorm};
 
 #[test]
 fn transitions_are_policy_actions_and_episodes_end_once() {
-    let model = common::model();
+    let world = SimWorld::new(&common::model(), &SimConfig::default()).unwrap();
+    check_accounting(world, FrnTask::new(Assist::new(90.0)));
+}
+
+#[test]
+fn with_the_walking_network_taking_over_the_accounting_holds_too() {
+    // The shipped BSKN in the standing slot, on the field (it sees the ball and the goals); it
+    // acts without drawing from the sampler, so the sampler's calls are still the FRN's.
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/policies/bskn.onnx");
+    let mlp = load_mlp(&path).unwrap().expect("a plain MLP");
+    let mut task = FrnTask::new(Assist::new(90.0));
+    task.handover_bskn = Some(MlpPolicy::new("bskn", mlp));
+    check_accounting(common::field_world(FieldSpec::default()), task);
+}
+
+fn check_accounting(world: SimWorld, task: FrnTask) {
     let net = ActorCritic::new(32, 0.0, 1, &Device::Cpu).unwrap();
     let norm = RunningNorm::default();
     let sampler = Arc::new(Mutex::new(Sampler::new(
@@ -25,15 +44,8 @@ fn transitions_are_policy_actions_and_episodes_end_once() {
         [0.0; NUM_JOINTS],
         7,
     )));
-    let world = SimWorld::new(&model, &SimConfig::default()).unwrap();
     // A strong assist, so that some episodes get up and end by success.
-    let mut env = Env::new(
-        world,
-        FrnTask::new(Assist::new(90.0)),
-        sampler.clone(),
-        400,
-        3,
-    );
+    let mut env = Env::new(world, task, sampler.clone(), 400, 3);
     let mut transitions = 0u64;
     let mut ends = 0usize;
     for _ in 0..3000 {

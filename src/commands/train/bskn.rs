@@ -2,18 +2,17 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, ensure};
+use anyhow::ensure;
 use tinker_controller::TickConfig;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN};
 use tinker_controller::mlp::MlpPolicy;
-use tinker_controller::onnx::load_mlp;
 use tinker_sim::{FieldSpec, Placement, Scene, SimWorld};
 use tinker_train::bskn::{BsknTask, BsknWeights};
 use tinker_train::env::Env;
 use tinker_train::opponent::Opponent;
 use tinker_train::ppo::{IterationStats, Trainer};
 
-use super::{CommonArgs, Run, RunFiles, plot_csv, train_loop, trainer};
+use super::{CommonArgs, Run, RunFiles, load_frozen, plot_csv, train_loop, trainer};
 use crate::commands::default_asset;
 
 #[derive(clap::Args, Debug)]
@@ -191,16 +190,7 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
     let rise = common.rise.rule()?;
     let field = FieldSpec::default();
     let load = |given: &Option<PathBuf>, default: &str| -> anyhow::Result<MlpPolicy> {
-        let path = given.clone().unwrap_or_else(|| default_asset(default));
-        let mlp = load_mlp(&path)
-            .with_context(|| format!("loading {}", path.display()))?
-            .with_context(|| {
-                format!(
-                    "{}: a frozen policy must be a plain-MLP ONNX",
-                    path.display()
-                )
-            })?;
-        Ok(MlpPolicy::new(path.display().to_string(), mlp))
+        load_frozen(&given.clone().unwrap_or_else(|| default_asset(default)))
     };
     let with_opponent = (common.envs as f64 * args.opponent_share).round() as usize;
     let opponent = if with_opponent > 0 {

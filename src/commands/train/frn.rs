@@ -12,7 +12,7 @@ use tinker_train::frn::{FrnTask, Site, Start};
 use tinker_train::ppo::{IterationStats, Trainer};
 use tinker_train::recorded::{RecordedStart, load_recorded_starts};
 
-use super::{CommonArgs, Run, RunFiles, plot_csv, train_loop, trainer};
+use super::{CommonArgs, Run, RunFiles, load_frozen, plot_csv, train_loop, trainer};
 
 #[derive(clap::Args, Debug)]
 pub struct FrnArgs {
@@ -46,6 +46,11 @@ pub struct FrnArgs {
     /// ground's starts).
     #[arg(long, default_value_t = 8)]
     recorded_envs: usize,
+    /// Hand the robot, once up, to this frozen BSKN on the walk oscillator (as a match does)
+    /// instead of the zero stand, every environment on the soccer field; success is then the
+    /// walking network holding it 1 s. E.g. the shipped `assets/policies/bskn.onnx`.
+    #[arg(long)]
+    handover_bskn: Option<PathBuf>,
 }
 
 pub(super) const FRN_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_action,mean_episode_return,episodes,standing_share,assist_n,mean_std,success_rate,assist_knock_down,assist_roll_pos,assist_roll_neg,assist_pitch_pos,assist_pitch_neg";
@@ -145,6 +150,7 @@ pub(super) fn run(args: FrnArgs) -> anyhow::Result<()> {
         }
         None => None,
     };
+    let handover_bskn = args.handover_bskn.as_deref().map(load_frozen).transpose()?;
     let (trainer, steps) = trainer(common, 8_000_000, 0.0, |i, sampler| {
         let site = match &recorded {
             Some(starts) if i < args.recorded_envs => {
@@ -153,13 +159,14 @@ pub(super) fn run(args: FrnArgs) -> anyhow::Result<()> {
             _ => Site::Open,
         };
         let scene = Scene {
-            field: site.field(),
+            field: site.field().or(handover_bskn.is_some().then_some(field)),
             ..Scene::default()
         };
         let world =
             SimWorld::build(&model, &config, &scene).expect("world builds from a validated model");
         let mut task = FrnTask::new(assist.clone());
         task.site = site;
+        task.handover_bskn = handover_bskn.clone();
         task.fallen_cost = args.fallen_cost;
         task.weak_share = args.weak_share;
         task.rise = rise;

@@ -12,6 +12,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, ensure};
+use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::onnx::{load_mlp, model_doc};
 use tinker_train::env::{Env, Task};
 use tinker_train::export::mlp_to_onnx;
@@ -435,4 +436,18 @@ fn train_loop<T: Task, R: Run<T>>(
         ckpt_dir.display()
     );
     Ok(())
+}
+
+/// A frozen policy for a training environment (the other network of a hand-over, an opponent's):
+/// a plain-MLP ONNX, loaded for the fast in-process path.
+pub(super) fn load_frozen(path: &Path) -> anyhow::Result<MlpPolicy> {
+    let mlp = load_mlp(path)
+        .with_context(|| format!("loading {}", path.display()))?
+        .with_context(|| {
+            format!(
+                "{}: a frozen policy must be a plain-MLP ONNX",
+                path.display()
+            )
+        })?;
+    Ok(MlpPolicy::new(path.display().to_string(), mlp))
 }
