@@ -92,7 +92,8 @@ pub struct FrnTask {
     pub rise: RiseRule,
     /// Where the episodes start (the world must be built with the site's field).
     pub site: Site,
-    /// Recorded starts left where they lay that reached past a wall line (dropped onto it).
+    /// Episodes from a recorded start left where it lay that reached past a wall line (dropped
+    /// onto it).
     pub starts_on_a_wall: u64,
     /// The standing slot after the get-up: this frozen BSKN on the walk oscillator, as in a
     /// match, instead of the zero stand (the world must hold the soccer field: the BSKN sees the
@@ -264,21 +265,22 @@ impl FrnTask {
         // A pose that, put down, does not lie fallen (propped up by the wall it leaned on) is
         // no get-up for the FRN: drawn again, a few times. (The walking network would hold such
         // a robot and the FRN never act.)
-        let mut xy = [0.0; 2];
+        let (mut xy, mut on_a_wall) = ([0.0; 2], false);
         for _ in 0..RECORDED_DRAWS {
             let start = &starts[rng.random_range(0..starts.len())];
             let placement = start.placement();
-            xy = if where_it_lay {
-                self.starts_on_a_wall += recorded::where_it_lay(world, field, &placement) as u64;
-                placement.xy
+            (xy, on_a_wall) = if where_it_lay {
+                let reached = recorded::where_it_lay(world, field, &placement);
+                (placement.xy, reached)
             } else {
-                clear_of_the_walls(world, field, &placement).xy
+                (clear_of_the_walls(world, field, &placement).xy, false)
             };
             self.start = start.class();
             if recorded::lies_fallen(world) {
                 break;
             }
         }
+        self.starts_on_a_wall += on_a_wall as u64;
         place_ball_away(world, field, rng, xy);
         self.knock_down = None;
     }

@@ -39,7 +39,7 @@ pub struct FrnArgs {
     /// Poses from matches' spells down (`tinker falls --poses`) for --recorded-envs of the
     /// environments to start every episode from, on the soccer field, where they lay: a pose
     /// reaching past a wall line is dropped onto the wall (`recorded::where_it_lay`; the
-    /// shipped FRN got up from 53 of 95 long-spell poses so, from 71 moved clear).
+    /// shipped FRN got up from 51 of 95 long-spell poses so, from 71 moved clear).
     #[arg(long)]
     recorded_starts: Option<PathBuf>,
     /// How many of the environments start from --recorded-starts (the others from the open
