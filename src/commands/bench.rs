@@ -71,7 +71,8 @@ pub fn run(bench: Bench) -> anyhow::Result<()> {
     }
 }
 
-fn median(v: &mut [f64]) -> f64 {
+/// The middle value (the upper of the two for an even count); sorts `v` in place.
+pub(crate) fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }

@@ -10,6 +10,7 @@ use tinker_controller::clock::monotonic_ns;
 use tinker_controller::transport;
 use tinker_shared::messages::{WireServoMode, state_flags};
 
+use super::bench::median;
 use super::eval::Switches;
 use super::faults::{
     Harness, ScenarioResult, SeenCommand, SeenState, counts, finish, n, safe, signal,
@@ -564,37 +565,55 @@ fn controller_stall(h: &Harness) -> anyhow::Result<ScenarioResult> {
     counts(&mut r, &sim_report, &ctl_report);
     let missed = n(&ctl_report, &["missed_ticks"]);
     // No burst: after the stall the ticks jump (skipped deadlines) and commands keep their
-    // 10 ms spacing — except that when the stop lands inside a tick, that tick's command goes
-    // out late and the next (already due) tick follows at once: one pair, never the 5 missed
-    // ticks replayed. Phase kept: publish times stay on the deadline grid (tick·10 ms + const).
+    // 10 ms spacing. A replay of the missed ticks would send them back to back: a run of 5
+    // commands under 2 ms apart. One late tick followed by the already-due next one is a pair,
+    // not a replay — the stop landing inside a tick does that, and so does any preemption of
+    // more than 8 ms on a loaded machine — so the longest run is what is judged (at most a
+    // pair), and every close pair is reported. Phase kept: publish times stay on the deadline
+    // grid (tick·10 ms + const).
     let after: Vec<&SeenCommand> = cmds
         .iter()
         .filter(|c| c.publish_time_ns > stopped_at)
         .collect();
-    let burst = after
+    let close: Vec<bool> = after
         .windows(2)
-        .filter(|w| w[1].publish_time_ns.saturating_sub(w[0].publish_time_ns) < 2_000_000)
-        .count();
+        .map(|w| w[1].publish_time_ns.saturating_sub(w[0].publish_time_ns) < 2_000_000)
+        .collect();
+    let close_pairs = close.iter().filter(|&&c| c).count();
+    let longest_burst = close
+        .split(|&c| !c)
+        .map(|run| if run.is_empty() { 1 } else { run.len() + 1 })
+        .max()
+        .unwrap_or(1);
+    // Phase: each command's offset from its tick's slot on the grid (publish − tick·10 ms),
+    // the median of those before the stop against the median after — a median, so that one
+    // command a loaded machine sends a few ms late does not read as a shifted grid.
+    let offset_ms =
+        |c: &SeenCommand| (c.publish_time_ns as i128 - c.tick as i128 * 10_000_000) as f64 / 1e6;
+    let mut offsets_before: Vec<f64> = cmds
+        .iter()
+        .filter(|c| c.publish_time_ns <= stopped_at)
+        .map(offset_ms)
+        .collect();
+    let mut offsets_after: Vec<f64> = after.iter().map(|c| offset_ms(c)).collect();
+    let phase_shift_ms = (!offsets_before.is_empty() && !offsets_after.is_empty())
+        .then(|| median(&mut offsets_after) - median(&mut offsets_before));
+    let phase_kept = phase_shift_ms.is_some_and(|d| d.abs() < 3.0);
     let before = cmds.iter().rfind(|c| c.publish_time_ns <= stopped_at);
-    let phase_kept = match (before, after.last()) {
-        (Some(a), Some(b)) => {
-            let dt = (b.publish_time_ns as f64 - a.publish_time_ns as f64) / 1e7;
-            let dk = (b.tick - a.tick) as f64;
-            (dt - dk).abs() < 0.3
-        }
-        _ => false,
-    };
     let jump = after.first().zip(before).map(|(f, b)| f.tick - b.tick);
     r.detected_after_ticks = jump.map(|j| j.saturating_sub(1));
     r.safe_action = format!(
-        "{missed} missed ticks counted, skipped (first tick after the stall is +{}), {burst} burst commands; sim watchdog trips {}",
+        "{missed} missed ticks counted, skipped (first tick after the stall is +{}), {close_pairs} commands under 2 ms after the one before (longest run {longest_burst}); sim watchdog trips {}",
         jump.unwrap_or(0),
         n(&sim_report, &["watchdog_trips"])
     );
     r.recovered = phase_kept;
     r.recovery_ticks = Some(0);
-    r.notes
-        .push(format!("phase kept on the 10 ms grid: {phase_kept}"));
-    r.passed = safe(&r) && missed >= 4 && burst <= 1 && phase_kept && sim_report["fell"] == false;
+    r.notes.push(format!(
+        "phase kept on the 10 ms grid: {phase_kept} (median shift {:.2} ms)",
+        phase_shift_ms.unwrap_or(f64::NAN)
+    ));
+    r.passed =
+        safe(&r) && missed >= 4 && longest_burst <= 2 && phase_kept && sim_report["fell"] == false;
     Ok(r)
 }
