@@ -193,17 +193,27 @@ fn a_second_controller_is_refused() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    // Wait until the first one's publisher exists (its services appear).
-    let start = Instant::now();
-    let mut out;
-    loop {
-        std::thread::sleep(Duration::from_millis(100));
-        out = tinker(&["controller", "--robot", &id, "--seconds", "1"]);
-        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
-        if stderr.contains("only one publisher") || start.elapsed() > Duration::from_secs(10) {
-            break;
-        }
+    // Wait until the first one's command service exists, and only then start the second: a
+    // second started earlier (the first still loading its policies on a loaded machine) would
+    // win the race, and the *first* would be the one refused.
+    let command = tinker_shared::services::command_service(&id);
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !tinker_controller::transport::services_of(&id).contains(&command) {
+        assert!(
+            first.try_wait().unwrap().is_none(),
+            "the first controller exited before its command service appeared"
+        );
+        assert!(
+            Instant::now() < deadline,
+            "the first controller's command service did not appear within 10 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
     }
+    let out = tinker(&["controller", "--robot", &id, "--seconds", "1"]);
+    assert!(
+        first.try_wait().unwrap().is_none(),
+        "the first controller stopped while the second tried to start"
+    );
     let _ = first.kill();
     let _ = first.wait();
     let stderr = String::from_utf8_lossy(&out.stderr);
