@@ -37,18 +37,16 @@ fn main() -> Result<(), String> {
     let where_it_lay = take_flag(&mut all, "--where-it-lay");
     // The walking network that takes the robot once up, as in a match (default: the zero stand).
     let handover_bskn = match take_value(&mut all, "--handover-bskn")? {
-        Some(file) => Some(MlpPolicy::new(
-            file.clone(),
-            load_mlp(std::path::Path::new(&file))
-                .map_err(|e| e.to_string())?
-                .ok_or("--handover-bskn: not a plain MLP")?,
-        )),
+        Some(file) => Some(MlpPolicy::new(file.clone(), plain_mlp(&file)?)),
         None => None,
     };
+    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
+    let model = RobotModel::load(&urdf).map_err(|e| e.to_string())?;
+    let config = SimConfig::default();
     if let Some(file) = take_value(&mut all, "--recorded")? {
         let starts =
             load_recorded_starts(std::path::Path::new(&file), &field).map_err(|e| e.to_string())?;
-        let starts = lying_fallen(starts, &field, where_it_lay)?;
+        let starts = lying_fallen(starts, &model, &config, &field, where_it_lay)?;
         site = match where_it_lay {
             false => Site::Recorded(field, starts.into()),
             true => Site::RecordedWhereItLay(field, starts.into()),
@@ -68,16 +66,11 @@ fn main() -> Result<(), String> {
     let mut args = all.into_iter();
     let path = args.next().ok_or(
         "usage: frn_check POLICY.onnx [EPISODES] [EFFORT] [--wall | --recorded STARTS.json \
-         [--where-it-lay]]",
+         [--where-it-lay]] [--handover-bskn BSKN.onnx] [--noise STD]",
     )?;
     let episodes: usize = args.next().and_then(|v| v.parse().ok()).unwrap_or(48);
     let effort: f64 = args.next().and_then(|v| v.parse().ok()).unwrap_or(1.0);
-    let mlp = load_mlp(std::path::Path::new(&path))
-        .map_err(|e| e.to_string())?
-        .ok_or("not a plain MLP")?;
-    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
-    let model = RobotModel::load(&urdf).map_err(|e| e.to_string())?;
-    let config = SimConfig::default();
+    let mlp = plain_mlp(&path)?;
     let mut envs: Vec<Env<FrnTask>> = (0..episodes)
         .map(|i| {
             let log_std = noise_std.map_or(0.0, f32::ln);
@@ -179,17 +172,16 @@ fn main() -> Result<(), String> {
 /// were left out.
 fn lying_fallen(
     starts: Vec<RecordedStart>,
+    model: &RobotModel,
+    config: &SimConfig,
     field: &FieldSpec,
     where_it_lay: bool,
 ) -> Result<Vec<RecordedStart>, String> {
-    let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");
-    let model = RobotModel::load(&urdf).map_err(|e| e.to_string())?;
     let scene = Scene {
         field: Some(*field),
         ..Scene::default()
     };
-    let mut world =
-        SimWorld::build(&model, &SimConfig::default(), &scene).map_err(|e| e.to_string())?;
+    let mut world = SimWorld::build(model, config, &scene).map_err(|e| e.to_string())?;
     let n = starts.len();
     let kept: Vec<RecordedStart> = starts
         .into_iter()
@@ -210,6 +202,13 @@ fn lying_fallen(
         );
     }
     Ok(kept)
+}
+
+/// The policy file as a plain MLP (this project's own export), or why not.
+fn plain_mlp(file: &str) -> Result<tinker_controller::mlp::Mlp, String> {
+    load_mlp(std::path::Path::new(file))
+        .map_err(|e| e.to_string())?
+        .ok_or_else(|| format!("{file}: not a plain MLP"))
 }
 
 /// Removes `flag` from `args`; whether it was there.

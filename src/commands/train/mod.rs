@@ -12,7 +12,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, ensure};
-use tinker_controller::mlp::MlpPolicy;
+use tinker_controller::mlp::{Mlp, MlpPolicy};
 use tinker_controller::onnx::{load_mlp, model_doc};
 use tinker_train::env::{Env, Task};
 use tinker_train::export::mlp_to_onnx;
@@ -223,14 +223,11 @@ fn trainer<T: Task>(
     }
     let mut trainer = Trainer::new(ppo, make_env).map_err(anyhow::Error::msg)?;
     if let Some(path) = &common.init_policy {
-        let policy = load_mlp(path)
-            .with_context(|| format!("--init-policy {}", path.display()))?
-            .with_context(|| {
-                format!(
-                    "--init-policy {}: not a plain 58 → … → 10 MLP (only this project's own exports warm-start)",
-                    path.display()
-                )
-            })?;
+        let policy = load_plain_mlp(
+            path,
+            "--init-policy",
+            "only this project's own exports warm-start",
+        )?;
         trainer
             .warm_start(&policy)
             .with_context(|| format!("--init-policy {}", path.display()))?;
@@ -441,13 +438,19 @@ fn train_loop<T: Task, R: Run<T>>(
 /// A frozen policy for a training environment (the other network of a hand-over, an opponent's):
 /// a plain-MLP ONNX, loaded for the fast in-process path.
 pub(super) fn load_frozen(path: &Path) -> anyhow::Result<MlpPolicy> {
-    let mlp = load_mlp(path)
-        .with_context(|| format!("loading {}", path.display()))?
+    let mlp = load_plain_mlp(path, "loading", "a frozen policy must be one")?;
+    Ok(MlpPolicy::new(path.display().to_string(), mlp))
+}
+
+/// A plain-MLP ONNX (this project's own 58 → … → 10 export, which the trainers run in process),
+/// or an error naming `role` and the file, saying `why` a plain one is needed.
+fn load_plain_mlp(path: &Path, role: &str, why: &str) -> anyhow::Result<Mlp> {
+    load_mlp(path)
+        .with_context(|| format!("{role} {}", path.display()))?
         .with_context(|| {
             format!(
-                "{}: a frozen policy must be a plain-MLP ONNX",
+                "{role} {}: not a plain 58 → … → 10 MLP ({why})",
                 path.display()
             )
-        })?;
-    Ok(MlpPolicy::new(path.display().to_string(), mlp))
+        })
 }
