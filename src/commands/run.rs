@@ -46,7 +46,9 @@ pub struct Args {
     /// Controller: sleep-then-spin before each deadline.
     #[arg(long)]
     pub spin: bool,
-    /// Fault drill: SIGKILL the controller after this many wall seconds.
+    /// Fault drill: SIGKILL the controller after it has been in control this many wall seconds
+    /// (counted from its first command, so a slow start — loading the policies on a loaded
+    /// machine — cannot make the kill land before the controller ever ran).
     #[arg(long)]
     pub kill_controller_after: Option<f64>,
     /// Record the controller's every tick (states, commands, configuration, networks) to this
@@ -276,6 +278,9 @@ pub fn supervise(
     let mut last_print = Instant::now();
     let mut controller_status: Option<ExitStatus> = None;
     let mut killed = false;
+    // When the controller's first command showed up: the kill drill's clock starts there. Without
+    // a monitor (it could not open) the drill falls back to the start of the run.
+    let mut first_command: Option<Instant> = monitor.is_none().then_some(started);
     let sim_status = loop {
         if let Some(st) = sim.try_wait()? {
             break st;
@@ -291,7 +296,7 @@ pub fn supervise(
         }
         if let Some(after) = args.kill_controller_after
             && !killed
-            && started.elapsed().as_secs_f64() >= after
+            && first_command.is_some_and(|t| t.elapsed().as_secs_f64() >= after)
         {
             // SAFETY: kill(2) on our own child's pid.
             unsafe {
@@ -306,6 +311,7 @@ pub fn supervise(
         if let Some(m) = monitor.as_mut() {
             let _ = m.drain_states(|s| status.sim_time = s.robot_time_ns as f64 * 1e-9);
             let _ = m.drain_commands(|c| {
+                first_command.get_or_insert_with(Instant::now);
                 status.posture = c.posture;
                 status.policy = c.active_policy;
                 status.tick = c.tick;
