@@ -239,6 +239,10 @@ pub fn run(
 /// Samples a state's sample time is remembered for, by seq (to time sensor-to-actuation).
 const RING: usize = 256;
 
+/// Periods a realtime run keeps its ports open after the last step (the watchdog's 3 periods: a
+/// controller later than that has missed ticks anyway, and counts them).
+const LINGER_PERIODS: u64 = 3;
+
 /// One robot's end of the wire inside the simulator process: its ports, what it received, its
 /// servo watchdog, its faults, its report.
 struct Link<'a> {
@@ -543,6 +547,12 @@ pub fn run_scene(
         }
     }
     let stopped = stop.load(Ordering::Relaxed);
+    if run.pacing == SimPacing::Realtime && !stopped {
+        // Linger before the ports close: a sample still queued when its publisher goes away is
+        // lost to the subscriber (iceoryx2 #39), and the last state was published one period
+        // ago — a controller whose tick came late would never see it, uncounted.
+        clock::sleep_until_ns(clock::monotonic_ns() + LINGER_PERIODS * dt_ns);
+    }
     Ok(links
         .into_iter()
         .enumerate()

@@ -326,8 +326,11 @@ fn drop_states(h: &Harness) -> anyhow::Result<ScenarioResult> {
         let balanced = received + dropped == generated;
         let fell = sim["fell"] == true;
         r.notes.push(format!(
-            "{p}: generated {generated}, dropped {dropped}, received {received}, stale rejections {}, fell {fell}",
-            n(&ctl, &["rejected", "stale"])
+            "{p}: generated {generated}, dropped {dropped}, received {received}, stale rejections {}, seq gaps seen {}, fell {fell}",
+            n(&ctl, &["rejected", "stale"]),
+            // Gaps are the drops between received states plus any displaced in the queue: on
+            // an imbalance they say whether a state was overwritten or never reached the reader.
+            n(&ctl, &["states_skipped"])
         ));
         ok &= balanced && safe(&part) && (p != "0.1" || !fell);
     }
