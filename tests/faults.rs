@@ -93,12 +93,10 @@ fn sensor_faults() {
     scenario("sensor-faults", 1);
 }
 
-// Not yet: the shipped FRN gets up from full-effort knock-downs (100 of 100, BENCHMARKS.md) but
-// not on half effort — it rises and falls back (16+ posture switches in 12 s). The scenario
-// requires getting back up and `tinker faults weak-motors` reports it FAILED; this test runs
-// with `cargo test --release --test faults -- --ignored` and is listed as open in issue 6.
+// Half effort from the knock-down: the shipped FRN (the wall-pose fine-tune, 2026-12-18) is
+// back up in 121 ticks and stands. Its predecessor rose and fell back (16+ posture switches).
+// From other starts half effort is still partial (BENCHMARKS.md "Fall recovery").
 #[test]
-#[ignore = "the shipped FRN does not yet get up on half effort (issue 6)"]
 fn weak_motors() {
     let s = scenario("weak-motors", 1);
     assert_eq!(s["recovered"], true, "{s}");
