@@ -241,6 +241,18 @@ fn kill_sim(h: &Harness) -> anyhow::Result<ScenarioResult> {
     r.recovered = alive && r.recovery_ticks.is_some();
     r.notes
         .push(format!("controller alive through the outage: {alive}"));
+    r.notes.push(format!(
+        "controller rejections: stale {}, missing {}, seq rewind {}, out of range {}; after the restart the monitor saw {} states and {} commands, the first command at +{} ms",
+        n(&ctl_report, &["rejected", "stale"]),
+        n(&ctl_report, &["rejected", "missing"]),
+        n(&ctl_report, &["rejected", "seq_rewind"]),
+        n(&ctl_report, &["rejected", "out_of_range"]),
+        states.iter().filter(|s| s.at_ns >= restarted_at).count(),
+        after_restart.len(),
+        after_restart
+            .first()
+            .map_or(-1.0, |c| (c.at_ns - restarted_at) as f64 / 1e6),
+    ));
     r.passed = safe(&r)
         && alive
         && r.detected_after_ticks.is_some_and(|t| t <= 3)
