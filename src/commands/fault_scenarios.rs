@@ -242,16 +242,18 @@ fn kill_sim(h: &Harness) -> anyhow::Result<ScenarioResult> {
     r.notes
         .push(format!("controller alive through the outage: {alive}"));
     r.notes.push(format!(
-        "controller rejections: stale {}, missing {}, seq rewind {}, out of range {}; after the restart the monitor saw {} states and {} commands, the first command at +{} ms",
+        "controller rejections: stale {}, missing {}, seq rewind {}, out of range {}; after the restart the monitor saw {} states and {} commands, the first command {}",
         n(&ctl_report, &["rejected", "stale"]),
         n(&ctl_report, &["rejected", "missing"]),
         n(&ctl_report, &["rejected", "seq_rewind"]),
         n(&ctl_report, &["rejected", "out_of_range"]),
         states.iter().filter(|s| s.at_ns >= restarted_at).count(),
         after_restart.len(),
-        after_restart
-            .first()
-            .map_or(-1.0, |c| (c.at_ns - restarted_at) as f64 / 1e6),
+        // The failure this note is for may have no command at all: say so, not a sentinel.
+        after_restart.first().map_or("never came".to_string(), |c| format!(
+            "at +{:.1} ms",
+            (c.at_ns - restarted_at) as f64 / 1e6
+        )),
     ));
     r.passed = safe(&r)
         && alive
