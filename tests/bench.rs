@@ -194,3 +194,51 @@ fn eval_recovery_prints_the_documented_json_and_the_shipped_frn_gets_up() {
     assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn train_bench_reports_speed_and_shares_per_task() {
+    let v = tinker(&[
+        "bench",
+        "train",
+        "--task",
+        "both",
+        "--wall-seconds",
+        "0.5",
+        "--envs",
+        "3",
+        "--json",
+    ]);
+    for task in ["frn", "bskn"] {
+        let t = &v[task];
+        assert!(t["iterations"].as_u64().unwrap() >= 1, "{task}: {t}");
+        assert!(t["env_steps_per_s"].as_f64().unwrap() > 0.0, "{task}: {t}");
+        let (env, robot) = (
+            t["env_steps"].as_u64().unwrap(),
+            t["robot_steps"].as_u64().unwrap(),
+        );
+        // Every env step is a physics step of at least one robot; hold ticks add more.
+        assert!(
+            robot >= env,
+            "{task}: {robot} robot-steps < {env} env steps"
+        );
+        let shares = t["shares"].as_object().unwrap();
+        for phase in [
+            "physics",
+            "controller_tick",
+            "action_sampling",
+            "bookkeeping",
+            "barrier_wait",
+            "gae",
+            "actor_update",
+            "critic_update",
+            "export_checkpoint",
+            "idle",
+        ] {
+            assert!(shares[phase].as_f64().unwrap() >= 0.0, "{task}: {phase}");
+        }
+        let sum: f64 = shares.values().map(|s| s.as_f64().unwrap()).sum();
+        assert!((sum - 1.0).abs() < 1e-9, "{task}: shares add up to {sum}");
+        assert!(shares["physics"].as_f64().unwrap() > 0.0, "{task}");
+    }
+    assert!(v["machine"]["cores"].as_u64().unwrap() >= 1);
+}

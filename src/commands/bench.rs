@@ -14,6 +14,8 @@ pub enum Bench {
     Physics(PhysicsArgs),
     /// Control-loop latency: every hop of the real two-process loop, plus same-run baselines.
     Latency(super::latency::Args),
+    /// Training speed per task: env steps/s end to end and where the time goes.
+    Train(super::bench_train::TrainBenchArgs),
     /// The far end of a baseline ping-pong (started by `bench latency`).
     #[command(hide = true)]
     Peer(PeerArgs),
@@ -67,6 +69,7 @@ pub fn run(bench: Bench) -> anyhow::Result<()> {
     match bench {
         Bench::Physics(args) => physics(args),
         Bench::Latency(args) => super::latency::run(args),
+        Bench::Train(args) => super::bench_train::run(args),
         Bench::Peer(args) => super::pingpong::peer(args.transport, &args.tag, args.port),
     }
 }

@@ -53,7 +53,8 @@ fn read_file(path: &str) -> String {
         .to_string()
 }
 
-fn machine(realtime: &Value) -> Value {
+/// The machine a benchmark ran on: CPU model, cores, kernel, virtualisation, clock source.
+pub(crate) fn machine() -> Value {
     let cpuinfo = read_file("/proc/cpuinfo");
     let model = cpuinfo
         .lines()
@@ -70,7 +71,6 @@ fn machine(realtime: &Value) -> Value {
         "kernel_version": read_file("/proc/sys/kernel/version"),
         "virtualised": hypervisor,
         "clocksource": read_file("/sys/devices/system/clocksource/clocksource0/current_clocksource"),
-        "realtime_obtained": realtime,
     })
 }
 
@@ -224,6 +224,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .get("realtime")
         .cloned()
         .unwrap_or(Value::Null);
+    let mut machine = machine();
+    machine["realtime_obtained"] = realtime;
     let report = json!({
         "seconds": args.seconds,
         "rt": args.rt,
@@ -234,7 +236,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "hops": hops,
         "baselines": base,
         "ratios": ratios,
-        "machine": machine(&realtime),
+        "machine": machine,
     });
 
     if let Some(path) = &args.plot {

@@ -1,6 +1,7 @@
 //! One module per subcommand, plus the options they share.
 
 pub mod bench;
+pub mod bench_train;
 pub mod controller;
 pub mod corners;
 pub mod eval;

@@ -18,6 +18,7 @@ use tinker_shared::messages::{JointCommand, WirePosture};
 use tinker_sim::{SimWorld, bridge};
 
 use crate::net::RunningNorm;
+use crate::profile::{self, Timed};
 
 /// What one step of one environment produced.
 #[derive(Debug, Clone, Copy)]
@@ -77,6 +78,12 @@ impl Policy for SamplingPolicy {
     }
 
     fn act(&mut self, observation: &[f32; OBS_DIM], action: &mut [f32; NUM_JOINTS]) {
+        profile::timed(Timed::ActionSampling, || self.draw(observation, action));
+    }
+}
+
+impl SamplingPolicy {
+    fn draw(&mut self, observation: &[f32; OBS_DIM], action: &mut [f32; NUM_JOINTS]) {
         let mut s = self.0.lock().expect("sampler lock");
         let mut mean = [0.0f32; NUM_JOINTS];
         s.mlp.forward(observation, &mut mean);
@@ -283,7 +290,7 @@ impl<T: Task> Env<T> {
         self.tick += 1;
         let cmd = control(&mut self.controller, &mut self.world, self.tick);
         self.task.before_step(&mut self.world, self.step);
-        self.world.step();
+        step_world(&mut self.world);
         self.step += 1;
         let (reward, outcome) = self
             .task
@@ -356,21 +363,29 @@ pub fn control_traced(
     tick: u64,
     mut trace: impl FnMut(&TickInput<'_>, &JointCommand),
 ) -> JointCommand {
-    let now = tick * 10_000_000;
-    let mut state = bridge::state_from_readings(world.robot(index).readings(), tick, now);
-    state.publish_time_ns = now;
-    let input = TickInput {
-        state: Some(&state),
-        now_ns: now,
-        tick,
-        missed_ticks: 0,
-    };
-    let cmd = controller.tick(&input);
-    trace(&input, &cmd);
-    if let Ok((mode, servo)) = bridge::servo_commands(&cmd) {
-        let _ = world.robot_mut(index).set_commands(mode, &servo);
-    }
-    cmd
+    profile::timed(Timed::Tick, || {
+        let now = tick * 10_000_000;
+        let mut state = bridge::state_from_readings(world.robot(index).readings(), tick, now);
+        state.publish_time_ns = now;
+        let input = TickInput {
+            state: Some(&state),
+            now_ns: now,
+            tick,
+            missed_ticks: 0,
+        };
+        let cmd = controller.tick(&input);
+        trace(&input, &cmd);
+        if let Ok((mode, servo)) = bridge::servo_commands(&cmd) {
+            let _ = world.robot_mut(index).set_commands(mode, &servo);
+        }
+        cmd
+    })
+}
+
+/// One physics step of `world`, timed and counted for the trainer's profile (every robot).
+pub fn step_world(world: &mut SimWorld) {
+    profile::timed(Timed::Physics, || world.step());
+    profile::count_robot_steps(world.robot_count());
 }
 
 /// Plays a prelude on the runtime's default tick (zero-residual stand, FSM, limits) until the
@@ -393,7 +408,7 @@ pub fn play_prelude(world: &mut SimWorld, p: Prelude) {
         if step == p.push_step {
             world.push(p.impulse);
         }
-        world.step();
+        step_world(world);
     }
 }
 

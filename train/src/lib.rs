@@ -1,6 +1,7 @@
 //! `tinker-train`: PPO training of Tinker's policies over the in-process simulator, running the
 //! controller's own tick, and ONNX export of the result.
 
+pub mod bench;
 pub mod bskn;
 pub mod checkpoint;
 pub mod curriculum;
@@ -10,6 +11,8 @@ pub mod frn;
 pub mod net;
 pub mod opponent;
 pub mod ppo;
+pub mod profile;
 pub mod recorded;
+pub mod run;
 pub mod starts;
 pub mod warm_start;

@@ -16,6 +16,7 @@ use tinker_shared::NUM_JOINTS;
 
 use crate::env::{Env, Sampler, Task, Transition};
 use crate::net::{ActorCritic, RunningNorm};
+use crate::profile::{self, Phase, PhaseTimes};
 
 /// PPO hyper-parameters (STACK.md A8's working set).
 #[derive(Debug, Clone)]
@@ -115,6 +116,8 @@ pub struct Trainer<T: Task> {
     started: Instant,
     /// Wall time of the runs this one resumes, s.
     pub(crate) wall_offset_s: f64,
+    /// Where this process's training time went, summed over thread slots.
+    pub profile: PhaseTimes,
 }
 
 fn err(e: candle_core::Error) -> String {
@@ -164,6 +167,7 @@ impl<T: Task> Trainer<T> {
             iteration: 0,
             started: Instant::now(),
             wall_offset_s: 0.0,
+            profile: PhaseTimes::default(),
         })
     }
 
@@ -206,29 +210,52 @@ impl<T: Task> Trainer<T> {
         Ok(())
     }
 
-    /// Collects `horizon` steps from every environment, in parallel chunks.
+    /// Collects `horizon` steps from every environment, in parallel chunks; charges the
+    /// threads' time to the profile.
     fn rollout(&mut self) -> Vec<Vec<Transition>> {
         let horizon = self.config.horizon;
         let threads = self.config.threads.max(1);
         let chunk = self.envs.len().div_ceil(threads);
         let mut out: Vec<Vec<Transition>> = Vec::new();
+        let start = Instant::now();
+        let mut busy = Vec::new();
         std::thread::scope(|scope| {
             let handles: Vec<_> = self
                 .envs
                 .chunks_mut(chunk)
                 .map(|envs| {
                     scope.spawn(move || {
-                        envs.iter_mut()
+                        let t = Instant::now();
+                        let steps = envs
+                            .iter_mut()
                             .map(|e| (0..horizon).map(|_| e.step()).collect::<Vec<_>>())
-                            .collect::<Vec<_>>()
+                            .collect::<Vec<_>>();
+                        (steps, profile::take_rollout(t.elapsed().as_secs_f64()))
                     })
                 })
                 .collect();
             for h in handles {
-                out.extend(h.join().expect("rollout thread"));
+                let (steps, times) = h.join().expect("rollout thread");
+                out.extend(steps);
+                busy.push(times);
             }
         });
+        let wall = start.elapsed().as_secs_f64();
+        // Every slot is there for the whole rollout: the part it did not work it waited.
+        for slot in 0..threads {
+            let times = busy.get(slot).copied().unwrap_or_default();
+            self.profile.merge(&times);
+            self.profile
+                .add(Phase::BarrierWait, (wall - times.total()).max(0.0));
+        }
         out
+    }
+
+    /// Charges `seconds` of a one-thread phase on the main thread: the other slots idle.
+    pub fn charge(&mut self, phase: Phase, seconds: f64) {
+        self.profile.add(phase, seconds);
+        let others = self.config.threads.max(1) - 1;
+        self.profile.add(Phase::Idle, seconds * others as f64);
     }
 
     /// One clipped-surrogate step of the actor (and log-std) on a minibatch.
@@ -278,6 +305,7 @@ impl<T: Task> Trainer<T> {
     pub fn iterate(&mut self) -> Result<IterationStats, String> {
         let t0 = Instant::now();
         self.sync_samplers()?;
+        self.charge(Phase::Other, t0.elapsed().as_secs_f64());
         let rollouts = self.rollout();
         let rollout_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
@@ -346,6 +374,10 @@ impl<T: Task> Trainer<T> {
 
         let mut idx: Vec<u32> = (0..n as u32).collect();
         let mb = n / cfg.minibatches.max(1);
+        self.charge(Phase::Gae, t1.elapsed().as_secs_f64());
+        // The minibatches' time is the critic's but for the actor steps in it.
+        let mut actor_s = 0.0;
+        let minibatches = Instant::now();
         for _ in 0..cfg.epochs {
             idx.shuffle(&mut self.rng);
             for m in 0..cfg.minibatches {
@@ -358,7 +390,9 @@ impl<T: Task> Trainer<T> {
                 let rt = ret_t.index_select(&ids, 0).map_err(err)?;
                 // Actor (after the critic's warm-up).
                 if self.iteration >= cfg.critic_warmup {
+                    let t = Instant::now();
                     self.actor_step(&o, &a, &olp, &ad)?;
+                    actor_s += t.elapsed().as_secs_f64();
                 }
                 // Critic.
                 let v = self.net.value(&o).map_err(err)?;
@@ -376,6 +410,12 @@ impl<T: Task> Trainer<T> {
                 self.critic_opt.step(&grads).map_err(err)?;
             }
         }
+        self.charge(Phase::ActorUpdate, actor_s);
+        self.charge(
+            Phase::CriticUpdate,
+            minibatches.elapsed().as_secs_f64() - actor_s,
+        );
+        let t2 = Instant::now();
         // Normaliser statistics from this rollout (used from the next rollout on).
         let raw: Vec<[f32; OBS_DIM]> = all.iter().map(|t| t.raw_obs).collect();
         self.norm.update(&raw);
@@ -389,6 +429,7 @@ impl<T: Task> Trainer<T> {
         let mean_reward = all.iter().map(|t| t.reward).sum::<f32>() / n as f32;
         let ls = self.net.log_std_values().map_err(err)?;
         let wall = self.wall_s();
+        self.charge(Phase::Other, t2.elapsed().as_secs_f64());
         Ok(IterationStats {
             iteration: self.iteration,
             env_steps: self.env_steps,

@@ -213,7 +213,7 @@ pub fn where_it_lay(world: &mut SimWorld, field: &FieldSpec, placement: &Placeme
     });
     let mut calm = 0;
     for _ in 0..SETTLE_MAX_STEPS {
-        world.step();
+        crate::env::step_world(world);
         let v = world.readings().truth.base_linear_velocity;
         let speed = v.iter().map(|c| c * c).sum::<f64>().sqrt();
         calm = if speed < SETTLED_M_S { calm + 1 } else { 0 };

@@ -1,39 +1,34 @@
-//! The training curve: one CSV row per PPO iteration, and its PNG.
-//!
-//! Why a resumed run rewrites the CSV: the checkpoint is saved every `--save-every` iterations,
-//! but a row is written every iteration, so a run stopped between two saves leaves rows the
-//! checkpoint does not hold. Resumed, those iterations run again; their old rows would sit in
-//! the curve twice (two rows per iteration number, the plot doubling back), so they are dropped —
-//! and counted in the message, not silently.
+//! A training curve's picture, drawn from its CSV: the reward per step and one more column
+//! (the FRN's assist force, the BSKN's goal rate) over env steps — the paper's Fig. 5 and 6.
 
 use std::path::Path;
 
 use anyhow::Context;
+use tinker_train::run::curve::CurveKind;
 
-/// A curve CSV made fit to carry on from a checkpoint at `iteration`: today's `header` (a curve
-/// from an older build keeps its rows, new columns last) and the rows up to that iteration.
-/// Returns the text and how many rows past the checkpoint were dropped. Rows whose first field
-/// is not an iteration number are kept (they are not this loop's to judge).
-pub fn resumed_curve(text: &str, header: &str, iteration: u64) -> (String, usize) {
-    let mut kept = String::with_capacity(text.len());
-    kept.push_str(header);
-    kept.push('\n');
-    let mut dropped = 0;
-    for row in text.lines().skip(1).filter(|r| !r.is_empty()) {
-        let row_iteration = row.split(',').next().and_then(|f| f.parse::<u64>().ok());
-        if row_iteration.is_some_and(|i| i > iteration) {
-            dropped += 1;
-        } else {
-            kept.push_str(row);
-            kept.push('\n');
-        }
+/// Draws the curve of `kind` in `csv` into `png`.
+pub fn plot_curve(kind: CurveKind, csv: &Path, png: &Path) -> anyhow::Result<()> {
+    match kind {
+        CurveKind::Frn => plot_csv(
+            csv,
+            png,
+            "FRN training: mean reward per policy action and assist force",
+            "mean reward per action",
+            (8, "assist force (N)"),
+        ),
+        CurveKind::Bskn => plot_csv(
+            csv,
+            png,
+            "BSKN training: mean reward per step and goal rate",
+            "mean reward per step",
+            (7, "share of episodes scoring"),
+        ),
     }
-    (kept, dropped)
 }
 
 /// A training curve PNG from its CSV: the reward (column 4) and one secondary column (index,
 /// label) over env steps (column 1).
-pub fn plot_csv(
+fn plot_csv(
     csv: &Path,
     png: &Path,
     title: &str,
@@ -54,33 +49,4 @@ pub fn plot_csv(
     }
     crate::plot::training_curve(png, title, y_desc, &reward, Some((label, &secondary)))
         .with_context(|| format!("writing {}", png.display()))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    const HEADER: &str = "iteration,env_steps,reward";
-
-    #[test]
-    fn rows_past_the_checkpoint_are_dropped_and_counted() {
-        let text = format!("{HEADER}\n1,10,0.1\n2,20,0.2\n3,30,0.3\n4,40,0.4\n");
-        let (kept, dropped) = resumed_curve(&text, HEADER, 2);
-        assert_eq!(kept, format!("{HEADER}\n1,10,0.1\n2,20,0.2\n"));
-        assert_eq!(dropped, 2);
-    }
-
-    #[test]
-    fn a_curve_that_ends_at_the_checkpoint_is_unchanged() {
-        let text = format!("{HEADER}\n1,10,0.1\n2,20,0.2\n");
-        assert_eq!(resumed_curve(&text, HEADER, 2), (text.clone(), 0));
-    }
-
-    #[test]
-    fn an_older_header_is_replaced_and_its_rows_kept() {
-        let text = "iteration,env_steps\n1,10\n2,20\n";
-        let (kept, dropped) = resumed_curve(text, HEADER, 5);
-        assert_eq!(kept, format!("{HEADER}\n1,10\n2,20\n"));
-        assert_eq!(dropped, 0);
-    }
 }

@@ -1,0 +1,239 @@
+//! The ball-seeking-and-kicking network's run: its options, the environments on the soccer
+//! field (a share with an opponent robot, a share starting lying), and its curve's columns.
+
+use std::path::PathBuf;
+
+use tinker_controller::TickConfig;
+use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, shipped_asset};
+use tinker_controller::mlp::MlpPolicy;
+use tinker_sim::{FieldSpec, Placement, Scene, SimWorld};
+
+use super::curve::CurveKind;
+use super::{
+    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ensure, load_frozen, train_loop,
+    trainer,
+};
+use crate::bskn::{BsknEpisode, BsknTask, BsknWeights};
+use crate::env::Env;
+use crate::opponent::Opponent;
+use crate::ppo::{IterationStats, Trainer};
+
+/// The BSKN run's options (`tinker train bskn`).
+#[derive(Debug, Clone)]
+pub struct BsknOptions {
+    pub common: RunOptions,
+    /// Share of episodes with the ball within 0.3 m of a corner.
+    pub corner_share: f64,
+    /// Of the corner starts, the share by the attacked goal's two corners (None: all alike).
+    pub attacked_corner_share: Option<f64>,
+    /// Share of the standing starts 0.2–0.4 m from a wall.
+    pub wall_start_share: f64,
+    /// Share of the environments with an opponent robot.
+    pub opponent_share: f64,
+    /// The opponent's policies (None: the shipped ones).
+    pub opponent_bskn: Option<PathBuf>,
+    pub opponent_frn: Option<PathBuf>,
+    /// Share of episodes that start lying, got up by the frozen `frn`.
+    pub getup_share: f64,
+    pub frn: Option<PathBuf>,
+    /// Reward weights that differ from [`BsknWeights::default`].
+    pub fall_penalty: Option<f64>,
+    pub own_goal_penalty: Option<f64>,
+    pub seek_clearance: Option<f64>,
+    pub height_weight: Option<f64>,
+}
+
+impl BsknOptions {
+    /// `tinker train bskn`'s defaults.
+    pub fn new(common: RunOptions) -> Self {
+        Self {
+            common,
+            corner_share: 1.0 / 3.0,
+            attacked_corner_share: None,
+            wall_start_share: 0.0,
+            opponent_share: 1.0 / 3.0,
+            opponent_bskn: None,
+            opponent_frn: None,
+            getup_share: 0.25,
+            frn: None,
+            fall_penalty: None,
+            own_goal_penalty: None,
+            seek_clearance: None,
+            height_weight: None,
+        }
+    }
+}
+
+pub const BSKN_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,mean_reward_per_step,mean_episode_return,episodes,goal_rate,shot_rate,fall_rate,own_goal_rate,corner_goal_rate,mean_closest_ball_m,mean_std,opponent_fall_rate,rollout_s,update_s";
+
+/// The BSKN run's own part: the episode figures.
+struct BsknRun;
+
+impl Run<BsknTask> for BsknRun {
+    const HEADER: &'static str = BSKN_HEADER;
+    const NAME: &'static str = "BSKN";
+    const CURVE: CurveKind = CurveKind::Bskn;
+
+    fn iteration(
+        &mut self,
+        trainer: &mut Trainer<BsknTask>,
+        stats: &IterationStats,
+    ) -> (String, String) {
+        let episodes: Vec<_> = trainer
+            .envs
+            .iter_mut()
+            .flat_map(|e| {
+                e.outcomes.clear();
+                std::mem::take(&mut e.task.ended)
+            })
+            .collect();
+        let n = episodes.len().max(1) as f64;
+        let rate =
+            |f: &dyn Fn(&BsknEpisode) -> bool| episodes.iter().filter(|e| f(e)).count() as f64 / n;
+        let (goal, shot, fell, own) = (
+            rate(&|e| e.goal),
+            rate(&|e| e.shot),
+            rate(&|e| e.fell),
+            rate(&|e| e.own_goal),
+        );
+        let corners = episodes.iter().filter(|e| e.corner).count();
+        let corner_goal =
+            episodes.iter().filter(|e| e.corner && e.goal).count() as f64 / corners.max(1) as f64;
+        let closest = episodes.iter().map(|e| e.closest_ball).sum::<f64>() / n;
+        let contested = episodes.iter().filter(|e| e.opponent).count();
+        let contested_fell = episodes.iter().filter(|e| e.opponent && e.fell).count() as f64
+            / contested.max(1) as f64;
+        (
+            format!(
+                "{goal:.3},{shot:.3},{fell:.3},{own:.3},{corner_goal:.3},{closest:.3},{:.3},{contested_fell:.3}",
+                stats.mean_std
+            ),
+            format!(
+                "goals {goal:.2}, shots {shot:.2}, falls {fell:.2} ({} episodes)",
+                episodes.len()
+            ),
+        )
+    }
+
+    fn checkpoint_state(&self) -> serde_json::Value {
+        serde_json::json!({})
+    }
+
+    fn resume(&mut self, _state: &serde_json::Value) -> Option<String> {
+        None
+    }
+}
+
+/// Largest price the reward may pay on an episode's last step (a fall, an own goal).
+const MAX_PRICE: f64 = 200.0;
+/// Largest weight of the per-step height term (at 10 it outweighs every other term).
+const MAX_HEIGHT_WEIGHT: f64 = 10.0;
+
+/// A reward weight or price from its option, in [0, `max`].
+fn reward_weight(option: &str, value: f64, max: f64) -> Result<f64, TrainError> {
+    ensure(value.is_finite() && (0.0..=max).contains(&value), || {
+        format!("{option} must be in [0, {max}], got {value}")
+    })?;
+    Ok(value)
+}
+
+/// The options' shares, each in [0, 1].
+fn check_shares(args: &BsknOptions) -> Result<(), TrainError> {
+    let shares = [
+        ("--corner-share", Some(args.corner_share)),
+        ("--attacked-corner-share", args.attacked_corner_share),
+        ("--wall-start-share", Some(args.wall_start_share)),
+        ("--opponent-share", Some(args.opponent_share)),
+        ("--getup-share", Some(args.getup_share)),
+    ];
+    for (option, share) in shares {
+        if let Some(share) = share {
+            ensure((0.0..=1.0).contains(&share), || {
+                format!("{option} must be in [0, 1], got {share}")
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// Trains the BSKN as `options` say; returns what the run did.
+pub fn train_bskn(
+    options: &BsknOptions,
+    progress: &mut dyn Progress,
+) -> Result<RunSummary, TrainError> {
+    let args = options;
+    check_shares(args)?;
+    let common = &args.common;
+    let files = RunFiles::new(common, DEFAULT_BSKN)?;
+    let mut weights = BsknWeights::default();
+    if let Some(fall) = args.fall_penalty {
+        weights.fall = reward_weight("--fall-penalty", fall, MAX_PRICE)?;
+    }
+    if let Some(own) = args.own_goal_penalty {
+        weights.own_goal = reward_weight("--own-goal-penalty", own, MAX_PRICE)?;
+    }
+    if let Some(h) = args.height_weight {
+        weights.height = reward_weight("--height-weight", h, MAX_HEIGHT_WEIGHT)?;
+    }
+    if let Some(c) = args.seek_clearance {
+        ensure(c.is_finite() && (0.0..=0.5).contains(&c), || {
+            format!("--seek-clearance must be in [0, 0.5] m, got {c}")
+        })?;
+    }
+    let field = FieldSpec::default();
+    let load = |given: &Option<PathBuf>, default: &str| -> Result<MlpPolicy, TrainError> {
+        load_frozen(&given.clone().unwrap_or_else(|| shipped_asset(default)))
+    };
+    let with_opponent = (common.envs as f64 * args.opponent_share).round() as usize;
+    let opponent = if with_opponent > 0 {
+        Some((
+            load(&args.opponent_bskn, DEFAULT_BSKN)?,
+            load(&args.opponent_frn, DEFAULT_FRN)?,
+        ))
+    } else {
+        None
+    };
+    let getup_frn = if args.getup_share > 0.0 {
+        Some(load(&args.frn, DEFAULT_FRN)?)
+    } else {
+        None
+    };
+    // std 0.61, as the reference walk and ball-pushing probes.
+    let (trainer, steps) = trainer(common, 30_000_000, -0.5, progress, |i, sampler| {
+        // The first environments have the opponent: robot 1 of a two-robot scene.
+        let opponent = opponent
+            .as_ref()
+            .filter(|_| i < with_opponent)
+            .map(|(bskn, frn)| {
+                let config = TickConfig {
+                    rise: common.rise,
+                    ..TickConfig::walking()
+                };
+                Opponent::new(bskn.clone(), frn.clone(), config)
+            });
+        let robots = if opponent.is_some() { 2 } else { 1 };
+        let scene = Scene {
+            robots: vec![Placement::default(); robots],
+            field: Some(field),
+        };
+        let world = SimWorld::build(&common.model, &common.config, &scene)
+            .expect("world builds from a validated model");
+        let mut task = BsknTask::new(field);
+        task.corner_share = args.corner_share;
+        task.attacked_corner_share = args.attacked_corner_share;
+        task.wall_start_share = args.wall_start_share;
+        task.seek_clearance = args.seek_clearance;
+        task.rise = common.rise;
+        task.weights = weights;
+        task.opponent = opponent;
+        task.getup = getup_frn.clone().map(|frn| (frn, args.getup_share));
+        Env::new(
+            world,
+            task,
+            sampler,
+            2000,
+            common.seed.wrapping_mul(7919).wrapping_add(i as u64),
+        )
+    })?;
+    train_loop(trainer, BsknRun, common, steps, files, progress)
+}
