@@ -2,7 +2,13 @@
 //!
 //! Observation normalisation (x − mean) / std, clipped to ±clip, then dense layers with one
 //! hidden activation, the last layer linear. Weights are row-major `[out][in]`. 58 → 128 → 128
-//! → 10 costs ~10 µs here (STACK.md A4), inside the 10 ms tick.
+//! → 10 costs a few µs, inside the 10 ms tick.
+//!
+//! The forward pass runs [`LANES`] output rows at once from a copy of the weights laid out
+//! lane by lane (`Lanes`): each lane still adds its products in input order, one rounding per
+//! multiply and per add, exactly as the plain row-by-row loop — the same bits — but the lanes'
+//! sums are independent, so the compiler vectorises them and they no longer wait on one
+//! another's latency.
 
 use crate::observation::OBS_DIM;
 use crate::policy::Policy;
@@ -70,10 +76,64 @@ pub enum MlpError {
     NonFinite,
 }
 
+/// Output rows the forward pass computes together.
+pub const LANES: usize = 16;
+
+/// One layer's weights lane by lane: for each block of [`LANES`] output rows, for each input,
+/// the rows' weights side by side (rows past the layer's outputs are zero), then the block's
+/// biases.
+#[derive(Debug, Clone)]
+struct Lanes {
+    inputs: usize,
+    outputs: usize,
+    weight: Vec<[f32; LANES]>,
+    bias: Vec<[f32; LANES]>,
+}
+
+impl Lanes {
+    fn new(d: &Dense) -> Self {
+        let blocks = d.outputs.div_ceil(LANES);
+        let mut weight = vec![[0.0; LANES]; blocks * d.inputs];
+        let mut bias = vec![[0.0; LANES]; blocks];
+        for o in 0..d.outputs {
+            let (block, lane) = (o / LANES, o % LANES);
+            for i in 0..d.inputs {
+                weight[block * d.inputs + i][lane] = d.weight[o * d.inputs + i];
+            }
+            bias[block][lane] = d.bias[o];
+        }
+        Self {
+            inputs: d.inputs,
+            outputs: d.outputs,
+            weight,
+            bias,
+        }
+    }
+
+    /// `dst[o] = bias[o] + Σ_i w[o][i] · src[i]`, the sum in input order.
+    #[inline]
+    fn apply(&self, src: &[f32], dst: &mut [f32]) {
+        let src = &src[..self.inputs];
+        for (block, bias) in self.bias.iter().enumerate() {
+            let mut acc = *bias;
+            let rows = &self.weight[block * self.inputs..(block + 1) * self.inputs];
+            for (w, &x) in rows.iter().zip(src) {
+                for l in 0..LANES {
+                    acc[l] += w[l] * x;
+                }
+            }
+            let first = block * LANES;
+            let n = LANES.min(self.outputs - first);
+            dst[first..first + n].copy_from_slice(&acc[..n]);
+        }
+    }
+}
+
 /// The network plus its scratch buffers.
 #[derive(Debug, Clone)]
 pub struct Mlp {
     layers: Vec<Dense>,
+    lanes: Vec<Lanes>,
     activation: Activation,
     mean: Vec<f32>,
     inv_std: Vec<f32>,
@@ -141,6 +201,7 @@ impl Mlp {
             .max(OBS_DIM);
         let inv_std = std.iter().map(|s| 1.0 / s.max(1e-6)).collect();
         Ok(Self {
+            lanes: layers.iter().map(Lanes::new).collect(),
             layers,
             activation,
             mean,
@@ -183,20 +244,13 @@ impl Mlp {
         for i in 0..OBS_DIM {
             self.a[i] = ((obs[i] - self.mean[i]) * self.inv_std[i]).clamp(-self.clip, self.clip);
         }
-        let n = self.layers.len();
-        for (k, layer) in self.layers.iter().enumerate() {
-            let (src, dst) = (&self.a, &mut self.b);
-            for o in 0..layer.outputs {
-                let row = &layer.weight[o * layer.inputs..(o + 1) * layer.inputs];
-                let mut acc = layer.bias[o];
-                for (w, x) in row.iter().zip(&src[..layer.inputs]) {
-                    acc += w * x;
+        let n = self.lanes.len();
+        for (k, layer) in self.lanes.iter().enumerate() {
+            layer.apply(&self.a, &mut self.b);
+            if k + 1 < n {
+                for v in &mut self.b[..layer.outputs] {
+                    *v = self.activation.apply(*v);
                 }
-                dst[o] = if k + 1 < n {
-                    self.activation.apply(acc)
-                } else {
-                    acc
-                };
             }
             std::mem::swap(&mut self.a, &mut self.b);
         }
@@ -284,6 +338,64 @@ mod tests {
         for o in 0..NUM_JOINTS {
             let y = l[1].bias[o] + (0..4).map(|i| l[1].weight[o * 4 + i] * h[i]).sum::<f32>();
             assert!((y - out[o]).abs() < 1e-5);
+        }
+    }
+
+    /// The plain row-by-row forward pass the lane layout must reproduce bit for bit.
+    fn plain_forward(m: &Mlp, obs: &[f32; OBS_DIM]) -> Vec<f32> {
+        let mut x: Vec<f32> = (0..OBS_DIM)
+            .map(|i| ((obs[i] - m.mean[i]) * m.inv_std[i]).clamp(-m.clip, m.clip))
+            .collect();
+        for (k, l) in m.layers.iter().enumerate() {
+            let mut y = vec![0.0f32; l.outputs];
+            for o in 0..l.outputs {
+                let mut acc = l.bias[o];
+                for i in 0..l.inputs {
+                    acc += l.weight[o * l.inputs + i] * x[i];
+                }
+                y[o] = if k + 1 < m.layers.len() {
+                    m.activation.apply(acc)
+                } else {
+                    acc
+                };
+            }
+            x = y;
+        }
+        x
+    }
+
+    #[test]
+    fn the_lane_layout_gives_the_plain_loops_bits() {
+        // Widths that fill no block exactly, and the shipped 128-wide shape.
+        for hidden in [7usize, 33, 128] {
+            let mut seed = hidden as u32;
+            let mut next = move || {
+                seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                (seed >> 8) as f32 / (1u32 << 24) as f32 - 0.5
+            };
+            let dense = |inputs: usize, outputs: usize, next: &mut dyn FnMut() -> f32| Dense {
+                inputs,
+                outputs,
+                weight: (0..inputs * outputs).map(|_| next()).collect(),
+                bias: (0..outputs).map(|_| next()).collect(),
+            };
+            let layers = vec![
+                dense(OBS_DIM, hidden, &mut next),
+                dense(hidden, hidden, &mut next),
+                dense(hidden, NUM_JOINTS, &mut next),
+            ];
+            let mean: Vec<f32> = (0..OBS_DIM).map(|_| next()).collect();
+            let std: Vec<f32> = (0..OBS_DIM).map(|_| next().abs() + 0.1).collect();
+            let mut m = Mlp::new(layers, Activation::Tanh, mean, std, 5.0, None).unwrap();
+            for _ in 0..20 {
+                let obs: [f32; OBS_DIM] = std::array::from_fn(|_| next() * 6.0);
+                let mut out = [0.0; NUM_JOINTS];
+                m.forward(&obs, &mut out);
+                let plain = plain_forward(&m, &obs);
+                for (a, b) in out.iter().zip(&plain) {
+                    assert_eq!(a.to_bits(), b.to_bits(), "hidden {hidden}: {a} vs {b}");
+                }
+            }
         }
     }
 
