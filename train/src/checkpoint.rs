@@ -1,19 +1,22 @@
-//! Resumable checkpoints: a directory with the weights (`weights.safetensors`, candle's VarMap),
-//! and `state.json` with the log-std, the observation normaliser, the counters and the task's
-//! curriculum state (opaque JSON the caller owns, e.g. the current assist force).
+//! Resumable checkpoints: a directory with the weights (`weights.safetensors`: every layer
+//! under its name, `actor.l0.weight` … `critic.l2.bias`, as the first, candle-based trainer
+//! wrote them, so its checkpoints still resume) and `state.json` with the log-std, the
+//! observation normaliser, the counters and the task's curriculum state (opaque JSON the caller
+//! owns, e.g. the current assist force).
 //!
-//! Not saved: Adam's moment estimates (candle 0.11's `AdamW` keeps them private) and the random
-//! streams. A resumed run restarts the moments — a few iterations of differently sized steps,
-//! not a different policy — and is not bit-identical to an uninterrupted one.
+//! Not saved: Adam's moment estimates and the random streams. A resumed run restarts the
+//! moments — a few iterations of differently sized steps, not a different policy — and is not
+//! bit-identical to an uninterrupted one.
 
 use std::path::Path;
 
-use candle_core::Tensor;
+use safetensors::{Dtype, SafeTensors, tensor::TensorView};
 use serde::{Deserialize, Serialize};
 use tinker_controller::observation::OBS_DIM;
 use tinker_shared::NUM_JOINTS;
 
 use crate::env::Task;
+use crate::net::ActorCritic;
 use crate::ppo::Trainer;
 
 /// Bumped when the directory's contents change meaning.
@@ -73,9 +76,16 @@ impl<T: Task> Trainer<T> {
         std::fs::create_dir_all(dir).map_err(io(dir))?;
         let weights = dir.join("weights.safetensors");
         let tmp_weights = dir.join("weights.safetensors.tmp");
-        self.net
-            .varmap
-            .save(&tmp_weights)
+        let named = self.net.named();
+        let views = named
+            .iter()
+            .map(|(name, shape, data)| {
+                TensorView::new(Dtype::F32, shape.clone(), bytemuck::cast_slice(data))
+                    .map(|view| (name.clone(), view))
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| CheckpointError::Weights(e.to_string()))?;
+        safetensors::serialize_to_file(views, None, &tmp_weights)
             .map_err(|e| CheckpointError::Weights(e.to_string()))?;
         std::fs::rename(&tmp_weights, &weights).map_err(io(&weights))?;
         let state = State {
@@ -84,10 +94,7 @@ impl<T: Task> Trainer<T> {
             env_steps: self.env_steps,
             iteration: self.iteration,
             wall_s: self.wall_s(),
-            log_std: self
-                .net
-                .log_std_values()
-                .map_err(|e| CheckpointError::Weights(e.to_string()))?,
+            log_std: self.net.log_std.to_vec(),
             norm_mean: self.norm.mean.clone(),
             norm_var: self.norm.var.clone(),
             norm_count: self.norm.count,
@@ -135,14 +142,8 @@ impl<T: Task> Trainer<T> {
         check("log-std", state.log_std.len(), NUM_JOINTS)?;
         check("normaliser mean", state.norm_mean.len(), OBS_DIM)?;
         check("normaliser variance", state.norm_var.len(), OBS_DIM)?;
-        let weights = |e: candle_core::Error| CheckpointError::Weights(e.to_string());
-        self.net
-            .varmap
-            .load(dir.join("weights.safetensors"))
-            .map_err(weights)?;
-        let log_std = Tensor::from_slice(&state.log_std, NUM_JOINTS, &candle_core::Device::Cpu)
-            .map_err(weights)?;
-        self.net.log_std.set(&log_std).map_err(weights)?;
+        self.net = load_weights(&dir.join("weights.safetensors"), &self.net)?;
+        self.net.log_std.copy_from_slice(&state.log_std);
         self.norm.mean = state.norm_mean;
         self.norm.var = state.norm_var;
         self.norm.count = state.norm_count;
@@ -151,4 +152,33 @@ impl<T: Task> Trainer<T> {
         self.wall_offset_s = state.wall_s;
         Ok(state.curriculum)
     }
+}
+
+/// The network in `path`: every parameter of `like` read under its name, shape checked; the
+/// log-std is `like`'s (it lives in `state.json`).
+fn load_weights(path: &Path, like: &ActorCritic) -> Result<ActorCritic, CheckpointError> {
+    let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let file = SafeTensors::deserialize(&bytes)
+        .map_err(|e| CheckpointError::Weights(format!("{}: {e}", path.display())))?;
+    let mut net = like.clone();
+    for (name, shape, _) in like.named() {
+        let tensor = file
+            .tensor(&name)
+            .map_err(|e| CheckpointError::Weights(format!("{name}: {e}")))?;
+        if tensor.dtype() != Dtype::F32 || tensor.shape() != shape.as_slice() {
+            return Err(CheckpointError::Weights(format!(
+                "{name} is {:?} {:?}, the network needs F32 {shape:?}",
+                tensor.dtype(),
+                tensor.shape()
+            )));
+        }
+        let target = net.named_mut(&name).expect("a name the network gave");
+        for (v, b) in target.iter_mut().zip(tensor.data().chunks_exact(4)) {
+            *v = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        }
+    }
+    Ok(net)
 }

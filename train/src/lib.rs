@@ -1,10 +1,12 @@
 //! `tinker-train`: PPO training of Tinker's policies over the in-process simulator, running the
 //! controller's own tick, and ONNX export of the result.
 
+pub mod adam;
 pub mod bench;
 pub mod bskn;
 pub mod checkpoint;
 pub mod curriculum;
+pub mod dense;
 pub mod env;
 pub mod export;
 pub mod frn;
@@ -15,4 +17,5 @@ pub mod profile;
 pub mod recorded;
 pub mod run;
 pub mod starts;
+pub mod update;
 pub mod warm_start;

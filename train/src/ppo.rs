@@ -1,22 +1,21 @@
-//! PPO over the vectorised environment: rollouts across the cores (one scoped thread per chunk
-//! of environments, the actor frozen for the rollout), GAE, clipped surrogate, value loss,
-//! advantage normalisation, minibatches, grad-norm clipping, separate Adam optimisers for actor
-//! and critic, a linear learning-rate schedule, and the observation normaliser.
+//! PPO over the vectorised environment: rollouts across the cores (threads pull environments
+//! until all have run their horizon, the actor frozen for the rollout), GAE, advantage
+//! normalisation, minibatches, the actor's and the critic's steps side by side (`update.rs`),
+//! a linear learning-rate schedule, and the observation normaliser.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-use candle_core::{Device, Tensor};
-use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::observation::OBS_DIM;
-use tinker_shared::NUM_JOINTS;
 
 use crate::env::{Env, Sampler, Task, Transition};
 use crate::net::{ActorCritic, RunningNorm};
 use crate::profile::{self, Phase, PhaseTimes};
+use crate::update::{ActorLearner, ActorSettings, Columns, CriticLearner, Minibatch};
 
 /// PPO hyper-parameters (STACK.md A8's working set).
 #[derive(Debug, Clone)]
@@ -107,9 +106,8 @@ pub struct Trainer<T: Task> {
     pub net: ActorCritic,
     pub norm: RunningNorm,
     pub envs: Vec<Env<T>>,
-    actor_opt: AdamW,
-    critic_opt: AdamW,
-    device: Device,
+    actor_learner: ActorLearner,
+    critic_learner: CriticLearner,
     rng: ChaCha8Rng,
     pub env_steps: u64,
     pub iteration: usize,
@@ -118,10 +116,21 @@ pub struct Trainer<T: Task> {
     pub(crate) wall_offset_s: f64,
     /// Where this process's training time went, summed over thread slots.
     pub profile: PhaseTimes,
+    /// Buffers kept from one iteration to the next (a rollout is ~5 MB: allocated afresh each
+    /// time, its pages were faulted in and unmapped every iteration).
+    buffers: Buffers,
 }
 
-fn err(e: candle_core::Error) -> String {
-    e.to_string()
+/// The rollout and update buffers, reused.
+#[derive(Default)]
+struct Buffers {
+    rollouts: Vec<Vec<Transition>>,
+    columns: Columns,
+    values: Vec<f32>,
+    raw: Vec<[f32; OBS_DIM]>,
+    actor_batch: Minibatch,
+    critic_batch: Minibatch,
+    ids: Vec<u32>,
 }
 
 impl<T: Task> Trainer<T> {
@@ -130,44 +139,34 @@ impl<T: Task> Trainer<T> {
         config: PpoConfig,
         mut make_env: impl FnMut(usize, Arc<Mutex<Sampler>>) -> Env<T>,
     ) -> Result<Self, String> {
-        let device = Device::Cpu;
-        let net = ActorCritic::new(config.hidden, config.init_log_std, config.seed, &device)
-            .map_err(err)?;
+        let net = ActorCritic::new(config.hidden, config.init_log_std, config.seed);
         let norm = RunningNorm::default();
-        let mlp = net.runtime_mlp(&norm).map_err(err)?;
-        let log_std = [config.init_log_std; NUM_JOINTS];
+        let mlp = net.runtime_mlp(&norm).map_err(|e| e.to_string())?;
         let envs = (0..config.envs)
             .map(|i| {
                 let sampler = Arc::new(Mutex::new(Sampler::new(
                     mlp.clone(),
                     norm.clone(),
-                    log_std,
+                    net.log_std,
                     config.seed.wrapping_mul(1000).wrapping_add(i as u64),
                 )));
                 make_env(i, sampler)
             })
             .collect();
-        let params = |lr| ParamsAdamW {
-            lr,
-            weight_decay: 0.0,
-            ..ParamsAdamW::default()
-        };
-        let actor_opt = AdamW::new(net.actor_vars(), params(config.lr)).map_err(err)?;
-        let critic_opt = AdamW::new(net.critic_vars(), params(config.critic_lr())).map_err(err)?;
         Ok(Self {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
+            actor_learner: ActorLearner::new(&net.actor, config.lr),
+            critic_learner: CriticLearner::new(&net.critic, config.critic_lr()),
             config,
             net,
             norm,
             envs,
-            actor_opt,
-            critic_opt,
-            device,
             env_steps: 0,
             iteration: 0,
             started: Instant::now(),
             wall_offset_s: 0.0,
             profile: PhaseTimes::default(),
+            buffers: Buffers::default(),
         })
     }
 
@@ -189,57 +188,65 @@ impl<T: Task> Trainer<T> {
     /// Pushes the current actor, log-std and normaliser into every environment's sampler.
     fn sync_samplers(&mut self) -> Result<(), String> {
         if let Some(max_std) = self.config.max_std {
-            let capped = self
-                .net
-                .log_std
-                .as_tensor()
-                .clamp(f32::MIN, max_std.ln())
-                .map_err(err)?;
-            self.net.log_std.set(&capped).map_err(err)?;
+            let cap = max_std.ln();
+            for l in &mut self.net.log_std {
+                *l = l.min(cap);
+            }
         }
-        let mlp = self.net.runtime_mlp(&self.norm).map_err(err)?;
-        let ls = self.net.log_std_values().map_err(err)?;
-        let mut log_std = [0.0f32; NUM_JOINTS];
-        log_std.copy_from_slice(&ls);
+        let mlp = self
+            .net
+            .runtime_mlp(&self.norm)
+            .map_err(|e| e.to_string())?;
         for e in &self.envs {
             let mut s = e.sampler.lock().expect("sampler lock");
             s.mlp = mlp.clone();
             s.norm = self.norm.clone();
-            s.log_std = log_std;
+            s.log_std = self.net.log_std;
         }
         Ok(())
     }
 
-    /// Collects `horizon` steps from every environment, in parallel chunks; charges the
-    /// threads' time to the profile.
-    fn rollout(&mut self) -> Vec<Vec<Transition>> {
+    /// Collects `horizon` steps from every environment into `self.buffers.rollouts`: the
+    /// threads pull environments in order (the costly ones, with an opponent, come first) so
+    /// none waits long for the last; charges the threads' time to the profile.
+    fn rollout(&mut self) {
         let horizon = self.config.horizon;
         let threads = self.config.threads.max(1);
-        let chunk = self.envs.len().div_ceil(threads);
-        let mut out: Vec<Vec<Transition>> = Vec::new();
+        let n_envs = self.envs.len();
+        let mut rollouts = std::mem::take(&mut self.buffers.rollouts);
+        rollouts.resize_with(n_envs, Vec::new);
+        let slots: Vec<Mutex<(&mut Env<T>, &mut Vec<Transition>)>> = self
+            .envs
+            .iter_mut()
+            .zip(rollouts.iter_mut())
+            .map(Mutex::new)
+            .collect();
+        let next = AtomicUsize::new(0);
         let start = Instant::now();
-        let mut busy = Vec::new();
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = self
-                .envs
-                .chunks_mut(chunk)
-                .map(|envs| {
-                    scope.spawn(move || {
+        let busy: Vec<PhaseTimes> = std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..threads.min(n_envs))
+                .map(|_| {
+                    scope.spawn(|| {
                         let t = Instant::now();
-                        let steps = envs
-                            .iter_mut()
-                            .map(|e| (0..horizon).map(|_| e.step()).collect::<Vec<_>>())
-                            .collect::<Vec<_>>();
-                        (steps, profile::take_rollout(t.elapsed().as_secs_f64()))
+                        loop {
+                            let i = next.fetch_add(1, Ordering::Relaxed);
+                            let Some(slot) = slots.get(i) else { break };
+                            let mut slot = slot.lock().expect("rollout slot");
+                            let (env, out) = &mut *slot;
+                            out.clear();
+                            out.extend((0..horizon).map(|_| env.step()));
+                        }
+                        profile::take_rollout(t.elapsed().as_secs_f64())
                     })
                 })
                 .collect();
-            for h in handles {
-                let (steps, times) = h.join().expect("rollout thread");
-                out.extend(steps);
-                busy.push(times);
-            }
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("rollout thread"))
+                .collect()
         });
+        drop(slots);
+        self.buffers.rollouts = rollouts;
         let wall = start.elapsed().as_secs_f64();
         // Every slot is there for the whole rollout: the part it did not work it waited.
         for slot in 0..threads {
@@ -248,7 +255,6 @@ impl<T: Task> Trainer<T> {
             self.profile
                 .add(Phase::BarrierWait, (wall - times.total()).max(0.0));
         }
-        out
     }
 
     /// Charges `seconds` of a one-thread phase on the main thread: the other slots idle.
@@ -258,77 +264,41 @@ impl<T: Task> Trainer<T> {
         self.profile.add(Phase::Idle, seconds * others as f64);
     }
 
-    /// One clipped-surrogate step of the actor (and log-std) on a minibatch.
-    fn actor_step(
-        &mut self,
-        o: &Tensor,
-        a: &Tensor,
-        olp: &Tensor,
-        ad: &Tensor,
-    ) -> Result<(), String> {
-        let cfg = &self.config;
-        let ln_2pi = (2.0 * std::f32::consts::PI).ln();
-        let mu = self.net.mean(o).map_err(err)?;
-        let log_std = self.net.log_std.as_tensor();
-        let z = a
-            .sub(&mu)
-            .map_err(err)?
-            .broadcast_div(&log_std.exp().map_err(err)?)
-            .map_err(err)?;
-        let logp = ((z.sqr().map_err(err)? * -0.5)
-            .map_err(err)?
-            .broadcast_sub(log_std)
-            .map_err(err)?
-            - 0.5 * ln_2pi as f64)
-            .map_err(err)?
-            .sum(1)
-            .map_err(err)?;
-        let ratio = logp.sub(olp).map_err(err)?.exp().map_err(err)?;
-        let s1 = ratio.mul(ad).map_err(err)?;
-        let s2 = ratio
-            .clamp(1.0 - cfg.clip, 1.0 + cfg.clip)
-            .map_err(err)?
-            .mul(ad)
-            .map_err(err)?;
-        let surrogate = s1.minimum(&s2).map_err(err)?.mean_all().map_err(err)?;
-        let entropy = log_std.sum_all().map_err(err)?;
-        let actor_loss = ((surrogate.neg().map_err(err)?
-            - (entropy * cfg.entropy_coef as f64).map_err(err)?)
-        .map_err(err))?;
-        let mut grads = actor_loss.backward().map_err(err)?;
-        clip_grads(&mut grads, &self.net.actor_vars(), cfg.max_grad_norm)?;
-        self.actor_opt.step(&grads).map_err(err)?;
-        Ok(())
-    }
-
     /// One PPO iteration.
     pub fn iterate(&mut self) -> Result<IterationStats, String> {
         let t0 = Instant::now();
         self.sync_samplers()?;
         self.charge(Phase::Other, t0.elapsed().as_secs_f64());
-        let rollouts = self.rollout();
+        self.rollout();
         let rollout_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let cfg = self.config.clone();
+        let mut b = std::mem::take(&mut self.buffers);
 
-        // Values of every observation (and bootstrap for the last) in one batched pass.
-        let all: Vec<&Transition> = rollouts.iter().flatten().collect();
-        let n = all.len();
-        let obs: Vec<f32> = all.iter().flat_map(|t| t.obs).collect();
-        let obs_t = Tensor::from_vec(obs, (n, OBS_DIM), &self.device).map_err(err)?;
-        let values = self
-            .net
-            .value(&obs_t)
-            .map_err(err)?
-            .to_vec1::<f32>()
-            .map_err(err)?;
+        // The rollout as columns, and the values of every observation in one batched pass.
+        let n: usize = b.rollouts.iter().map(Vec::len).sum();
+        let c = &mut b.columns;
+        c.obs.clear();
+        c.actions.clear();
+        c.old_logp.clear();
+        for t in b.rollouts.iter().flatten() {
+            c.obs.extend_from_slice(&t.obs);
+            c.actions.extend_from_slice(&t.action);
+            c.old_logp.push(t.logp);
+        }
+        self.critic_learner
+            .values(&self.net.critic, &c.obs, n, &mut b.values);
+        let values = &b.values;
 
         // GAE per environment. Truncations and the rollout's end bootstrap with the value of
         // the last observation seen (an approximation of V(s_T)).
-        let mut adv = vec![0.0f32; n];
-        let mut ret = vec![0.0f32; n];
+        c.advantages.clear();
+        c.advantages.resize(n, 0.0);
+        c.returns.clear();
+        c.returns.resize(n, 0.0);
+        let (adv, ret) = (&mut c.advantages, &mut c.returns);
         let mut offset = 0;
-        for traj in &rollouts {
+        for traj in &b.rollouts {
             let len = traj.len();
             let mut gae = 0.0f32;
             for t in (0..len).rev() {
@@ -356,69 +326,88 @@ impl<T: Task> Trainer<T> {
         let std = (adv.iter().map(|a| (a - mean).powi(2)).sum::<f32>() / n as f32)
             .sqrt()
             .max(1e-6);
-        for a in &mut adv {
+        for a in adv.iter_mut() {
             *a = (*a - mean) / std;
         }
 
-        let actions: Vec<f32> = all.iter().flat_map(|t| t.action).collect();
-        let old_logp: Vec<f32> = all.iter().map(|t| t.logp).collect();
-        let actions_t = Tensor::from_vec(actions, (n, NUM_JOINTS), &self.device).map_err(err)?;
-        let old_logp_t = Tensor::from_vec(old_logp, n, &self.device).map_err(err)?;
-        let adv_t = Tensor::from_vec(adv, n, &self.device).map_err(err)?;
-        let ret_t = Tensor::from_vec(ret, n, &self.device).map_err(err)?;
-
         // Learning rate: linear decay to 30 % over 800 iterations, then held.
         let frac = 1.0 - (self.iteration as f64 / 800.0).min(1.0) * 0.7;
-        self.actor_opt.set_learning_rate(cfg.lr * frac);
-        self.critic_opt.set_learning_rate(cfg.critic_lr() * frac);
+        self.actor_learner.opt.lr = cfg.lr * frac;
+        self.critic_learner.opt.lr = cfg.critic_lr() * frac;
 
-        let mut idx: Vec<u32> = (0..n as u32).collect();
+        b.ids.clear();
+        b.ids.extend(0..n as u32);
         let mb = n / cfg.minibatches.max(1);
         self.charge(Phase::Gae, t1.elapsed().as_secs_f64());
-        // The minibatches' time is the critic's but for the actor steps in it.
-        let mut actor_s = 0.0;
-        let minibatches = Instant::now();
+        let settings = ActorSettings {
+            clip: cfg.clip,
+            entropy_coef: cfg.entropy_coef,
+            max_grad_norm: cfg.max_grad_norm,
+        };
+        let train_actor = self.iteration >= cfg.critic_warmup;
+        let side_by_side = cfg.threads >= 2 && train_actor;
+        let (mut actor_s, mut critic_s) = (0.0, 0.0);
         for _ in 0..cfg.epochs {
-            idx.shuffle(&mut self.rng);
+            b.ids.shuffle(&mut self.rng);
             for m in 0..cfg.minibatches {
-                let ids = Tensor::from_slice(&idx[m * mb..(m + 1) * mb], mb, &self.device)
-                    .map_err(err)?;
-                let o = obs_t.index_select(&ids, 0).map_err(err)?;
-                let a = actions_t.index_select(&ids, 0).map_err(err)?;
-                let olp = old_logp_t.index_select(&ids, 0).map_err(err)?;
-                let ad = adv_t.index_select(&ids, 0).map_err(err)?;
-                let rt = ret_t.index_select(&ids, 0).map_err(err)?;
-                // Actor (after the critic's warm-up).
-                if self.iteration >= cfg.critic_warmup {
+                let ids = &b.ids[m * mb..(m + 1) * mb];
+                let (actor, log_std, critic) = (
+                    &mut self.net.actor,
+                    &mut self.net.log_std,
+                    &mut self.net.critic,
+                );
+                let (actor_learner, critic_learner) =
+                    (&mut self.actor_learner, &mut self.critic_learner);
+                let (actor_batch, critic_batch, columns) =
+                    (&mut b.actor_batch, &mut b.critic_batch, &b.columns);
+                let mut actor_step = move || {
                     let t = Instant::now();
-                    self.actor_step(&o, &a, &olp, &ad)?;
-                    actor_s += t.elapsed().as_secs_f64();
+                    actor_batch.gather(ids, columns);
+                    actor_learner.step(actor, log_std, actor_batch, settings);
+                    t.elapsed().as_secs_f64()
+                };
+                let mut critic_step = move || {
+                    let t = Instant::now();
+                    critic_batch.gather(ids, columns);
+                    critic_learner.step(critic, critic_batch, cfg.value_coef, cfg.max_grad_norm);
+                    t.elapsed().as_secs_f64()
+                };
+                if side_by_side {
+                    // The two networks share nothing: their steps run on two threads.
+                    let t = Instant::now();
+                    let (a, c) = std::thread::scope(|scope| {
+                        let critic = scope.spawn(critic_step);
+                        let a = actor_step();
+                        (a, critic.join().expect("critic step"))
+                    });
+                    let wall = t.elapsed().as_secs_f64();
+                    actor_s += a;
+                    critic_s += c;
+                    // The faster of the two waits for the slower.
+                    self.profile.add(Phase::Idle, 2.0 * wall - a - c);
+                } else {
+                    if train_actor {
+                        actor_s += actor_step();
+                    }
+                    critic_s += critic_step();
                 }
-                // Critic.
-                let v = self.net.value(&o).map_err(err)?;
-                let value_loss = (v
-                    .sub(&rt)
-                    .map_err(err)?
-                    .sqr()
-                    .map_err(err)?
-                    .mean_all()
-                    .map_err(err)?
-                    * cfg.value_coef as f64)
-                    .map_err(err)?;
-                let mut grads = value_loss.backward().map_err(err)?;
-                clip_grads(&mut grads, &self.net.critic_vars(), cfg.max_grad_norm)?;
-                self.critic_opt.step(&grads).map_err(err)?;
             }
         }
-        self.charge(Phase::ActorUpdate, actor_s);
-        self.charge(
-            Phase::CriticUpdate,
-            minibatches.elapsed().as_secs_f64() - actor_s,
-        );
+        if side_by_side {
+            self.profile.add(Phase::ActorUpdate, actor_s);
+            self.profile.add(Phase::CriticUpdate, critic_s);
+            let others = cfg.threads.max(2) - 2;
+            self.profile
+                .add(Phase::Idle, (actor_s.max(critic_s)) * others as f64);
+        } else {
+            self.charge(Phase::ActorUpdate, actor_s);
+            self.charge(Phase::CriticUpdate, critic_s);
+        }
         let t2 = Instant::now();
         // Normaliser statistics from this rollout (used from the next rollout on).
-        let raw: Vec<[f32; OBS_DIM]> = all.iter().map(|t| t.raw_obs).collect();
-        self.norm.update(&raw);
+        b.raw.clear();
+        b.raw.extend(b.rollouts.iter().flatten().map(|t| t.raw_obs));
+        self.norm.update(&b.raw);
 
         self.env_steps += n as u64;
         self.iteration += 1;
@@ -426,8 +415,9 @@ impl<T: Task> Trainer<T> {
         for e in &mut self.envs {
             episodes.append(&mut e.finished);
         }
-        let mean_reward = all.iter().map(|t| t.reward).sum::<f32>() / n as f32;
-        let ls = self.net.log_std_values().map_err(err)?;
+        let mean_reward = b.rollouts.iter().flatten().map(|t| t.reward).sum::<f32>() / n as f32;
+        self.buffers = b;
+        let ls = self.net.log_std;
         let wall = self.wall_s();
         self.charge(Phase::Other, t2.elapsed().as_secs_f64());
         Ok(IterationStats {
@@ -447,35 +437,4 @@ impl<T: Task> Trainer<T> {
             update_s: t1.elapsed().as_secs_f64(),
         })
     }
-}
-
-/// Scales the gradients of `vars` so their global norm is at most `max_norm`.
-fn clip_grads(
-    grads: &mut candle_core::backprop::GradStore,
-    vars: &[candle_core::Var],
-    max_norm: f32,
-) -> Result<(), String> {
-    let mut sq = 0.0f32;
-    for v in vars {
-        if let Some(g) = grads.get(v.as_tensor()) {
-            sq += g
-                .sqr()
-                .map_err(err)?
-                .sum_all()
-                .map_err(err)?
-                .to_scalar::<f32>()
-                .map_err(err)?;
-        }
-    }
-    let norm = sq.sqrt();
-    if norm > max_norm && norm.is_finite() {
-        let scale = (max_norm / norm) as f64;
-        for v in vars {
-            if let Some(g) = grads.get(v.as_tensor()) {
-                let scaled = (g * scale).map_err(err)?;
-                grads.insert(v.as_tensor(), scaled);
-            }
-        }
-    }
-    Ok(())
 }

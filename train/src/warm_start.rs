@@ -65,10 +65,7 @@ impl<T: Task> Trainer<T> {
                 found: policy.clip(),
             });
         }
-        let ours = self
-            .net
-            .actor_dense()
-            .map_err(|e| WarmStartError::Weights(e.to_string()))?;
+        let ours = self.net.actor_dense();
         let theirs = policy.layers();
         if theirs.len() != ours.len() {
             return Err(WarmStartError::Layers {
@@ -89,7 +86,7 @@ impl<T: Task> Trainer<T> {
         }
         self.net
             .set_actor_dense(theirs)
-            .map_err(|e| WarmStartError::Weights(e.to_string()))?;
+            .map_err(WarmStartError::Weights)?;
         let (mean, std) = policy.normalisation();
         self.norm = RunningNorm::from_mean_std(&mean, &std, WARM_NORM_COUNT);
         Ok(())

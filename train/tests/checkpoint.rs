@@ -26,27 +26,15 @@ fn checkpoint_round_trip_restores_the_policy() {
         .unwrap();
 
     let mut b = trainer(2);
-    assert_ne!(
-        a.net.actor_dense().unwrap()[0].weight,
-        b.net.actor_dense().unwrap()[0].weight
-    );
+    assert_ne!(a.net.actor_dense()[0].weight, b.net.actor_dense()[0].weight);
     let curriculum = b.load_checkpoint(&dir).unwrap();
     assert_eq!(curriculum["assist_n"], 30.0);
     assert_eq!(b.env_steps, a.env_steps);
     assert_eq!(b.iteration, 2);
     assert_eq!(b.norm.mean, a.norm.mean);
     assert_eq!(b.norm.var, a.norm.var);
-    assert_eq!(
-        b.net.log_std_values().unwrap(),
-        a.net.log_std_values().unwrap()
-    );
-    for (la, lb) in a
-        .net
-        .actor_dense()
-        .unwrap()
-        .iter()
-        .zip(b.net.actor_dense().unwrap().iter())
-    {
+    assert_eq!(b.net.log_std.to_vec(), a.net.log_std.to_vec());
+    for (la, lb) in a.net.actor_dense().iter().zip(b.net.actor_dense().iter()) {
         assert_eq!(la.weight, lb.weight);
         assert_eq!(la.bias, lb.bias);
     }
@@ -69,13 +57,7 @@ fn a_std_ceiling_caps_a_resumed_policy() {
     let mut a = trainer(1);
     a.iterate().unwrap();
     a.save_checkpoint(&dir, serde_json::json!({})).unwrap();
-    assert!(
-        a.net
-            .log_std_values()
-            .unwrap()
-            .iter()
-            .all(|l| l.abs() < 0.02)
-    );
+    assert!(a.net.log_std.to_vec().iter().all(|l| l.abs() < 0.02));
 
     let mut b = trainer_with(2, Some(0.3));
     b.load_checkpoint(&dir).unwrap();
@@ -83,7 +65,7 @@ fn a_std_ceiling_caps_a_resumed_policy() {
     // The rollout sampled at ≤ 0.3; one iteration's Adam steps (12 at lr 3e-4) move the log-std
     // by well under 0.01 from there.
     let ceiling = 0.3f32.ln() + 0.01;
-    for l in b.net.log_std_values().unwrap() {
+    for l in b.net.log_std {
         assert!(l <= ceiling, "log-std {l} above the ceiling {ceiling}");
     }
     let _ = std::fs::remove_dir_all(&dir);

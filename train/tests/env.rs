@@ -7,7 +7,6 @@ mod common;
 
 use std::sync::{Arc, Mutex};
 
-use candle_core::Device;
 use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::onnx::load_mlp;
 use tinker_shared::NUM_JOINTS;
@@ -36,7 +35,7 @@ fn with_the_walking_network_taking_over_the_accounting_holds_too() {
 }
 
 fn check_accounting(world: SimWorld, task: FrnTask) {
-    let net = ActorCritic::new(32, 0.0, 1, &Device::Cpu).unwrap();
+    let net = ActorCritic::new(32, 0.0, 1);
     let norm = RunningNorm::default();
     let sampler = Arc::new(Mutex::new(Sampler::new(
         net.runtime_mlp(&norm).unwrap(),

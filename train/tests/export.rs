@@ -1,6 +1,5 @@
 //! The exported ONNX loads on the fast path and through tract, and the two agree.
 
-use candle_core::Device;
 use tinker_controller::Policy;
 use tinker_controller::observation::OBS_DIM;
 use tinker_controller::onnx::{Runtime, load_policy, load_tract};
@@ -14,14 +13,14 @@ use common::scratch;
 
 #[test]
 fn fast_path_agrees_with_tract() {
-    let net = ActorCritic::new(64, 0.0, 1, &Device::Cpu).unwrap();
+    let net = ActorCritic::new(64, 0.0, 1);
     // Make the last layer non-trivial (it is initialised ×0.01).
     let mut norm = RunningNorm::default();
     let batch: Vec<[f32; OBS_DIM]> = (0..50)
         .map(|k| std::array::from_fn(|i| ((i * 7 + k * 3) as f32 * 0.37).sin() * 2.0))
         .collect();
     norm.update(&batch);
-    let layers = net.actor_dense().unwrap();
+    let layers = net.actor_dense();
     let path = scratch("policy.onnx");
     std::fs::write(
         &path,
@@ -46,8 +45,8 @@ fn fast_path_agrees_with_tract() {
 
 #[test]
 fn wrong_shape_fails_with_the_expected_shape_named() {
-    let net = ActorCritic::new(16, 0.0, 1, &Device::Cpu).unwrap();
-    let mut layers = net.actor_dense().unwrap();
+    let net = ActorCritic::new(16, 0.0, 1);
+    let mut layers = net.actor_dense();
     // Drop three outputs: a 58 -> 7 network.
     let last = layers.last_mut().unwrap();
     last.outputs = 7;

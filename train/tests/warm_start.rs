@@ -20,7 +20,7 @@ fn exported_policy(name: &str) -> std::path::PathBuf {
     let mut t = frn_trainer(small_ppo(11));
     t.iterate().unwrap();
     t.iterate().unwrap();
-    let layers = t.net.actor_dense().unwrap();
+    let layers = t.net.actor_dense();
     let path = scratch(name);
     std::fs::write(
         &path,
@@ -33,7 +33,6 @@ fn exported_policy(name: &str) -> std::path::PathBuf {
 fn actor_weights(t: &Trainer<FrnTask>) -> Vec<Vec<f32>> {
     t.net
         .actor_dense()
-        .unwrap()
         .into_iter()
         .flat_map(|l| [l.weight, l.bias])
         .collect()
@@ -41,9 +40,10 @@ fn actor_weights(t: &Trainer<FrnTask>) -> Vec<Vec<f32>> {
 
 fn critic_weights(t: &Trainer<FrnTask>) -> Vec<Vec<f32>> {
     t.net
-        .critic_vars()
+        .critic
+        .layers
         .iter()
-        .map(|v| v.as_tensor().flatten_all().unwrap().to_vec1().unwrap())
+        .flat_map(|l| [l.weight.clone(), l.bias.clone()])
         .collect()
 }
 
@@ -52,7 +52,7 @@ fn a_warm_start_acts_as_the_exported_policy() {
     let path = exported_policy("a.onnx");
     let policy = load_mlp(&path).unwrap().expect("a plain MLP");
     let mut t = frn_trainer(small_ppo(12));
-    let log_std = t.net.log_std_values().unwrap();
+    let log_std = t.net.log_std.to_vec();
     t.warm_start(&policy).unwrap();
     // The normaliser is the file's (not only the outputs: with few samples behind it many
     // inputs clip, which would hide a wrong one), and the log-std stays the configured one.
@@ -64,7 +64,7 @@ fn a_warm_start_acts_as_the_exported_policy() {
             "std {a} against the file's {b}"
         );
     }
-    assert_eq!(t.net.log_std_values().unwrap(), log_std);
+    assert_eq!(t.net.log_std.to_vec(), log_std);
     let mut ours = t.net.runtime_mlp(&t.norm).unwrap();
     let mut theirs = policy.clone();
     let mut worst = 0.0f32;
@@ -91,11 +91,11 @@ fn the_critic_warms_up_alone() {
     });
     t.warm_start(&policy).unwrap();
     let (actor0, critic0) = (actor_weights(&t), critic_weights(&t));
-    let log_std0 = t.net.log_std_values().unwrap();
+    let log_std0 = t.net.log_std.to_vec();
     t.iterate().unwrap();
     assert_eq!(actor_weights(&t), actor0, "the actor moved in the warm-up");
     assert_eq!(
-        t.net.log_std_values().unwrap(),
+        t.net.log_std.to_vec(),
         log_std0,
         "the log-std moved in the warm-up"
     );

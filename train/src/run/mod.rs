@@ -444,10 +444,7 @@ pub(crate) fn train_loop<T: Task, R: Run<T>>(
                 progress: &mut dyn Progress|
      -> Result<(), TrainError> {
         let t = Instant::now();
-        let layers = trainer
-            .net
-            .actor_dense()
-            .map_err(|e| TrainError::Trainer(e.to_string()))?;
+        let layers = trainer.net.actor_dense();
         let mut state = run.checkpoint_state();
         let start = match &started_from {
             Some(from) => format!(" of a fine-tune of {from}"),
