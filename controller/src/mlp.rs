@@ -241,6 +241,20 @@ impl Mlp {
 
     /// Forward pass into `out`; allocation-free.
     pub fn forward(&mut self, obs: &[f32; OBS_DIM], out: &mut [f32; NUM_JOINTS]) {
+        let activation = self.activation;
+        self.forward_with(obs, out, |x| activation.apply(x));
+    }
+
+    /// [`Mlp::forward`] with `hidden` as the hidden layers' activation in place of the
+    /// network's own: for a trainer whose update evaluates its activation another way (a
+    /// vectorised tanh) and wants its rollout to act on the same numbers. The runtime uses
+    /// [`Mlp::forward`].
+    pub fn forward_with(
+        &mut self,
+        obs: &[f32; OBS_DIM],
+        out: &mut [f32; NUM_JOINTS],
+        hidden: impl Fn(f32) -> f32,
+    ) {
         for i in 0..OBS_DIM {
             self.a[i] = ((obs[i] - self.mean[i]) * self.inv_std[i]).clamp(-self.clip, self.clip);
         }
@@ -249,7 +263,7 @@ impl Mlp {
             layer.apply(&self.a, &mut self.b);
             if k + 1 < n {
                 for v in &mut self.b[..layer.outputs] {
-                    *v = self.activation.apply(*v);
+                    *v = hidden(*v);
                 }
             }
             std::mem::swap(&mut self.a, &mut self.b);

@@ -14,7 +14,6 @@
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 
-use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::onnx::load_mlp;
 use tinker_controller::posture::tilt_deg;
 use tinker_shared::NUM_JOINTS;
@@ -22,6 +21,7 @@ use tinker_sim::{FieldSpec, RobotModel, Scene, SimConfig, SimWorld};
 use tinker_train::curriculum::Assist;
 use tinker_train::env::{Env, Sampler};
 use tinker_train::frn::{FrnTask, Site};
+use tinker_train::frozen::FrozenPolicy;
 use tinker_train::net::RunningNorm;
 use tinker_train::recorded::{self, RecordedStart, load_recorded_starts};
 
@@ -37,7 +37,7 @@ fn main() -> Result<(), String> {
     let where_it_lay = take_flag(&mut all, "--where-it-lay");
     // The walking network that takes the robot once up, as in a match (default: the zero stand).
     let handover_bskn = match take_value(&mut all, "--handover-bskn")? {
-        Some(file) => Some(MlpPolicy::new(file.clone(), plain_mlp(&file)?)),
+        Some(file) => Some(FrozenPolicy::new(file.clone(), plain_mlp(&file)?)),
         None => None,
     };
     let urdf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tinker.urdf");

@@ -50,9 +50,9 @@
 //! seen in training, and it fell again within the second the recovery must hold, over and over
 //! (traced in the seed-1 300 s match: 6 of the 7 downs longer than 8 s were such chains).
 
+use crate::frozen::FrozenPolicy;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::observation::gravity_in_body;
 use tinker_controller::posture::{FALL_HEIGHT_M, Posture, PostureFsm, RiseRule, is_fallen_raw};
 use tinker_controller::{Policy, TickConfig};
@@ -174,7 +174,7 @@ pub struct BsknTask {
     /// The second robot, when this environment's scene has one.
     pub opponent: Option<Opponent>,
     /// The frozen FRN in the fallen slot, and the share of episodes that start lying.
-    pub getup: Option<(MlpPolicy, f64)>,
+    pub getup: Option<(FrozenPolicy, f64)>,
     /// Get-up start: the controller's own posture state machine, fed as the tick feeds it
     /// (None once handed over, and in standing starts).
     getting_up: Option<PostureFsm>,

@@ -239,7 +239,10 @@ pub fn fast_tanh(x: f32) -> f32 {
     const ROUND: f32 = 12_582_912.0; // 1.5 · 2^23: adding and subtracting it rounds to an integer.
     let x = x.clamp(-9.0, 9.0);
     let t = x * (2.0 * std::f32::consts::LOG2_E);
-    let n = (t + ROUND) - ROUND;
+    // t + ROUND holds round(t) in its low mantissa bits: n as a float, and as an integer
+    // from the bits (integer lanes, so the loop stays vectorised; `as i32` would not).
+    let shifted = t + ROUND;
+    let n = shifted - ROUND;
     let u = (t - n) * std::f32::consts::LN_2;
     // e^u for |u| ≤ ln2 / 2, Taylor to u^7 (remainder < 4e-9).
     let p = 1.0
@@ -248,7 +251,8 @@ pub fn fast_tanh(x: f32) -> f32 {
                 + u * (1.0 / 6.0
                     + u * (1.0 / 24.0
                         + u * (1.0 / 120.0 + u * (1.0 / 720.0 + u * (1.0 / 5040.0)))))));
-    let scale = f32::from_bits(((n as i32 + 127) as u32) << 23);
+    let k = shifted.to_bits().wrapping_sub(ROUND.to_bits());
+    let scale = f32::from_bits(k.wrapping_add(127) << 23);
     1.0 - 2.0 / (p * scale + 1.0)
 }
 

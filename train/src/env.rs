@@ -86,7 +86,9 @@ impl SamplingPolicy {
     fn draw(&mut self, observation: &[f32; OBS_DIM], action: &mut [f32; NUM_JOINTS]) {
         let mut s = self.0.lock().expect("sampler lock");
         let mut mean = [0.0f32; NUM_JOINTS];
-        s.mlp.forward(observation, &mut mean);
+        // The update's tanh, so the log-probabilities it recomputes are of the same means.
+        s.mlp
+            .forward_with(observation, &mut mean, crate::dense::fast_tanh);
         let mut logp = 0.0f32;
         let ln_2pi = (2.0 * std::f32::consts::PI).ln();
         for i in 0..NUM_JOINTS {

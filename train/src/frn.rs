@@ -50,10 +50,10 @@
 use std::f64::consts::FRAC_PI_2;
 use std::sync::Arc;
 
+use crate::frozen::FrozenPolicy;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::TickConfig;
-use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::observation::gravity_in_body;
 use tinker_controller::policy::Policy;
 use tinker_controller::posture::RiseRule;
@@ -101,7 +101,7 @@ pub struct FrnTask {
     /// starts in this environment and lost more falls in matches — it handed the BSKN robots
     /// still flying up (torso 0.37–0.41 m, up to 10–12 rad/s), which the zero stand holds and
     /// the walking network does not (BENCHMARKS.md "Where it lay").
-    pub handover_bskn: Option<MlpPolicy>,
+    pub handover_bskn: Option<FrozenPolicy>,
     /// Whether the last state passed the posture test (the assist is off while it does).
     standing_now: bool,
     /// Episodes ended since the curriculum last read them: start and success.

@@ -10,6 +10,7 @@ pub mod dense;
 pub mod env;
 pub mod export;
 pub mod frn;
+pub mod frozen;
 pub mod net;
 pub mod opponent;
 pub mod ppo;

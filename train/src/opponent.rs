@@ -4,8 +4,8 @@
 //! in training those states are never seen (issue 7: "an opponent robot present in part of the
 //! episodes").
 
+use crate::frozen::FrozenPolicy;
 use rand_chacha::ChaCha8Rng;
-use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::{Controller, TickConfig};
 use tinker_sim::field::ground_distance;
 use tinker_sim::{FieldSpec, Placement, SimWorld};
@@ -22,8 +22,8 @@ const START_CLEARANCE: f64 = 0.8;
 /// The frozen opponent: its policies and a controller of its own, ticked before each physics
 /// step on the readings of robot [`OPPONENT`].
 pub struct Opponent {
-    bskn: MlpPolicy,
-    frn: MlpPolicy,
+    bskn: FrozenPolicy,
+    frn: FrozenPolicy,
     config: TickConfig,
     controller: Controller,
     tick: u64,
@@ -32,7 +32,7 @@ pub struct Opponent {
 impl Opponent {
     /// The opponent with the runtime's tick (`config`: `TickConfig::walking()`, with the
     /// learner's rise rule) as training runs it (`env::as_trained`).
-    pub fn new(bskn: MlpPolicy, frn: MlpPolicy, config: TickConfig) -> Self {
+    pub fn new(bskn: FrozenPolicy, frn: FrozenPolicy, config: TickConfig) -> Self {
         let config = crate::env::as_trained(config);
         let controller = fresh_controller(&bskn, &frn, &config);
         Self {
@@ -74,7 +74,7 @@ impl Opponent {
     }
 }
 
-fn fresh_controller(bskn: &MlpPolicy, frn: &MlpPolicy, config: &TickConfig) -> Controller {
+fn fresh_controller(bskn: &FrozenPolicy, frn: &FrozenPolicy, config: &TickConfig) -> Controller {
     Controller::new(
         config.clone(),
         Box::new(bskn.clone()),

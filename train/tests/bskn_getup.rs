@@ -6,12 +6,12 @@ mod common;
 
 use std::sync::{Arc, Mutex};
 
-use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::onnx::load_mlp;
 use tinker_controller::posture::tilt_deg;
 use tinker_sim::FieldSpec;
 use tinker_train::bskn::BsknTask;
 use tinker_train::env::{Env, Sampler};
+use tinker_train::frozen::FrozenPolicy;
 use tinker_train::net::RunningNorm;
 
 fn asset(relative: &str) -> std::path::PathBuf {
@@ -34,7 +34,7 @@ fn getup_starts_reward_nothing_until_the_frn_hands_over() {
     sampler.deterministic = true;
     let sampler = Arc::new(Mutex::new(sampler));
     let mut task = BsknTask::new(field);
-    task.getup = Some((MlpPolicy::new("frn".to_string(), frn), 1.0));
+    task.getup = Some((FrozenPolicy::new("frn".to_string(), frn), 1.0));
     let mut env = Env::new(world, task, sampler.clone(), 2000, 11);
     let start_tilt = tilt_deg(env.world.readings().imu.orientation);
     assert!(

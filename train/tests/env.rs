@@ -7,13 +7,13 @@ mod common;
 
 use std::sync::{Arc, Mutex};
 
-use tinker_controller::mlp::MlpPolicy;
 use tinker_controller::onnx::load_mlp;
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::{FieldSpec, SimConfig, SimWorld};
 use tinker_train::curriculum::Assist;
 use tinker_train::env::{Env, Sampler};
 use tinker_train::frn::FrnTask;
+use tinker_train::frozen::FrozenPolicy;
 use tinker_train::net::{ActorCritic, RunningNorm};
 
 #[test]
@@ -30,7 +30,7 @@ fn with_the_walking_network_taking_over_the_accounting_holds_too() {
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/policies/bskn.onnx");
     let mlp = load_mlp(&path).unwrap().expect("a plain MLP");
     let mut task = FrnTask::new(Assist::new(90.0));
-    task.handover_bskn = Some(MlpPolicy::new("bskn", mlp));
+    task.handover_bskn = Some(FrozenPolicy::new("bskn", mlp));
     check_accounting(common::field_world(FieldSpec::default()), task);
 }
 

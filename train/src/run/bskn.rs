@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
+use crate::frozen::FrozenPolicy;
 use tinker_controller::TickConfig;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, shipped_asset};
-use tinker_controller::mlp::MlpPolicy;
 use tinker_sim::{FieldSpec, Placement, Scene, SimWorld};
 
 use super::curve::CurveKind;
@@ -181,7 +181,7 @@ pub fn train_bskn(
         })?;
     }
     let field = FieldSpec::default();
-    let load = |given: &Option<PathBuf>, default: &str| -> Result<MlpPolicy, TrainError> {
+    let load = |given: &Option<PathBuf>, default: &str| -> Result<FrozenPolicy, TrainError> {
         load_frozen(&given.clone().unwrap_or_else(|| shipped_asset(default)))
     };
     let with_opponent = (common.envs as f64 * args.opponent_share).round() as usize;

@@ -14,7 +14,9 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use tinker_controller::mlp::{Mlp, MlpPolicy};
+use tinker_controller::mlp::Mlp;
+
+use crate::frozen::FrozenPolicy;
 use tinker_controller::onnx::{load_mlp, model_doc};
 use tinker_controller::posture::RiseRule;
 use tinker_sim::{RobotModel, SimConfig};
@@ -531,9 +533,9 @@ pub(crate) fn train_loop<T: Task, R: Run<T>>(
 
 /// A frozen policy for a training environment (the other network of a hand-over, an opponent's):
 /// a plain-MLP ONNX, loaded for the fast in-process path.
-pub fn load_frozen(path: &Path) -> Result<MlpPolicy, TrainError> {
+pub fn load_frozen(path: &Path) -> Result<FrozenPolicy, TrainError> {
     let mlp = load_plain_mlp(path, "loading", "a frozen policy must be one")?;
-    Ok(MlpPolicy::new(path.display().to_string(), mlp))
+    Ok(FrozenPolicy::new(path.display().to_string(), mlp))
 }
 
 /// A plain-MLP ONNX (this project's own 58 → … → 10 export, which the trainers run in process),
