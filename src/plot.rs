@@ -142,10 +142,23 @@ pub fn training_curve(
     points: &[(f64, f64)],
     secondary: Option<(&str, &[(f64, f64)])>,
 ) -> anyhow::Result<()> {
+    let label = format!("{y_desc} (moving average of 21 iterations)");
+    training_curves(path, title, y_desc, &[(label.as_str(), points)], secondary)
+}
+
+/// Several runs' rewards on one training figure (each a moving average over its raw line, in
+/// its own colour), with an optional second quantity on the right axis.
+pub fn training_curves(
+    path: &Path,
+    title: &str,
+    y_desc: &str,
+    runs: &[(&str, &[(f64, f64)])],
+    secondary: Option<(&str, &[(f64, f64)])>,
+) -> anyhow::Result<()> {
     let root = figure(path)?;
-    let x_max = points.iter().map(|p| p.0).fold(1.0, f64::max);
-    let (y_min, y_max) = points
-        .iter()
+    let all = || runs.iter().flat_map(|(_, p)| p.iter());
+    let x_max = all().map(|p| p.0).fold(1.0, f64::max);
+    let (y_min, y_max) = all()
         .map(|p| p.1)
         .filter(|y| y.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
@@ -175,16 +188,33 @@ pub fn training_curve(
         .x_label_formatter(&|x| format!("{:.1}M", x / 1e6))
         .label_style(("sans-serif", 18))
         .draw()?;
-    let raw = Palette99::pick(0).mix(0.25);
-    chart.draw_series(LineSeries::new(points.iter().copied(), raw.stroke_width(1)))?;
-    let line = Palette99::pick(0).to_rgba();
-    chart
-        .draw_series(LineSeries::new(
-            moving_average(points),
-            line.stroke_width(3),
-        ))?
-        .label(format!("{y_desc} (moving average of 21 iterations)"))
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line.stroke_width(3)));
+    // The first run in the single-curve figure's colour; the secondary quantity's is pick(1).
+    const RUNS: [RGBColor; 5] = [
+        RGBColor(230, 25, 75),
+        RGBColor(30, 90, 220),
+        RGBColor(0, 150, 60),
+        RGBColor(150, 60, 180),
+        RGBColor(230, 130, 0),
+    ];
+    for (i, (label, points)) in runs.iter().enumerate() {
+        let colour = if runs.len() == 1 {
+            Palette99::pick(0).to_rgba()
+        } else {
+            RUNS[i % RUNS.len()].to_rgba()
+        };
+        let raw = colour.mix(0.25);
+        chart.draw_series(LineSeries::new(points.iter().copied(), raw.stroke_width(1)))?;
+        let line = colour.to_rgba();
+        chart
+            .draw_series(LineSeries::new(
+                moving_average(points),
+                line.stroke_width(3),
+            ))?
+            .label(label.to_string())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], line.stroke_width(3))
+            });
+    }
     if let Some((name, s)) = secondary {
         chart
             .configure_secondary_axes()

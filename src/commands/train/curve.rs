@@ -1,7 +1,7 @@
 //! A training curve's picture, drawn from its CSV: the reward per step and one more column
 //! (the FRN's assist force, the BSKN's goal rate) over env steps — the paper's Fig. 5 and 6.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use tinker_train::run::curve::CurveKind;
@@ -48,5 +48,45 @@ fn plot_csv(
         }
     }
     crate::plot::training_curve(png, title, y_desc, &reward, Some((label, &secondary)))
+        .with_context(|| format!("writing {}", png.display()))
+}
+
+/// The reward curves of several runs of one network on one figure, each labelled by its file's
+/// folder and name (a before/after comparison, seeds side by side).
+pub fn plot_runs(kind: CurveKind, csvs: &[PathBuf], png: &Path) -> anyhow::Result<()> {
+    let mut runs = Vec::new();
+    for csv in csvs {
+        let text =
+            std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
+        let points: Vec<(f64, f64)> = text
+            .lines()
+            .skip(1)
+            .filter_map(|line| {
+                let f: Vec<&str> = line.split(',').collect();
+                let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
+                Some((num(1)?, num(4)?))
+            })
+            .collect();
+        // The folder and the file: runs of one recipe often differ only in their folder.
+        let stem = csv.file_stem().map(|s| s.to_string_lossy().into_owned());
+        let folder = csv
+            .parent()
+            .and_then(|p| p.file_name())
+            .map(|s| s.to_string_lossy().into_owned());
+        let name = match (folder, stem) {
+            (Some(d), Some(f)) => format!("{d}/{f}"),
+            (_, f) => f.unwrap_or_default(),
+        };
+        runs.push((name, points));
+    }
+    let (title, y_desc) = match kind {
+        CurveKind::Frn => ("FRN training runs", "mean reward per action"),
+        CurveKind::Bskn => ("BSKN training runs", "mean reward per step"),
+    };
+    let runs: Vec<(&str, &[(f64, f64)])> = runs
+        .iter()
+        .map(|(n, p)| (n.as_str(), p.as_slice()))
+        .collect();
+    crate::plot::training_curves(png, title, y_desc, &runs, None)
         .with_context(|| format!("writing {}", png.display()))
 }

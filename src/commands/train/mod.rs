@@ -21,12 +21,17 @@ pub enum Train {
     Frn(frn::FrnArgs),
     /// The ball-seeking-and-kicking network (BSKN).
     Bskn(bskn::BsknArgs),
-    /// Redraw a training curve PNG from its CSV (FRN or BSKN; e.g. after trimming or merging runs).
+    /// Redraw a training curve PNG from its CSV (FRN or BSKN; e.g. after trimming or merging
+    /// runs), or with --with draw several runs' rewards on one figure.
     Curve {
-        /// The curve CSV `tinker train frn` wrote.
+        /// The curve CSV `tinker train frn|bskn` wrote.
         csv: PathBuf,
         /// The PNG to write (default: the CSV's path with .png).
         png: Option<PathBuf>,
+        /// More runs' curve CSVs (of the same network) to draw beside the first, each
+        /// labelled by its file name.
+        #[arg(long = "with")]
+        with: Vec<PathBuf>,
     },
 }
 
@@ -122,11 +127,17 @@ pub fn run(cmd: Train) -> anyhow::Result<()> {
     match cmd {
         Train::Frn(args) => frn::run(args),
         Train::Bskn(args) => bskn::run(args),
-        Train::Curve { csv, png } => {
+        Train::Curve { csv, png, with } => {
             let png = png.unwrap_or_else(|| csv.with_extension("png"));
             let text = std::fs::read_to_string(&csv)
                 .map_err(|e| anyhow::anyhow!("reading {}: {e}", csv.display()))?;
-            plot_curve(CurveKind::of(&text), &csv, &png)?;
+            let kind = CurveKind::of(&text);
+            if with.is_empty() {
+                plot_curve(kind, &csv, &png)?;
+            } else {
+                let runs: Vec<PathBuf> = std::iter::once(csv).chain(with).collect();
+                curve::plot_runs(kind, &runs, &png)?;
+            }
             eprintln!("wrote {}", png.display());
             Ok(())
         }
