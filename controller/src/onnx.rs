@@ -3,7 +3,7 @@
 //! Plain MLP graphs — optional observation normalisation (Sub, Div, Clip), then Gemm (or MatMul
 //! and Add) layers with Tanh / Elu / Relu between — become an allocation-free [`Mlp`]: the
 //! real-time path. Any other graph runs through tract-onnx, with a warning, because tract
-//! allocates on every run (STACK.md A4). Shapes are checked at load: [1, 58] → [1, 10].
+//! allocates on every run (docs/sources.md §7). Shapes are checked at load: [1, 58] → [1, 10].
 //! ML-Agents exports are accepted too: input `obs_0`, output `deterministic_continuous_actions`
 //! (preferred) or `continuous_actions`, actions clamp(x, −3, 3)/3.
 

@@ -1,4 +1,4 @@
-//! The open-loop gait oscillator and the target law θ = d_h·u_f + d_0 + k·a (FIGURES.md §3.3).
+//! The open-loop gait oscillator and the target law θ = d_h·u_f + d_0 + k·a (docs/sources.md §2).
 //!
 //! Within a gait cycle of 2·T1 ticks the right leg swings first (u_f1 rises and falls over T1
 //! ticks), then the left (u_f2). Hip pitch, knee and ankle follow the swing signal with the crouch

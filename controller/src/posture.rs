@@ -9,7 +9,7 @@ pub const FALL_TILT_DEG: f64 = 25.0;
 
 /// Base-origin height below which the robot counts as fallen, metres above the ground.
 ///
-/// Measured in this simulator (STACK.md A7): standing 0.30–0.32 m, the oscillator's mean
+/// Measured in this simulator (docs/sources.md §6): standing 0.30–0.32 m, the oscillator's mean
 /// 0.29–0.32 m, lying on back, front or side 0.150–0.154 m. 0.22 m sits between with a margin of
 /// ~7 cm either way; tilt usually catches a fall first, the height mainly detects lying.
 pub const FALL_HEIGHT_M: f64 = 0.22;
@@ -52,7 +52,7 @@ pub fn is_fallen_raw(q_wxyz: [f64; 4], base_height_m: f64) -> bool {
 pub const RISE_TILT_DEG: f64 = 22.0;
 
 /// Highest base height a rise rule may ask for, m: the oscillator's stance is 0.29–0.32 m
-/// (STACK.md A7) and its mean as low as 0.29, so a line above 0.28 could keep a standing robot
+/// (docs/sources.md §6) and its mean as low as 0.29, so a line above 0.28 could keep a standing robot
 /// "fallen".
 pub const RISE_HEIGHT_MAX_M: f64 = 0.28;
 

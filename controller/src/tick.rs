@@ -1,6 +1,6 @@
 //! The controller tick: one pure step over (state, clock, internal state) → command.
 //!
-//! Order, as in DESIGN.md: check the newest state; posture (debounced); oscillator phase from the
+//! Order, as in the paper's method (docs/sources.md §3): check the newest state; posture (debounced); oscillator phase from the
 //! tick index; observation; policy (both during a switch, blended; the FRN's action held at
 //! zero while a get-up is retried, `retry`); low-pass the action;
 //! targets θ = d_h·u_f + d_0 + k·u, clamped to the limits and rate-limited; the command.

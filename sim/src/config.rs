@@ -1,4 +1,4 @@
-//! Simulator configuration, with the defaults measured to hold Tinker up (STACK.md A3, A7).
+//! Simulator configuration, with the defaults measured to hold Tinker up (docs/sources.md §5, §6).
 //!
 //! Every figure is configurable from TOML (`assets/sim.toml` documents each one); the defaults
 //! here are the ones that file states, and a test keeps the two equal.

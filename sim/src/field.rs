@@ -39,12 +39,12 @@ pub struct FieldSpec {
 impl Default for FieldSpec {
     /// 6 m × 4 m inside low walls, goals 1.5 m × 0.6 m deep, a 0.07 m, 0.2 kg ball.
     ///
-    /// Why: the robot is 0.64 m tall and walks 0.3 m/s (STACK.md A9), so 6 m is a 20 s run end
+    /// Why: the robot is 0.64 m tall and walks 0.3 m/s (docs/sources.md §9), so 6 m is a 20 s run end
     /// to end — long enough for play, short enough that a 60 s trial has time to score. A 1.5 m
     /// goal is 7× the robot's stance width: scoring takes aim but not precision it lacks. The
     /// ball's 0.14 m diameter is below the robot's knee and about its foot's length (0.16 m), so
     /// a step kicks it; 0.2 kg is a light foam-core ball, the robot's 9.9 kg moves it easily.
-    /// Linear damping 0.3 is the reference probe's (STACK.md A10); its angular 1.0 stopped a
+    /// Linear damping 0.3 is the reference probe's (docs/sources.md §9); its angular 1.0 stopped a
     /// 1 m/s ball within 1.45 m, short for a 6 m field, so 0.5 here (2.0 m).
     fn default() -> Self {
         Self {

@@ -2,7 +2,7 @@
 //! joints again, spawning in a pose with the soles on the ground, and reading joint state.
 //!
 //! Reduced coordinates (multibody) are the only joint model measured to hold the robot at
-//! dt = 10 ms (STACK.md A3); impulse joints sag and fall. The loader maps each URDF axis onto the
+//! dt = 10 ms (docs/sources.md §5); impulse joints sag and fall. The loader maps each URDF axis onto the
 //! joint's `AngX`, so a joint coordinate equals the URDF joint value, axis sign included.
 
 use rapier3d::prelude::*;

@@ -40,7 +40,7 @@ fn stands_ten_seconds_in_the_nominal_pose() {
 fn spawns_with_soles_on_the_ground() {
     let world = common::world();
     let r = world.readings();
-    // FIGURES.md 1.4: base-origin height 0.3171 m in the d0 = 0.5 crouch.
+    // docs/sources.md §1: base-origin height 0.3171 m in the d0 = 0.5 crouch.
     let z = r.truth.base_position[2];
     assert!((z - 0.3171).abs() < 1e-3, "spawn height {z}");
     assert!(posture::tilt_deg(r.imu.orientation) < 1e-3);
@@ -152,7 +152,7 @@ fn damping_mode_sinks_slowly_but_does_not_hold() {
 
 #[test]
 fn lateral_push_knocks_it_over_and_a_nudge_does_not() {
-    // Measured threshold at kp 100: ~8 N·s lateral (STACK.md A7); 10 N·s is 1.25x.
+    // Measured threshold at kp 100: ~8 N·s lateral (docs/sources.md §6); 10 N·s is 1.25x.
     let mut world = common::world();
     run(&mut world, 1.0);
     world.push([0.0, 10.0, 0.0]);

@@ -10,7 +10,7 @@
 //! policy's job. Robot 0 learns and attacks the east (+x) goal.
 //!
 //! Reward per step — the paper's four terms, then the ball terms the task needs, the sum clipped
-//! at ≥ 0 (STACK.md A9: with a fall ending the episode, a step reward that can go negative teaches
+//! at ≥ 0 (docs/sources.md §9: with a fall ending the episode, a step reward that can go negative teaches
 //! the robot to fall early; clipped, the walk was learned in ~0.5 M steps):
 //! - R_progress = α·clamp(v_fwd, −0.3, 0.3), forward speed along the heading, α = 1. Capped at
 //!   the walk's 0.3 m/s: uncapped, the reference probe sped up and fell (A10).
@@ -107,7 +107,7 @@ impl Default for BsknWeights {
     }
 }
 
-/// Speed cap of the progress and seek terms, m/s (the walk's speed, STACK.md A9).
+/// Speed cap of the progress and seek terms, m/s (the walk's speed, docs/sources.md §9).
 const SPEED_CAP: f64 = 0.3;
 /// A shot: the ball brought this much closer to the target goal's centre, m (the corner
 /// scenario's definition; training counts the same).

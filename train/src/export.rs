@@ -1,7 +1,7 @@
 //! ONNX export of a policy: input `obs` [1, 58] → Sub(mean) → Div(std) → Clip(±5) → Gemm → Tanh
 //! → Gemm → Tanh → Gemm → output `actions` [1, 10]. Built from the prost types tract-onnx
 //! re-exports (opset 13, IR 8), weights as little-endian raw data; the runtime's fast path reads
-//! exactly this pattern, and tract loads it too (STACK.md A6).
+//! exactly this pattern, and tract loads it too (docs/sources.md §8).
 
 use prost::Message;
 use tinker_controller::mlp::Dense;

@@ -20,7 +20,7 @@
 //! - R_height = clamp((z − 0.15) / 0.16, 0, 1), the torso-origin height from lying (0.15 m) to
 //!   standing (0.31 m). Added because with R_up + R_act alone PPO settles in a half-up "sit"
 //!   (tilt 25–34°, torso 0.20–0.24 m) and never leaves the assist: R_up = cos(tilt) is flat near
-//!   upright, so the last 30° pay less than they cost in action (measured, STACK.md A8: three runs
+//!   upright, so the last 30° pay less than they cost in action (measured, docs/sources.md §9: three runs
 //!   stalled at 60–70 N; with this term the assist reached 0 after ~7 M steps).
 //! - R_stand = 1 while the controller's own line for "up again" is met (its rise rule: tilt
 //!   ≤ 22° and torso ≥ 0.22 m, `posture::RiseRule`; the paper's 25° when the shipped FRN was
@@ -167,7 +167,7 @@ impl Start {
 }
 
 /// A push that knocks a standing Tinker down: a direction uniform around the robot, a magnitude
-/// 1.0–1.4× the measured threshold in that direction (STACK.md A7: ~4 N·s forward/backward,
+/// 1.0–1.4× the measured threshold in that direction (docs/sources.md §6: ~4 N·s forward/backward,
 /// ~8 N·s sideways; the ellipse 5 / 10 N·s is 1.25× those), in the world frame of a robot facing
 /// `yaw`. The recovery evaluation draws its pushes from here too.
 pub fn knock_down_impulse(rng: &mut impl Rng, yaw: f64) -> [f64; 3] {

@@ -17,7 +17,7 @@ use crate::net::{ActorCritic, RunningNorm};
 use crate::profile::{self, Phase, PhaseTimes};
 use crate::update::{ActorLearner, ActorSettings, Columns, CriticLearner, Minibatch};
 
-/// PPO hyper-parameters (STACK.md A8's working set).
+/// PPO hyper-parameters (docs/sources.md §9's working set).
 #[derive(Debug, Clone)]
 pub struct PpoConfig {
     pub envs: usize,
