@@ -198,7 +198,7 @@ fn a_second_controller_is_refused() {
     // win the race, and the *first* would be the one refused.
     let command = tinker_shared::services::command_service(&id);
     let deadline = Instant::now() + Duration::from_secs(10);
-    while !tinker_controller::transport::services_of(&id).contains(&command) {
+    while !tinker_shared::transport::services_of(&id).contains(&command) {
         assert!(
             first.try_wait().unwrap().is_none(),
             "the first controller exited before its command service appeared"

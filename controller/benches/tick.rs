@@ -6,9 +6,9 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use tinker_controller::mlp::{Activation, Dense, Mlp, MlpPolicy};
 use tinker_controller::observation::OBS_DIM;
-use tinker_controller::transport::{ControllerPorts, RobotPorts};
 use tinker_controller::{Controller, TickConfig, TickInput, ZeroPolicy};
 use tinker_shared::NUM_JOINTS;
+use tinker_shared::transport::{ControllerPorts, RobotPorts};
 use tinker_shared::{JointCommand, RobotState};
 
 fn standing(seq: u64) -> RobotState {

@@ -12,7 +12,6 @@ use tinker_shared::services::DEFAULT_ROBOT_ID;
 
 use std::path::{Path, PathBuf};
 
-use crate::clock;
 use crate::onnx::{PolicyError, load_policy_bytes, read_policy_file};
 use crate::posture::RiseRule;
 use crate::recorder::Recorder;
@@ -21,8 +20,9 @@ use crate::runner::{self, Pacing, RunLimits, RunReport};
 use crate::safety::RejectionCounts;
 use crate::tick::{Controller, TickConfig};
 use crate::tlog::{PolicySource, StreamHeader, TickRecord, TlogError};
-use crate::transport::{ControllerPorts, TransportError};
 use crate::{Policy, ZeroPolicy};
+use tinker_shared::clock;
+use tinker_shared::transport::{ControllerPorts, TransportError};
 
 /// Options of the controller process.
 #[derive(clap::Args, Debug, Clone)]

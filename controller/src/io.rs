@@ -5,7 +5,7 @@
 
 use tinker_shared::{JointCommand, RobotState};
 
-use crate::transport::{ControllerPorts, TransportError};
+use tinker_shared::transport::{ControllerPorts, TransportError};
 
 /// What the controller needs from the robot.
 pub trait RobotIo {

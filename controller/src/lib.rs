@@ -5,7 +5,6 @@
 //! (state, clock, internal state) → command; the clock and the transport sit outside it.
 
 pub mod app;
-pub mod clock;
 pub mod io;
 pub mod mlp;
 pub mod observation;
@@ -20,7 +19,6 @@ pub mod runner;
 pub mod safety;
 pub mod tick;
 pub mod tlog;
-pub mod transport;
 
 pub use policy::{Policy, ZeroPolicy};
 pub use tick::{Controller, TickConfig, TickInput, TickStats};

@@ -11,10 +11,10 @@ use std::time::Duration;
 
 use tinker_shared::{JointCommand, RobotState};
 
-use crate::clock;
 use crate::io::RobotIo;
 use crate::tick::{Controller, TickInput, TickStats};
-use crate::transport::TransportError;
+use tinker_shared::clock;
+use tinker_shared::transport::TransportError;
 
 /// How the loop is paced.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -12,9 +12,9 @@ use std::time::Duration;
 
 use hdrhistogram::Histogram;
 use serde::Serialize;
-use tinker_controller::clock;
-use tinker_controller::transport::{RobotPorts, TransportError};
+use tinker_shared::clock;
 use tinker_shared::messages::{WirePolicy, WirePosture, state_flags};
+use tinker_shared::transport::{RobotPorts, TransportError};
 use tinker_shared::{JOINTS, JointCommand, NUM_JOINTS};
 
 use crate::bridge;
@@ -303,7 +303,7 @@ impl<'a> Link<'a> {
         state.commands_applied = self.report.commands_applied;
         state.commands_rejected = self.report.commands_rejected;
         state.session = run.session;
-        if tinker_controller::posture::is_fallen_raw(state.imu_orientation, state.base_height) {
+        if tinker_shared::fall::is_fallen_raw(state.imu_orientation, state.base_height) {
             self.report.fell = true;
             self.report.first_fallen_step.get_or_insert(step);
         }
@@ -455,7 +455,7 @@ impl<'a> Link<'a> {
             report.hop_samples = Some(self.intake.hops.samples());
         }
         let last = hw.readings();
-        report.final_tilt_deg = tinker_controller::posture::tilt_deg(last.imu.orientation);
+        report.final_tilt_deg = tinker_shared::fall::tilt_deg(last.imu.orientation);
         report.final_base_height_m = last.truth.base_position[2];
         report.cleaned_dead_nodes = self.ports.cleaned_dead_nodes;
         report.stopped_by_signal = stop;

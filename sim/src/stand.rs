@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use serde::Serialize;
-use tinker_controller::posture;
+use tinker_shared::fall;
 
 use crate::sensors::SensorReadings;
 use crate::world::SimWorld;
@@ -40,12 +40,12 @@ impl PostureTrack {
     pub fn record(&mut self, r: &SensorReadings) {
         let p = r.truth.base_position;
         let q = r.truth.base_orientation;
-        self.max_tilt_deg = self.max_tilt_deg.max(posture::tilt_deg(q));
+        self.max_tilt_deg = self.max_tilt_deg.max(fall::tilt_deg(q));
         self.min_base_height_m = self.min_base_height_m.min(p[2]);
         self.max_base_height_m = self.max_base_height_m.max(p[2]);
         let d = (p[0] - self.start_xy[0]).hypot(p[1] - self.start_xy[1]);
         self.drift_m = self.drift_m.max(d);
-        if self.fell_at_s.is_none() && posture::is_fallen_raw(q, p[2]) {
+        if self.fell_at_s.is_none() && fall::is_fallen_raw(q, p[2]) {
             self.fell_at_s = Some(r.time);
         }
     }

@@ -6,9 +6,9 @@ use std::time::Duration;
 
 use anyhow::Context;
 use serde_json::Value;
-use tinker_controller::clock::monotonic_ns;
-use tinker_controller::transport;
+use tinker_shared::clock::monotonic_ns;
 use tinker_shared::messages::{WireServoMode, state_flags};
+use tinker_shared::transport;
 
 use super::bench::median;
 use super::eval::Switches;

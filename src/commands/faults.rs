@@ -13,8 +13,8 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use serde::Serialize;
 use serde_json::Value;
-use tinker_controller::clock::monotonic_ns;
-use tinker_controller::transport::MonitorPorts;
+use tinker_shared::clock::monotonic_ns;
+use tinker_shared::transport::MonitorPorts;
 
 use super::fault_scenarios::SCENARIOS;
 use super::print_json;

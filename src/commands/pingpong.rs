@@ -16,7 +16,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use tinker_controller::clock::monotonic_ns;
+use tinker_shared::clock::monotonic_ns;
 use tinker_shared::{JointCommand, RobotState};
 
 const PING: usize = std::mem::size_of::<RobotState>();

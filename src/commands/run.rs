@@ -12,9 +12,9 @@ use hdrhistogram::Histogram;
 use serde::Serialize;
 use serde_json::Value;
 use tinker_controller::app::stop_flag;
-use tinker_controller::transport::{self, MonitorPorts};
 use tinker_shared::messages::{WirePolicy, WirePosture};
 use tinker_shared::services::{DEFAULT_ROBOT_ID, validate_robot_id};
+use tinker_shared::transport::{self, MonitorPorts};
 
 use super::{SimOptions, print_json};
 

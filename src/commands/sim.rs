@@ -4,8 +4,8 @@ use std::time::Duration;
 
 use anyhow::{Context, bail, ensure};
 use tinker_controller::app::stop_flag;
-use tinker_controller::transport::RobotPorts;
 use tinker_shared::services::DEFAULT_ROBOT_ID;
+use tinker_shared::transport::RobotPorts;
 use tinker_sim::faults::{SensorFaults, WireFaultPlan};
 use tinker_sim::process::{self, SimPacing, SimRun};
 use tinker_sim::referee::{MatchRules, kickoff_placement};
@@ -277,7 +277,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     world.set_effort_scale(args.faults.effort_scale);
     let stop = stop_flag().context("installing the signal handler")?;
     if args.rt {
-        let setup = tinker_controller::clock::setup_realtime(80, Some(args.cpu));
+        let setup = tinker_shared::clock::setup_realtime(80, Some(args.cpu));
         for (what, r) in [
             ("SCHED_FIFO 80", setup.sched_fifo.map(|_| ())),
             ("mlockall", setup.mlockall),
@@ -306,7 +306,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         sensor_faults,
         fault_seed: args.faults.fault_seed,
         // A new session per process start: the controller accepts its seq restarting at 1.
-        session: (std::process::id() ^ (tinker_controller::clock::monotonic_ns() as u32)) | 1,
+        session: (std::process::id() ^ (tinker_shared::clock::monotonic_ns() as u32)) | 1,
     };
     if args.soccer {
         ensure!(args.goals_to_win >= 1, "--goals-to-win must be at least 1");

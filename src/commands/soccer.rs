@@ -13,8 +13,8 @@ use anyhow::{Context, bail, ensure};
 use serde::Serialize;
 use serde_json::Value;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, stop_flag};
-use tinker_controller::transport;
 use tinker_shared::services::validate_robot_id;
+use tinker_shared::transport;
 
 use super::record::Recording;
 use super::run::{describe, read_report, spawn, spawn_with_stderr, terminate};

@@ -7,16 +7,16 @@
 //! At start-up every process removes the stale resources of dead nodes (a SIGKILLed peer leaves
 //! them behind) before opening anything.
 
+use crate::services::{
+    MAX_COMMAND_SUBSCRIBERS, MAX_STATE_SUBSCRIBERS, SUBSCRIBER_BUFFER, command_service,
+    state_service, validate_robot_id,
+};
+use crate::{JointCommand, LAYOUT_VERSION, RobotState};
 use iceoryx2::node::{Node, NodeBuilder};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
-use tinker_shared::services::{
-    MAX_COMMAND_SUBSCRIBERS, MAX_STATE_SUBSCRIBERS, SUBSCRIBER_BUFFER, command_service,
-    state_service, validate_robot_id,
-};
-use tinker_shared::{JointCommand, LAYOUT_VERSION, RobotState};
 
 /// The iceoryx2 service flavour: inter-process shared memory.
 pub type Ipc = ipc::Service;

@@ -1,9 +1,9 @@
 //! The transport refuses what it must: a peer speaking another message layout.
 
 use iceoryx2::prelude::*;
-use tinker_controller::transport::{ControllerPorts, RobotPorts, TransportError};
 use tinker_shared::RobotState;
 use tinker_shared::services::state_service;
+use tinker_shared::transport::{ControllerPorts, RobotPorts, TransportError};
 
 /// A different message layout, as an older or newer build would have.
 #[repr(C)]
