@@ -169,7 +169,7 @@ pub fn convert(
     let streams = reader.header.streams.clone();
     let robot_of: Vec<usize> = streams
         .iter()
-        .map(|s| crate::commands::sim::match_robot_index(&s.robot))
+        .map(|s| tinker_shared::services::match_robot_index(&s.robot))
         .collect();
     for (i, _) in streams.iter().enumerate() {
         for (k, b) in boxes.iter().enumerate() {

@@ -45,6 +45,17 @@ pub fn validate_robot_id(id: &str) -> Result<(), String> {
     Ok(())
 }
 
+/// The two robot ids of a match under base id `robot`: `<robot>-0`, `<robot>-1`.
+pub fn match_robot_ids(robot: &str) -> [String; 2] {
+    [format!("{robot}-0"), format!("{robot}-1")]
+}
+
+/// A robot's index in a match from its id ([`match_robot_ids`]: ending in -0 or -1); any other
+/// id is robot 0, the one a single-robot scene has.
+pub fn match_robot_index(id: &str) -> usize {
+    usize::from(id.ends_with("-1"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -207,7 +207,7 @@ pub fn falls_in(
         .collect();
     let sides: Vec<GoalSide> = names
         .iter()
-        .map(|id| GoalSide::attacked_by(super::sim::match_robot_index(id)))
+        .map(|id| GoalSide::attacked_by(tinker_shared::services::match_robot_index(id)))
         .collect();
     let mut streams: Vec<Stream> = names.iter().map(|_| Stream::default()).collect();
     let spec = FieldSpec::default();

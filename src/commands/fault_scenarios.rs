@@ -11,10 +11,10 @@ use tinker_shared::messages::{WireServoMode, state_flags};
 use tinker_shared::transport;
 
 use super::bench::median;
-use super::eval::Switches;
-use super::faults::{
+use super::fault_harness::{
     Harness, ScenarioResult, SeenCommand, SeenState, counts, finish, n, safe, signal,
 };
+use super::switches::Switches;
 
 pub type Scenario = fn(&Harness) -> anyhow::Result<ScenarioResult>;
 

@@ -6,6 +6,7 @@ pub mod controller;
 pub mod corners;
 pub mod eval;
 pub mod falls;
+pub mod fault_harness;
 pub mod fault_scenarios;
 pub mod faults;
 pub mod latency;
@@ -17,6 +18,7 @@ pub mod run;
 pub mod sim;
 pub mod soccer;
 pub mod stand;
+pub mod switches;
 pub mod train;
 
 use std::path::PathBuf;

@@ -310,7 +310,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     if args.soccer {
         ensure!(args.goals_to_win >= 1, "--goals-to-win must be at least 1");
-        let ids = match_robot_ids(&args.robot);
+        let ids = tinker_shared::services::match_robot_ids(&args.robot);
         let mut ports = ids
             .iter()
             .map(|id| RobotPorts::open(id, &format!("{node}-{id}")))
@@ -359,17 +359,6 @@ pub struct SoccerReport {
     #[serde(rename = "match")]
     pub result: MatchResult,
     pub robots: Vec<process::SimReport>,
-}
-
-/// The two robot ids of a match under base id `robot`: `<robot>-0`, `<robot>-1`.
-pub fn match_robot_ids(robot: &str) -> [String; 2] {
-    [format!("{robot}-0"), format!("{robot}-1")]
-}
-
-/// A robot's index in a match from its id ([`match_robot_ids`]: ending in -0 or -1); any other
-/// id is robot 0, the one a single-robot scene has.
-pub fn match_robot_index(id: &str) -> usize {
-    usize::from(id.ends_with("-1"))
 }
 
 /// The field, the ball at the centre, both robots in their kick-off poses jittered by `seed`.

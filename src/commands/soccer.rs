@@ -18,9 +18,9 @@ use tinker_shared::transport;
 
 use super::record::Recording;
 use super::run::{describe, read_report, spawn, spawn_with_stderr, terminate};
-use super::sim::match_robot_ids;
 use super::{SimOptions, print_json, required_policy};
 use crate::live_view::{Feed, LiveView, follow};
+use tinker_shared::services::match_robot_ids;
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {

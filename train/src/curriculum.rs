@@ -15,7 +15,7 @@ use std::collections::VecDeque;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use crate::frn::Start;
+use crate::recovery_start::Start;
 
 /// The assist force per start, N, shared by every environment.
 #[derive(Debug, Clone)]

@@ -64,6 +64,7 @@ use tinker_sim::{FieldSpec, Placement, SensorReadings, SimWorld};
 use crate::curriculum::Assist;
 use crate::env::{Outcome, Prelude, Task, recovery_config};
 use crate::recorded::{self, RecordedStart, clear_of_the_walls};
+use crate::recovery_start::Start;
 use crate::starts::{against_a_wall, random_ball};
 
 pub struct FrnTask {
@@ -132,36 +133,6 @@ impl FrnTask {
             handover_bskn: None,
             standing_now: false,
             ended: Vec::new(),
-        }
-    }
-}
-
-/// How an episode starts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
-pub enum Start {
-    KnockDown,
-    /// Lying, rotated about body x (a side) or y (front or back), sign of the rotation.
-    LyingRoll(i8),
-    LyingPitch(i8),
-}
-
-impl Start {
-    /// Every start, in the curriculum's order.
-    pub const ALL: [Start; 5] = [
-        Start::KnockDown,
-        Start::LyingRoll(1),
-        Start::LyingRoll(-1),
-        Start::LyingPitch(1),
-        Start::LyingPitch(-1),
-    ];
-
-    pub fn index(self) -> usize {
-        match self {
-            Start::KnockDown => 0,
-            Start::LyingRoll(s) if s > 0 => 1,
-            Start::LyingRoll(_) => 2,
-            Start::LyingPitch(s) if s > 0 => 3,
-            Start::LyingPitch(_) => 4,
         }
     }
 }

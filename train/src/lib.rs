@@ -16,6 +16,7 @@ pub mod opponent;
 pub mod ppo;
 pub mod profile;
 pub mod recorded;
+pub mod recovery_start;
 pub mod run;
 pub mod starts;
 pub mod update;

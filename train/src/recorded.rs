@@ -23,7 +23,7 @@ use tinker_shared::{JOINTS, NUM_JOINTS};
 use tinker_sim::perception::{heading, to_heading_frame};
 use tinker_sim::{FieldSpec, Placement, SimWorld};
 
-use crate::frn::Start;
+use crate::recovery_start::Start;
 
 /// One pose from a spell down.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

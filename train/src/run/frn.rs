@@ -14,9 +14,10 @@ use super::{
 };
 use crate::curriculum::{Assist, AssistCurriculum};
 use crate::env::Env;
-use crate::frn::{FrnTask, Site, Start};
+use crate::frn::{FrnTask, Site};
 use crate::ppo::{IterationStats, Trainer};
 use crate::recorded::load_recorded_starts;
+use crate::recovery_start::Start;
 
 /// The FRN run's options (`tinker train frn`).
 #[derive(Debug, Clone)]
