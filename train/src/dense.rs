@@ -61,6 +61,15 @@ impl Net {
             .flat_map(|l| l.bias.iter().chain(&l.weight))
     }
 
+    /// Every layer's bias and weight as slices, in [`Net::params`]' order (for a gradient
+    /// clip over all of them).
+    pub fn slices_mut(&mut self) -> Vec<&mut [f32]> {
+        self.layers
+            .iter_mut()
+            .flat_map(|l| [l.bias.as_mut_slice(), l.weight.as_mut_slice()])
+            .collect()
+    }
+
     pub fn params_mut(&mut self) -> impl Iterator<Item = &mut f32> {
         self.layers
             .iter_mut()

@@ -161,12 +161,7 @@ impl ActorLearner {
             *d -= s.entropy_coef;
         }
         net.backward(&mb.obs, n, &self.d_mean, &mut self.work, &mut self.grads);
-        let mut parts: Vec<&mut [f32]> = self
-            .grads
-            .layers
-            .iter_mut()
-            .flat_map(|l| [l.bias.as_mut_slice(), l.weight.as_mut_slice()])
-            .collect();
+        let mut parts = self.grads.slices_mut();
         parts.push(&mut d_log_std);
         clip_grad_norm(&mut parts, s.max_grad_norm);
         self.d_log_std = d_log_std;
@@ -222,12 +217,6 @@ impl CriticLearner {
                 .map(|(v, r)| 2.0 * value_coef * (v - r) / n as f32),
         );
         net.backward(&mb.obs, n, &self.d_value, &mut self.work, &mut self.grads);
-        let mut parts: Vec<&mut [f32]> = self
-            .grads
-            .layers
-            .iter_mut()
-            .flat_map(|l| [l.bias.as_mut_slice(), l.weight.as_mut_slice()])
-            .collect();
-        clip_grad_norm(&mut parts, max_grad_norm);
+        clip_grad_norm(&mut self.grads.slices_mut(), max_grad_norm);
     }
 }
