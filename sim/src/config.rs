@@ -104,7 +104,7 @@ impl Default for ServoConfig {
     /// kp 100 / kd 3 on every joint. The real robot's RL gains (kp [13,15,15,15,13],
     /// kd [0.3,0.65,0.65,0.65,0.3]) fall from the open-loop crouch in 0.45 s here, because the
     /// knee needs 3–4 N·m of static torque and sags 0.27 rad; kp 50 / kd 2 leans 5.2°, kp 100 /
-    /// kd 3 leans ~2° (A7). See README "Servo gains and the real robot".
+    /// kd 3 leans ~2° (A7). See docs/real-robot.md.
     fn default() -> Self {
         Self {
             kp: [100.0; JOINTS_PER_LEG],
