@@ -5,13 +5,10 @@ pub use tinker_shared::fall::{FALL_HEIGHT_M, FALL_TILT_DEG, is_fallen_raw, tilt_
 
 /// Tilt below which a fallen robot counts as up again, degrees: [`FALL_TILT_DEG`] less 3°.
 ///
-/// Why: the paper's rule alone hands the walking network a robot that has just crossed 25° /
-/// 0.22 m on its way up; in matches most such hand-overs were mid-swing (|gyro| > 5 rad/s in
-/// half of them) and 86 % of those still tilted 20–25° fell again within 2 s. Over 100 lockstep
-/// 300 s matches (seeds 1–100, BENCHMARKS.md "Soccer") 22° gave 1.04 goals/min against 0.93
-/// with the same unrecovered falls (0.48 per 5 min each). On seeds 1–20, 20° scored less (0.74
-/// goals/min) and a 0.25 m height gate scored as much (1.09) with more unrecovered falls (8
-/// against 3).
+/// Why: the paper's rule alone hands the walking network a robot that has just crossed 25° on
+/// its way up, mostly mid-swing, and most of those fell again within 2 s; 22° scored more
+/// goals in matches with no more unrecovered falls (the measurements: BENCHMARKS.md "The
+/// hand-over: the rise rule").
 pub const RISE_TILT_DEG: f64 = 22.0;
 
 /// Highest base height a rise rule may ask for, m: the oscillator's stance is 0.29–0.32 m

@@ -27,10 +27,10 @@ pub struct PhysicsConfig {
     /// Physics step, s. One step per 100 Hz control period by default.
     pub dt: f64,
     /// rapier `num_solver_iterations` (TGS substeps). 2 stands with ~1 cm drift; 4 halves the
-    /// residual lean at twice the cost (A7).
+    /// residual lean at twice the cost (docs/sources.md §6).
     pub solver_iterations: usize,
     /// rapier `num_internal_pgs_iterations`. At 1 (rapier's default) the hip-roll joints ratchet
-    /// outward and the robot creeps metres; 2 removes it at no measurable cost (A7).
+    /// outward and the robot creeps metres; 2 removes it at no measurable cost (docs/sources.md §6).
     pub internal_pgs_iterations: usize,
     /// Reflected rotor inertia added to every actuated DoF, kg·m². It is what lets the 0.03 kg
     /// hip-roll links stay stable with a 2-substep solver: a geared motor's rotor (6:1 Damiao
@@ -46,7 +46,8 @@ pub struct PhysicsConfig {
 #[serde(default, deny_unknown_fields)]
 pub struct ContactConfig {
     /// Coulomb friction coefficient of the ground and of every robot collider (rapier averages the
-    /// pair). 1.0 is rubber soles on artificial turf or carpet; 0.6 behaved the same in A7.
+    /// pair). 1.0 is rubber soles on artificial turf or carpet; 0.6 behaved the same
+    /// (docs/sources.md §6).
     pub friction: f64,
     /// Restitution of the ground and the robot (0 = no bounce).
     pub restitution: f64,
@@ -104,7 +105,7 @@ impl Default for ServoConfig {
     /// kp 100 / kd 3 on every joint. The real robot's RL gains (kp [13,15,15,15,13],
     /// kd [0.3,0.65,0.65,0.65,0.3]) fall from the open-loop crouch in 0.45 s here, because the
     /// knee needs 3–4 N·m of static torque and sags 0.27 rad; kp 50 / kd 2 leans 5.2°, kp 100 /
-    /// kd 3 leans ~2° (A7). See docs/real-robot.md.
+    /// kd 3 leans ~2° (docs/sources.md §6). See docs/real-robot.md.
     fn default() -> Self {
         Self {
             kp: [100.0; JOINTS_PER_LEG],

@@ -13,7 +13,7 @@
 //! at ≥ 0 (docs/sources.md §9: with a fall ending the episode, a step reward that can go negative teaches
 //! the robot to fall early; clipped, the walk was learned in ~0.5 M steps):
 //! - R_progress = α·clamp(v_fwd, −0.3, 0.3), forward speed along the heading, α = 1. Capped at
-//!   the walk's 0.3 m/s: uncapped, the reference probe sped up and fell (A10).
+//!   the walk's 0.3 m/s: uncapped, the reference probe sped up and fell (docs/sources.md §9).
 //! - R_approach = α_goal·(1 − d_goal/d_max), d_goal the ball's distance to the target goal's
 //!   centre, d_max the field's diagonal, α_goal = 1.
 //! - R_stability = −β·(|pitch| + |roll|), rad, β = 1.
@@ -22,9 +22,9 @@
 //! - R_seek = 2·clamp(rate of closing on the point 0.25 m behind the ball on the goal line,
 //!   −0.3, 0.3) m/s. Added because nothing in the four terms leads the robot *to* the ball; aimed
 //!   behind it so that walking on from there kicks toward the goal; capped so lunging does not
-//!   pay (A10: "lunging pays" with an uncapped closing rate).
+//!   pay (an uncapped closing rate taught lunging in that probe).
 //! - R_face = 0.3·cos(bearing of the ball). Added because turning was the bottleneck of the
-//!   reference probe (balls at > 40° bearing mostly missed, A10).
+//!   reference probe (balls at > 40° bearing mostly missed).
 //! - R_kick = 3·clamp(ball velocity toward the goal, 0, 1.5) m/s: what a kick is.
 //! - R_height = −η·clamp((0.26 − z) / (0.26 − 0.22), 0, 1), z the torso height, m (`--height-weight`
 //!   η, 0 by default, as the shipped run). Added because 72 % of the fall onsets in matches
@@ -35,7 +35,7 @@
 //!   is the walk's lower tail, ramping to η at the line.
 //! - A goal: +50 and the episode ends (success); a ball in the own goal ends it (failure), at
 //!   the price `own_goal` (0 by default, as the shipped run).
-//! - A fall: −20 and the episode ends. Not a per-step cost (that would teach falling early, A9)
+//! - A fall: −20 and the episode ends. Not a per-step cost (that would teach falling early, docs/sources.md §9)
 //!   but a price on the fall itself: with γ = 0.99 at 100 Hz the critic sees ~1 s ahead, and
 //!   the forgone alive reward alone left the first policy falling every ~5 s in matches.
 //!

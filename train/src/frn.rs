@@ -43,7 +43,7 @@
 //! `tinker train frn --recorded-starts`): 28 of 67 such poses of the long spells. Two
 //! fine-tunes on them learned those poses and lost more falls in matches, so none shipped.
 //!
-//! Assist: an upward force on the torso while the robot is down, from 90 N (A7: 85–90 N lifts
+//! Assist: an upward force on the torso while the robot is down, from 90 N (docs/sources.md §6: 85–90 N lifts
 //! the robot from every side with the crouch held; above the 96.9 N weight it floats), moved per
 //! start by the success-driven curriculum in `curriculum.rs`.
 
@@ -289,7 +289,7 @@ impl Task for FrnTask {
         let mut joints = tinker_shared::joints::nominal_pose();
         let yaw = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
         if rng.random_bool(self.knock_down_share) {
-            // Standing, then a knock-down push (A7: ~1.25x the measured thresholds).
+            // Standing, then a knock-down push (docs/sources.md §6: ~1.25x the measured thresholds).
             for (q, j) in joints.iter_mut().zip(tinker_shared::JOINTS.iter()) {
                 *q = j.clamp(*q + rng.random_range(-0.05..0.05));
             }
