@@ -15,7 +15,7 @@ use tinker_controller::observation::OBS_DIM;
 use crate::env::{Env, Sampler, Task, Transition};
 use crate::net::{ActorCritic, RunningNorm};
 use crate::profile::{self, Phase, PhaseTimes};
-use crate::update::{ActorLearner, ActorSettings, Columns, CriticLearner, Minibatch};
+use crate::update::{ActorLearner, ActorSettings, Batch, CriticLearner};
 
 /// PPO hyper-parameters (docs/sources.md §9's working set).
 #[derive(Debug, Clone)]
@@ -125,11 +125,10 @@ pub struct Trainer<T: Task> {
 #[derive(Default)]
 struct Buffers {
     rollouts: Vec<Vec<Transition>>,
-    columns: Columns,
+    columns: Batch,
     values: Vec<f32>,
     raw: Vec<[f32; OBS_DIM]>,
-    actor_batch: Minibatch,
-    critic_batch: Minibatch,
+    minibatch: Batch,
     ids: Vec<u32>,
 }
 
@@ -350,7 +349,12 @@ impl<T: Task> Trainer<T> {
         for _ in 0..cfg.epochs {
             b.ids.shuffle(&mut self.rng);
             for m in 0..cfg.minibatches {
-                let ids = &b.ids[m * mb..(m + 1) * mb];
+                // One gather serves both networks' steps (on the main thread, the other
+                // slot idle; counted with the critic, which needs the returns it copies too).
+                let t = Instant::now();
+                b.minibatch.gather(&b.ids[m * mb..(m + 1) * mb], &b.columns);
+                self.charge(Phase::CriticUpdate, t.elapsed().as_secs_f64());
+                let minibatch = &b.minibatch;
                 let (actor, log_std, critic) = (
                     &mut self.net.actor,
                     &mut self.net.log_std,
@@ -358,18 +362,14 @@ impl<T: Task> Trainer<T> {
                 );
                 let (actor_learner, critic_learner) =
                     (&mut self.actor_learner, &mut self.critic_learner);
-                let (actor_batch, critic_batch, columns) =
-                    (&mut b.actor_batch, &mut b.critic_batch, &b.columns);
                 let mut actor_step = move || {
                     let t = Instant::now();
-                    actor_batch.gather(ids, columns);
-                    actor_learner.step(actor, log_std, actor_batch, settings);
+                    actor_learner.step(actor, log_std, minibatch, settings);
                     t.elapsed().as_secs_f64()
                 };
                 let mut critic_step = move || {
                     let t = Instant::now();
-                    critic_batch.gather(ids, columns);
-                    critic_learner.step(critic, critic_batch, cfg.value_coef, cfg.max_grad_norm);
+                    critic_learner.step(critic, minibatch, cfg.value_coef, cfg.max_grad_norm);
                     t.elapsed().as_secs_f64()
                 };
                 if side_by_side {

@@ -9,10 +9,9 @@ use tinker_shared::NUM_JOINTS;
 use crate::adam::{Adam, clip_grad_norm};
 use crate::dense::{Grads, Net, Work};
 
-/// A minibatch, row-major.
+/// Transitions as columns, row-major: the whole rollout, or a minibatch gathered from it.
 #[derive(Debug, Default)]
-pub struct Minibatch {
-    pub len: usize,
+pub struct Batch {
     /// Normalised observations, `[len][OBS_DIM]`.
     pub obs: Vec<f32>,
     /// Actions drawn, `[len][NUM_JOINTS]`.
@@ -25,10 +24,18 @@ pub struct Minibatch {
     pub returns: Vec<f32>,
 }
 
-impl Minibatch {
-    /// Fills the minibatch with rows `ids` of the full batch's columns.
-    pub fn gather(&mut self, ids: &[u32], from: &Columns) {
-        self.len = ids.len();
+impl Batch {
+    /// Transitions held.
+    pub fn len(&self) -> usize {
+        self.old_logp.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.old_logp.is_empty()
+    }
+
+    /// Fills this batch with rows `ids` of `from`.
+    pub fn gather(&mut self, ids: &[u32], from: &Batch) {
         self.obs.clear();
         self.actions.clear();
         self.old_logp.clear();
@@ -45,16 +52,6 @@ impl Minibatch {
             self.returns.push(from.returns[i]);
         }
     }
-}
-
-/// The whole rollout as columns (the minibatches are gathered from them).
-#[derive(Debug, Default)]
-pub struct Columns {
-    pub obs: Vec<f32>,
-    pub actions: Vec<f32>,
-    pub old_logp: Vec<f32>,
-    pub advantages: Vec<f32>,
-    pub returns: Vec<f32>,
 }
 
 /// What an actor step needs besides the minibatch.
@@ -93,7 +90,7 @@ impl ActorLearner {
         &mut self,
         net: &mut Net,
         log_std: &mut [f32; NUM_JOINTS],
-        mb: &Minibatch,
+        mb: &Batch,
         s: ActorSettings,
     ) {
         self.gradients(net, log_std, mb, s);
@@ -114,10 +111,10 @@ impl ActorLearner {
         &mut self,
         net: &Net,
         log_std: &[f32; NUM_JOINTS],
-        mb: &Minibatch,
+        mb: &Batch,
         s: ActorSettings,
     ) {
-        let n = mb.len;
+        let n = mb.len();
         let ln_2pi = (2.0 * std::f32::consts::PI).ln();
         let mean = net.forward(&mb.obs, n, &mut self.work);
         let std: [f32; NUM_JOINTS] = log_std.map(f32::exp);
@@ -196,7 +193,7 @@ impl CriticLearner {
     }
 
     /// One step of `net` on `value_coef` · mean((V − return)²).
-    pub fn step(&mut self, net: &mut Net, mb: &Minibatch, value_coef: f32, max_grad_norm: f32) {
+    pub fn step(&mut self, net: &mut Net, mb: &Batch, value_coef: f32, max_grad_norm: f32) {
         self.gradients(net, mb, value_coef, max_grad_norm);
         self.opt.step(net.params_mut(), self.grads.params());
     }
@@ -207,8 +204,8 @@ impl CriticLearner {
     }
 
     /// The value loss's gradients at `net` on `mb`, norm-clipped.
-    pub fn gradients(&mut self, net: &Net, mb: &Minibatch, value_coef: f32, max_grad_norm: f32) {
-        let n = mb.len;
+    pub fn gradients(&mut self, net: &Net, mb: &Batch, value_coef: f32, max_grad_norm: f32) {
+        let n = mb.len();
         let v = net.forward(&mb.obs, n, &mut self.work);
         self.d_value.clear();
         self.d_value.extend(

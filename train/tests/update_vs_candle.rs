@@ -13,7 +13,7 @@ use tinker_controller::observation::OBS_DIM;
 use tinker_shared::NUM_JOINTS;
 use tinker_train::dense::Net;
 use tinker_train::net::{ActorCritic, LAYERS};
-use tinker_train::update::{ActorLearner, ActorSettings, Columns, CriticLearner, Minibatch};
+use tinker_train::update::{ActorLearner, ActorSettings, Batch, CriticLearner};
 
 const TOLERANCE: f32 = 1e-5;
 const HIDDEN: usize = 128;
@@ -142,7 +142,7 @@ fn max_diff(a: &[f32], b: &[f32]) -> f32 {
 /// A minibatch as a rollout makes one: observations around the normaliser's range, actions
 /// near the actor's mean, old log-probabilities near the current ones (ratios around 1, some
 /// outside the clip range), advantages normalised.
-fn minibatch(net: &ActorCritic, seed: u64) -> Minibatch {
+fn minibatch(net: &ActorCritic, seed: u64) -> Batch {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let obs: Vec<f32> = (0..BATCH * OBS_DIM)
         .map(|_| rng.random_range(-2.0..2.0))
@@ -162,7 +162,7 @@ fn minibatch(net: &ActorCritic, seed: u64) -> Minibatch {
         }
         old_logp.push(logp + rng.random_range(-0.4..0.4));
     }
-    let columns = Columns {
+    let columns = Batch {
         obs,
         actions,
         old_logp,
@@ -170,7 +170,7 @@ fn minibatch(net: &ActorCritic, seed: u64) -> Minibatch {
         returns: (0..BATCH).map(|_| rng.random_range(-1.0..3.0)).collect(),
     };
     let ids: Vec<u32> = (0..BATCH as u32).collect();
-    let mut mb = Minibatch::default();
+    let mut mb = Batch::default();
     mb.gather(&ids, &columns);
     mb
 }
