@@ -1,53 +1,71 @@
 //! A training curve's picture, drawn from its CSV: the reward per step and one more column
-//! (the FRN's assist force, the BSKN's goal rate) over env steps — the paper's Fig. 5 and 6.
+//! (the FRN's assist force, the BSKN's goal rate) over env steps — the paper's Fig. 5 and 6 —
+//! or several runs' rewards side by side.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use tinker_train::run::curve::CurveKind;
 
-/// Draws the curve of `kind` in `csv` into `png`.
-pub fn plot_curve(kind: CurveKind, csv: &Path, png: &Path) -> anyhow::Result<()> {
+/// How a network's curve is drawn.
+struct Style {
+    title: &'static str,
+    runs_title: &'static str,
+    y_desc: &'static str,
+    /// The column drawn on the right axis, and its label.
+    secondary: (usize, &'static str),
+}
+
+fn style(kind: CurveKind) -> Style {
     match kind {
-        CurveKind::Frn => plot_csv(
-            csv,
-            png,
-            "FRN training: mean reward per policy action and assist force",
-            "mean reward per action",
-            (8, "assist force (N)"),
-        ),
-        CurveKind::Bskn => plot_csv(
-            csv,
-            png,
-            "BSKN training: mean reward per step and goal rate",
-            "mean reward per step",
-            (7, "share of episodes scoring"),
-        ),
+        CurveKind::Frn => Style {
+            title: "FRN training: mean reward per policy action and assist force",
+            runs_title: "FRN training runs",
+            y_desc: "mean reward per action",
+            secondary: (8, "assist force (N)"),
+        },
+        CurveKind::Bskn => Style {
+            title: "BSKN training: mean reward per step and goal rate",
+            runs_title: "BSKN training runs",
+            y_desc: "mean reward per step",
+            secondary: (7, "share of episodes scoring"),
+        },
     }
 }
 
-/// A training curve PNG from its CSV: the reward (column 4) and one secondary column (index,
-/// label) over env steps (column 1).
-fn plot_csv(
-    csv: &Path,
-    png: &Path,
-    title: &str,
-    y_desc: &str,
-    (column, label): (usize, &str),
-) -> anyhow::Result<()> {
+type Points = Vec<(f64, f64)>;
+
+/// Env steps (column 1) against the reward (column 4) and, if asked, against one more column,
+/// from every row of `csv` that has them all.
+fn read_curve(csv: &Path, secondary: Option<usize>) -> anyhow::Result<(Points, Points)> {
     let text =
         std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
     let mut reward = Vec::new();
-    let mut secondary = Vec::new();
+    let mut other = Vec::new();
     for line in text.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
         let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
-        if let (Some(steps), Some(r), Some(y)) = (num(1), num(4), num(column)) {
-            reward.push((steps, r));
-            secondary.push((steps, y));
+        let (Some(steps), Some(r)) = (num(1), num(4)) else {
+            continue;
+        };
+        match secondary.map(num) {
+            None => reward.push((steps, r)),
+            Some(Some(y)) => {
+                reward.push((steps, r));
+                other.push((steps, y));
+            }
+            Some(None) => {}
         }
     }
-    crate::plot::training_curve(png, title, y_desc, &reward, Some((label, &secondary)))
+    Ok((reward, other))
+}
+
+/// Draws the curve of `kind` in `csv` into `png`.
+pub fn plot_curve(kind: CurveKind, csv: &Path, png: &Path) -> anyhow::Result<()> {
+    let s = style(kind);
+    let (column, label) = s.secondary;
+    let (reward, secondary) = read_curve(csv, Some(column))?;
+    crate::plot::training_curve(png, s.title, s.y_desc, &reward, Some((label, &secondary)))
         .with_context(|| format!("writing {}", png.display()))
 }
 
@@ -56,17 +74,7 @@ fn plot_csv(
 pub fn plot_runs(kind: CurveKind, csvs: &[PathBuf], png: &Path) -> anyhow::Result<()> {
     let mut runs = Vec::new();
     for csv in csvs {
-        let text =
-            std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
-        let points: Vec<(f64, f64)> = text
-            .lines()
-            .skip(1)
-            .filter_map(|line| {
-                let f: Vec<&str> = line.split(',').collect();
-                let num = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
-                Some((num(1)?, num(4)?))
-            })
-            .collect();
+        let (points, _) = read_curve(csv, None)?;
         // The folder and the file: runs of one recipe often differ only in their folder.
         let stem = csv.file_stem().map(|s| s.to_string_lossy().into_owned());
         let folder = csv
@@ -79,14 +87,11 @@ pub fn plot_runs(kind: CurveKind, csvs: &[PathBuf], png: &Path) -> anyhow::Resul
         };
         runs.push((name, points));
     }
-    let (title, y_desc) = match kind {
-        CurveKind::Frn => ("FRN training runs", "mean reward per action"),
-        CurveKind::Bskn => ("BSKN training runs", "mean reward per step"),
-    };
+    let s = style(kind);
     let runs: Vec<(&str, &[(f64, f64)])> = runs
         .iter()
         .map(|(n, p)| (n.as_str(), p.as_slice()))
         .collect();
-    crate::plot::training_curves(png, title, y_desc, &runs, None)
+    crate::plot::training_curves(png, s.runs_title, s.y_desc, &runs, None)
         .with_context(|| format!("writing {}", png.display()))
 }
