@@ -164,7 +164,7 @@ fn load_weights(path: &Path, like: &ActorCritic) -> Result<ActorCritic, Checkpoi
     let file = SafeTensors::deserialize(&bytes)
         .map_err(|e| CheckpointError::Weights(format!("{}: {e}", path.display())))?;
     let mut net = like.clone();
-    for (name, shape, _) in like.named() {
+    for (name, shape, target) in net.named_mut() {
         let tensor = file
             .tensor(&name)
             .map_err(|e| CheckpointError::Weights(format!("{name}: {e}")))?;
@@ -175,7 +175,6 @@ fn load_weights(path: &Path, like: &ActorCritic) -> Result<ActorCritic, Checkpoi
                 tensor.shape()
             )));
         }
-        let target = net.named_mut(&name).expect("a name the network gave");
         for (v, b) in target.iter_mut().zip(tensor.data().chunks_exact(4)) {
             *v = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
         }

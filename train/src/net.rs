@@ -186,38 +186,34 @@ impl ActorCritic {
     /// its shape — the names and `[out, in]` shapes the first trainer's checkpoints used.
     pub fn named(&self) -> Vec<(String, Vec<usize>, &[f32])> {
         let mut out = Vec::new();
-        for (name, net) in [("actor", &self.actor), ("critic", &self.critic)] {
+        for (prefix, net) in [("actor", &self.actor), ("critic", &self.critic)] {
             for (i, l) in net.layers.iter().enumerate() {
-                out.push((
-                    format!("{name}.l{i}.weight"),
-                    vec![l.outputs, l.inputs],
-                    l.weight.as_slice(),
-                ));
-                out.push((
-                    format!("{name}.l{i}.bias"),
-                    vec![l.outputs],
-                    l.bias.as_slice(),
-                ));
+                let [w, b] = layer_names(prefix, i, l);
+                out.push((w.0, w.1, l.weight.as_slice()));
+                out.push((b.0, b.1, l.bias.as_slice()));
             }
         }
         out
     }
 
-    /// The parameter named `name` (see [`ActorCritic::named`]), to overwrite.
-    pub fn named_mut(&mut self, name: &str) -> Option<&mut [f32]> {
-        let (net, rest) = name.split_once('.')?;
-        let net = match net {
-            "actor" => &mut self.actor,
-            "critic" => &mut self.critic,
-            _ => return None,
-        };
-        let (layer, part) = rest.split_once('.')?;
-        let layer: usize = layer.strip_prefix('l')?.parse().ok()?;
-        let l = net.layers.get_mut(layer)?;
-        match part {
-            "weight" => Some(&mut l.weight),
-            "bias" => Some(&mut l.bias),
-            _ => None,
+    /// [`ActorCritic::named`], to overwrite.
+    pub fn named_mut(&mut self) -> Vec<(String, Vec<usize>, &mut [f32])> {
+        let mut out = Vec::new();
+        for (prefix, net) in [("actor", &mut self.actor), ("critic", &mut self.critic)] {
+            for (i, l) in net.layers.iter_mut().enumerate() {
+                let [w, b] = layer_names(prefix, i, l);
+                out.push((w.0, w.1, l.weight.as_mut_slice()));
+                out.push((b.0, b.1, l.bias.as_mut_slice()));
+            }
         }
+        out
     }
+}
+
+/// Layer `i` of network `prefix`: its weight's and bias's checkpoint names and shapes.
+fn layer_names(prefix: &str, i: usize, l: &Layer) -> [(String, Vec<usize>); 2] {
+    [
+        (format!("{prefix}.l{i}.weight"), vec![l.outputs, l.inputs]),
+        (format!("{prefix}.l{i}.bias"), vec![l.outputs]),
+    ]
 }
