@@ -7,7 +7,7 @@ pub use tinker_shared::fall::{FALL_HEIGHT_M, FALL_TILT_DEG, is_fallen_raw, tilt_
 ///
 /// Why: the paper's rule alone hands the walking network a robot that has just crossed 25° on
 /// its way up, mostly mid-swing, and most of those fell again within 2 s; 22° scored more
-/// goals in matches with no more unrecovered falls (the measurements: BENCHMARKS.md "The
+/// goals in matches with no more unrecovered falls (the measurements: docs/experiments.md "The
 /// hand-over: the rise rule").
 pub const RISE_TILT_DEG: f64 = 22.0;
 

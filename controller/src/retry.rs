@@ -1,15 +1,14 @@
 //! The get-up retry: a fall-recovery network that has not got the robot up in a few seconds is
 //! stopped for a moment and started again.
 //!
-//! Why: in 100 lockstep 300 s matches (shipped policies, BENCHMARKS.md "The get-up retry") 18
-//! of the 34 falls counted unrecovered were a robot down without a break for 10–58 s (one until
-//! the match ended, 205 s), on a side or face down, 17 of them within 0.2 m of a wall: the
-//! FRN, a deterministic network, held a pose that hardly moved the robot, saw much the same
-//! state again, and so held the pose again — a fixed point of the closed loop that its training
-//! (10 s episodes from starts around the crouch, with exploration noise) never had to leave.
-//! Holding the FRN's action at zero for a moment brings the joints back to the recovery
-//! oscillator's crouch, a start like the ones it was trained from, and the next attempt starts
-//! from there.
+//! Why: in matches most falls counted unrecovered were a robot down without a break for tens of
+//! seconds, on a side or face down: the FRN, a deterministic network, held a pose that hardly
+//! moved the robot, saw much the same state again, and so held the pose again — a fixed point
+//! of the closed loop that its training (10 s episodes from starts around the crouch, with
+//! exploration noise) never had to leave. Holding the FRN's action at zero for a moment brings
+//! the joints back to the recovery oscillator's crouch, a start like the ones it was trained
+//! from, and the next attempt starts from there (the measurements: docs/experiments.md "The
+//! get-up retry").
 //!
 //! Only while fallen, only the FRN's action, and never in training (PPO must record the action
 //! applied, and the shipped policies were trained without it).
@@ -27,10 +26,9 @@ pub const RELAX_TICKS: u32 = 60;
 /// limit it could not save a fall.
 pub const RETRY_AFTER_MAX_S: f64 = 10.0;
 
-/// When a get-up is retried. Measured over 100 lockstep 300 s matches (seeds 1–100, shipped
-/// policies): unrecovered falls 34 → 18 (0.48 → 0.25 per 5 min), goals per minute 1.04 with and
-/// without. Waiting 3 or 4 s instead cut short get-ups that were coming (fewer goals: 0.90,
-/// 0.99 per minute); 6 s did as well as 5 (BENCHMARKS.md "The get-up retry").
+/// When a get-up is retried. After 5 s it halved the unrecovered falls in matches and left the
+/// goals as they were; 3 or 4 s cut short get-ups that were coming (docs/experiments.md "The
+/// get-up retry").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct GetUpRetry {
     /// Ticks fallen before the first retry, and between the end of one and the next.

@@ -1,54 +1,13 @@
-//! The ball-seeking-and-kicking task (BSKN).
+//! The ball-seeking-and-kicking task (BSKN): 20 s episodes on the soccer field, the robot
+//! standing at a random point and heading (or lying, getting up under a frozen FRN, in a share
+//! of them) and the ball placed by [`crate::starts`], on the walk oscillator (d_h = 40°). Robot
+//! 0 learns and attacks the east (+x) goal; in part of the environments an [`crate::opponent`]
+//! attacks the other. The policy fills both slots, and a fall ends the episode: in a match the
+//! FRN takes over there.
 //!
-//! Episodes (20 s) start on the soccer field with the robot standing at a random point and
-//! heading and the ball anywhere — a third of the time within 0.3 m of a corner, where the walls
-//! are in the way — at least 0.5 m from the robot (the placements: [`crate::starts`]; options
-//! weight the corners toward the attacked end and start some robots by a wall). The oscillator
-//! runs in walk mode
-//! (d_h = 40°, `oscillator::WALK`); the policy fills both slots, and a fall (the controller's own
-//! posture test) ends the episode: in a match the FRN takes over there, which is not this
-//! policy's job. Robot 0 learns and attacks the east (+x) goal.
-//!
-//! Reward per step — the paper's four terms, then the ball terms the task needs, the sum clipped
-//! at ≥ 0 (docs/sources.md §9: with a fall ending the episode, a step reward that can go negative teaches
-//! the robot to fall early; clipped, the walk was learned in ~0.5 M steps):
-//! - R_progress = α·clamp(v_fwd, −0.3, 0.3), forward speed along the heading, α = 1. Capped at
-//!   the walk's 0.3 m/s: uncapped, the reference probe sped up and fell (docs/sources.md §9).
-//! - R_approach = α_goal·(1 − d_goal/d_max), d_goal the ball's distance to the target goal's
-//!   centre, d_max the field's diagonal, α_goal = 1.
-//! - R_stability = −β·(|pitch| + |roll|), rad, β = 1.
-//! - R_efficiency = −γ·Σ|u_i|, γ = 0.02.
-//! - R_alive = 0.5 while up: with the clip, the price of a fall is the reward it forgoes.
-//! - R_seek = 2·clamp(rate of closing on the point 0.25 m behind the ball on the goal line,
-//!   −0.3, 0.3) m/s. Added because nothing in the four terms leads the robot *to* the ball; aimed
-//!   behind it so that walking on from there kicks toward the goal; capped so lunging does not
-//!   pay (an uncapped closing rate taught lunging in that probe).
-//! - R_face = 0.3·cos(bearing of the ball). Added because turning was the bottleneck of the
-//!   reference probe (balls at > 40° bearing mostly missed).
-//! - R_kick = 3·clamp(ball velocity toward the goal, 0, 1.5) m/s: what a kick is.
-//! - R_height = −η·clamp((0.26 − z) / (0.26 − 0.22), 0, 1), z the torso height, m (`--height-weight`
-//!   η, 0 by default, as the shipped run). Added because 72 % of the fall onsets in matches
-//!   (seeds 1–20) were the posture test's height line alone, 44 % with the torso within 15° of
-//!   upright: the robot sinks rather than tips, and nothing before the line priced it (the fall
-//!   price comes at the line, R_stability sees pitch and roll only). 0.26 m: in matches the
-//!   standing robot's torso is below it 6 % of the ticks (median 0.31 m, seeds 1–2), so the term
-//!   is the walk's lower tail, ramping to η at the line.
-//! - A goal: +50 and the episode ends (success); a ball in the own goal ends it (failure), at
-//!   the price `own_goal` (0 by default, as the shipped run).
-//! - A fall: −20 and the episode ends. Not a per-step cost (that would teach falling early, docs/sources.md §9)
-//!   but a price on the fall itself: with γ = 0.99 at 100 Hz the critic sees ~1 s ahead, and
-//!   the forgone alive reward alone left the first policy falling every ~5 s in matches.
-//!
-//! In part of the environments a second robot plays ([`crate::opponent`]): the frozen runtime
-//! stack attacking the other goal, so that bumps, blocks and pushes are seen in training.
-//!
-//! Get-up starts (`getup_share` of the episodes, with a frozen FRN in the fallen slot): the
-//! robot starts lying, the FRN gets it up as in the runtime, and the episode proper — rewards,
-//! the fall test — begins on the tick the posture FSM hands the robot over, the blend included.
-//! Added because in matches most falls not recovered were not the FRN failing: the FRN got the
-//! robot up, the BSKN was handed a crouched, still-moving robot (torso 0.22–0.27 m) it had never
-//! seen in training, and it fell again within the second the recovery must hold, over and over
-//! (traced in the seed-1 300 s match: 6 of the 7 downs longer than 8 s were such chains).
+//! The reward is the paper's four terms plus the ball terms the task needs, the sum clipped at
+//! ≥ 0 (docs/sources.md §9); each term is a field of [`BsknWeights`]. Why each is there:
+//! docs/training.md "The BSKN"; the measurements behind them: docs/experiments.md.
 
 use crate::frozen::FrozenPolicy;
 use rand::Rng;
@@ -66,25 +25,37 @@ use crate::frn::lying;
 use crate::opponent::Opponent;
 use crate::starts::{random_ball, random_robot, robot_by_a_wall, weighted_corner_ball};
 
-/// Reward weights (see the module doc).
+/// Reward weights, one per term. The per-step terms (v_fwd, d in m, angles in rad, speeds in
+/// m/s, u the filtered action) are summed and clipped at ≥ 0; the last three end the episode.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BsknWeights {
+    /// R_progress = progress·clamp(v_fwd, −0.3, 0.3), the forward speed along the heading.
     pub progress: f64,
+    /// R_approach = approach·(1 − d_goal / d_max): the ball's distance to the target goal's
+    /// centre against the field's diagonal.
     pub approach: f64,
+    /// R_stability = −stability·(|pitch| + |roll|).
     pub stability: f64,
+    /// R_efficiency = −efficiency·Σ|u_i|.
     pub efficiency: f64,
+    /// R_alive, paid every step the robot is up: with the clip, a fall costs what it forgoes.
     pub alive: f64,
+    /// R_seek = seek·clamp(rate of closing on the point 0.25 m behind the ball on the goal line,
+    /// −0.3, 0.3): leads the robot to the ball, from the side that kicks it toward the goal.
     pub seek: f64,
+    /// R_face = face·cos(bearing of the ball).
     pub face: f64,
+    /// R_kick = kick·clamp(ball velocity toward the goal, 0, 1.5).
     pub kick: f64,
-    /// Weight of the torso-height term (0: off, as the shipped run).
+    /// R_height = −height·clamp((0.26 − z) / (0.26 − 0.22), 0, 1), z the torso height: a
+    /// price on sinking toward the fall line (0: off, as the shipped run).
     pub height: f64,
+    /// Paid on the step the ball enters the attacked goal (success).
     pub goal: f64,
     /// Paid (negative) on the step that ends the episode with a fall.
     pub fall: f64,
-    /// Paid (negative) on the step the ball enters the goal robot 0 defends. 0 in the shipped
-    /// run, where the lost future reward was the only price: in the corner scenario its policy
-    /// put the ball in its own goal in 48 of 200 trials (a trial ends there, shot or not).
+    /// Paid (negative) on the step the ball enters the goal robot 0 defends (failure). 0 in the
+    /// shipped run, where the lost future reward was the only price.
     pub own_goal: f64,
 }
 
@@ -114,7 +85,8 @@ const SPEED_CAP: f64 = 0.3;
 pub const SHOT_GAIN_M: f64 = 1.0;
 /// How far behind the ball (away from the goal) the seek term aims, m.
 const BEHIND_BALL: f64 = 0.25;
-/// Torso height below which the height term starts to cost, m (the module doc).
+/// Torso height below which the height term starts to cost, m: the walk's lower tail (in
+/// matches the standing torso is below it 6 % of the ticks).
 const HEIGHT_FLOOR_M: f64 = 0.26;
 
 /// The height term's shortfall: 0 at or above [`HEIGHT_FLOOR_M`], 1 at the posture test's line.
@@ -161,10 +133,9 @@ pub struct BsknTask {
     /// Share of the standing starts with the robot 0.2–0.4 m from a wall
     /// (`starts::WALL_STRIP_M`; the rest, and every get-up start, at least 0.4 m in). Why: in
     /// matches the robots spend much of the play by the walls, where the ball goes, and the
-    /// falls that chain into an unrecovered one were there (seed-1 300 s match: ten get-ups
-    /// 0.15–0.3 m from the side wall, each falling again within a second) — a strip no start
-    /// covered. Standing starts only, so it reaches those chains at one remove: the walking
-    /// near a wall, not the hand-over there.
+    /// falls that chain into an unrecovered one were there — a strip no start covered
+    /// (docs/experiments.md "The reward terms' evidence"). Standing starts only, so it reaches
+    /// those chains at one remove: the walking near a wall, not the hand-over there.
     pub wall_start_share: f64,
     /// Keep the seek point this far inside the walls, m (None: as the first runs, unclamped).
     pub seek_clearance: Option<f64>,

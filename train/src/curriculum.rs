@@ -2,14 +2,12 @@
 //! in training and is taken away as the policy learns — per start, driven by success.
 //!
 //! Per start (knock-down, lying on each side, front, back), because one global force let the
-//! easy starts carry the average: run 3 here reached 0 N after 3.4 M steps with a 0.5 success
-//! rate overall, while two starts (lying on the back, and on one side) succeeded 0 of 18 in a
-//! deterministic check. Each start keeps its own force and its last `window` outcomes: above
-//! `promote_at` success the force drops a step; below `demote_below` it rises a step (up to the
-//! start value), so a start the policy cannot do at 0 N gets help again instead of starving.
-//! The window restarts after every change. Judging on a window, not on one iteration, stops a
-//! lucky iteration from lowering the force (run 3 went 90 → 70 N within 25 iterations on ~10
-//! episodes each).
+//! easy starts carry the average while the hard ones never learned (docs/experiments.md "The
+//! reward terms' evidence"). Each start keeps its own force and its last `window` outcomes:
+//! above `promote_at` success the force drops a step; below `demote_below` it rises a step (up
+//! to the start value), so a start the policy cannot do at 0 N gets help again instead of
+//! starving. The window restarts after every change; judging on a window, not on one
+//! iteration, stops a lucky iteration from lowering the force.
 
 use std::collections::VecDeque;
 use std::sync::Arc;

@@ -1,51 +1,19 @@
-//! The fall-recovery task (FRN).
-//!
-//! Episodes (10 s) start lying on the back, front or a side with random joint angles, or
-//! mid-fall: standing on the zero-residual stand, knocked down by a push, handed to the policy on
-//! the tick the posture FSM declares the fall — as the runtime hands it over (env::Prelude; run 2
-//! let the policy stand from the start, and it learned to resist the push instead: 9 of 9
-//! knock-downs never fell, while the runtime, where the push lands on the stand, got up 1 of 10).
-//! The oscillator runs in recovery mode (d_h = 0, k ×1.25) while fallen.
+//! The fall-recovery task (FRN): 10 s episodes that start lying (on the back, front or a side,
+//! joints jittered) or mid-fall (the zero stand knocked down by [`knock_down_impulse`], handed
+//! over on the tick the posture FSM declares the fall), on open ground, against a wall or from
+//! a pose recorded in a match ([`Site`]). The oscillator runs in recovery mode (d_h = 0,
+//! k ×1.25) while fallen.
 //!
 //! The hand-over is the runtime's (`runtime_handover`, env.rs): the policy fills the FRN slot
-//! only; once the FSM says standing, the zero-residual stand (the runtime's standing policy until
-//! BSKN ships) takes over with the runtime's 20-tick blend, and the episode succeeds — ends,
-//! terminal — when the FSM has said standing for 1 s. The reward of the ticks the stand holds
-//! the robot goes to the policy's last action. Run 2, with the policy in both slots, stood up in
-//! training but in the runtime handed over mid-motion and fell again (16 switches in 14 s).
+//! only; once the FSM says standing, the zero stand (or `handover_bskn`) takes over with the
+//! 20-tick blend, and the episode succeeds when the FSM has said standing for 1 s — so the FRN
+//! learns to hand over robots that stay up. The reward of the ticks the stand holds the robot
+//! goes to the policy's last action. Reward per step: the paper's R_up and R_act, plus
+//! R_height, R_stand and R_fallen (the fields below); why each: docs/training.md "The FRN".
 //!
-//! Reward per step, the paper's two terms plus two:
-//! - R_up = u·v, the torso's up axis against world up (1 upright, 0 on a side);
-//! - R_act = −2 if u·v < 0.7, else −0.3·Σ|u_i| (u = filtered action);
-//! - R_height = clamp((z − 0.15) / 0.16, 0, 1), the torso-origin height from lying (0.15 m) to
-//!   standing (0.31 m). Added because with R_up + R_act alone PPO settles in a half-up "sit"
-//!   (tilt 25–34°, torso 0.20–0.24 m) and never leaves the assist: R_up = cos(tilt) is flat near
-//!   upright, so the last 30° pay less than they cost in action (measured, docs/sources.md §9: three runs
-//!   stalled at 60–70 N; with this term the assist reached 0 after ~7 M steps).
-//! - R_stand = 1 while the controller's own line for "up again" is met (its rise rule: tilt
-//!   ≤ 22° and torso ≥ 0.22 m, `posture::RiseRule`; the paper's 25° when the shipped FRN was
-//!   trained). Added because run 1 here (R_up + R_act + R_height,
-//!   12 M steps, assist 0 from 4 M) still ended half-up in 3 of 6 runtime trials, tilted 36° at
-//!   0.20 m: on the wrong side of exactly the line the FSM, and so the recovery evaluation, draws.
-//! - R_fallen = −c while the posture test says fallen (`--fallen-cost`, 0 by default, 1 in the
-//!   fine-tune of the shipped policy). Added because the run-3 policy failed the runtime's
-//!   forward knock-downs by kneeling: upright (tilt 14–20°) but low (torso 0.16 m), earning
-//!   R_up + R_act + R_height ≈ +0.7 per step, a comfortable place to stay. With the cost, every
-//!   step not standing costs, which also rewards getting up sooner.
-//!
-//! Wall starts (`Site::AgainstAWall`; `frn_check --wall`): the same starts moved against a wall of
-//! the soccer field, because the matches' long spells down were by walls, where the open-ground
-//! training never put the robot (BENCHMARKS.md "The get-up retry"); and recorded starts
-//! (`Site::Recorded`; `frn_check --recorded`), the poses of those spells (`recorded.rs`).
-//! Measured: the shipped FRN gets up from either at least as often as from its own starts
-//! (BENCHMARKS.md "Where a get-up fails") — but not from the recorded poses left where they
-//! lay, across the wall (`Site::RecordedWhereItLay`; `frn_check --recorded … --where-it-lay`;
-//! `tinker train frn --recorded-starts`): 28 of 67 such poses of the long spells. Two
-//! fine-tunes on them learned those poses and lost more falls in matches, so none shipped.
-//!
-//! Assist: an upward force on the torso while the robot is down, from 90 N (docs/sources.md §6: 85–90 N lifts
-//! the robot from every side with the crouch held; above the 96.9 N weight it floats), moved per
-//! start by the success-driven curriculum in `curriculum.rs`.
+//! Assist: an upward force on the torso while the robot is down, from 90 N (docs/sources.md §6:
+//! 85–90 N lifts the robot from every side with the crouch held; above the 96.9 N weight it
+//! floats), moved per start by the success-driven curriculum in `curriculum.rs`.
 
 use std::f64::consts::FRAC_PI_2;
 use std::sync::Arc;
@@ -78,18 +46,21 @@ pub struct FrnTask {
     pub steps: u64,
     /// Share of episodes that start standing and get knocked down.
     pub knock_down_share: f64,
+    /// Weight of R_height = clamp((z − 0.15) / 0.16, 0, 1), the torso-origin height from lying
+    /// (0.15 m) to standing (0.31 m).
     pub height_weight: f32,
+    /// R_stand, paid every step the rise rule's line for "up again" is met.
     pub standing_weight: f32,
-    /// Cost per step while the posture test says fallen (see the module doc).
+    /// R_fallen = −fallen_cost, every step the posture test says fallen (`--fallen-cost`).
     pub fallen_cost: f32,
     /// Train with the runtime's hand-over (see the module doc); false: the policy in both slots.
     pub runtime_handover: bool,
     /// Share of episodes played on weakened motors, effort uniform in [0.5, 1) of rated (the
-    /// fault suite's weak-motors scenario runs at 0.5; the shipped policy, trained at full
-    /// effort only, got up from 7 of 48 training starts at 0.5).
+    /// fault suite's weak-motors scenario runs at 0.5; the predecessor FRN, trained at full
+    /// effort only, got up from 9 of 48 training starts at 0.5: BENCHMARKS.md "Fall recovery").
     pub weak_share: f64,
     /// The controller's rise rule: the line R_stand and the assist's release follow, and the
-    /// tick's own (the shipped FRN was trained under `RiseRule::PAPER`).
+    /// tick's own (the predecessor FRN was trained under `RiseRule::PAPER`).
     pub rise: RiseRule,
     /// Where the episodes start (the world must be built with the site's field).
     pub site: Site,
@@ -101,7 +72,7 @@ pub struct FrnTask {
     /// ball and the goals). Why: an FRN fine-tuned against the zero stand got up from far more
     /// starts in this environment and lost more falls in matches — it handed the BSKN robots
     /// still flying up (torso 0.37–0.41 m, up to 10–12 rad/s), which the zero stand holds and
-    /// the walking network does not (BENCHMARKS.md "Where it lay").
+    /// the walking network does not (docs/experiments.md "Where it lay").
     pub handover_bskn: Option<FrozenPolicy>,
     /// Whether the last state passed the posture test (the assist is off while it does).
     standing_now: bool,
@@ -174,7 +145,8 @@ pub fn lying(rng: &mut impl Rng, xy: [f64; 2], yaw: f64) -> (Placement, Start) {
     (placement, start)
 }
 
-/// R_up = torso up axis · world up.
+/// R_up = torso up axis · world up (1 upright, 0 on a side). With it R_act = −2 below 0.7,
+/// else −0.3·Σ|u_i| (the paper's two terms).
 pub fn uprightness(r: &SensorReadings) -> f64 {
     -gravity_in_body(r.imu.orientation)[2]
 }
@@ -182,7 +154,7 @@ pub fn uprightness(r: &SensorReadings) -> f64 {
 /// Where an FRN episode starts.
 #[derive(Debug, Clone, Default)]
 pub enum Site {
-    /// Flat open ground, as the shipped FRN was trained.
+    /// Flat open ground, where the FRN is trained from scratch.
     #[default]
     Open,
     /// The training starts moved against a wall of this field (`starts::against_a_wall`).

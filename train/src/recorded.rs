@@ -2,13 +2,10 @@
 //! FRN did not end quickly (`tinker falls FILE.tlog --poses OUT.json`), put back on the field
 //! for the fall-recovery network to start from (`frn_check --recorded`).
 //!
-//! Why: the matches' long spells down (BENCHMARKS.md "The get-up retry") came where the
-//! training's own starts — lying about a body axis with the crouch jittered, or knocked down in
-//! the open — did not put the robot, and the shipped FRN gets up from those starts moved
-//! against a wall as often as in the open. The poses the robot was
-//! actually stuck in are the starts to test on. Measured with them: put down at rest, the
-//! shipped FRN gets up from them as often as from its own training starts (BENCHMARKS.md
-//! "Where a get-up fails"), so the pose alone is not what held the robot down.
+//! Why: the matches' long spells down came where the training's own starts — lying about a
+//! body axis with the crouch jittered, or knocked down in the open — did not put the robot, so
+//! the poses the robot was actually stuck in are the starts to test and train on (what they
+//! showed: docs/experiments.md "Where a get-up fails", "Where it lay").
 //!
 //! What a recording cannot give back: velocities (the pose is put down at rest, as every start
 //! is), the other robot (it is not placed), and contacts with the wall the pose leaned on (the

@@ -126,7 +126,7 @@ pub const AGAINST_WALL_GAP_M: std::ops::Range<f64> = 0.01..0.15;
 /// `placement` moved against a wall of `field`, in `world` (robot 0): its pose kept, its torso
 /// shifted so that the box its limbs cover on the ground is [`AGAINST_WALL_GAP_M`] from one of
 /// the four walls (each alike) and anywhere along it, clear of the walls beside it — where 17
-/// of the 18 long spells down in the matches began (BENCHMARKS.md "The get-up retry"). The
+/// of the 18 long spells down in the matches began (docs/experiments.md "The get-up retry"). The
 /// robot is left placed there. A goal mouth counts as wall: a robot there lies on the goal line.
 pub fn against_a_wall(
     world: &mut SimWorld,
