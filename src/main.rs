@@ -3,15 +3,13 @@
 //! Every command that measures something prints a human summary, or one JSON object with `--json`.
 //! Errors go to stderr with exit code 1 (2 for a bad command line).
 
+#![warn(clippy::too_many_lines)]
+
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
 mod commands;
-mod live_view;
-mod plot;
-#[cfg(feature = "rerun")]
-mod rrd;
 
 #[derive(Parser)]
 #[command(
@@ -34,7 +32,7 @@ enum Command {
     /// Run the simulator and the controller as two processes joined by iceoryx2, supervised.
     Run(commands::run::Args),
     /// A fully autonomous 1v1 match: the simulator and two controller processes, supervised.
-    Match(commands::soccer::Args),
+    Match(commands::soccer_match::Args),
     /// The simulator process alone: plays the robot hardware on iceoryx2.
     Sim(commands::sim::Args),
     /// The controller process alone (the same entry point as the `tinker-controller` binary).
@@ -91,8 +89,8 @@ fn main() -> ExitCode {
         quiet_exit_on_closed_pipe();
     }
     let result = match cli.command {
-        None => commands::soccer::run(commands::soccer::Args::default_match()),
-        Some(Command::Match(args)) => commands::soccer::run(args),
+        None => commands::soccer_match::default_match(),
+        Some(Command::Match(args)) => commands::soccer_match::run(args),
         Some(Command::Run(args)) => commands::run::run(args),
         Some(Command::Sim(args)) => commands::sim::run(args),
         Some(Command::Controller(args)) => commands::controller::run(args),

@@ -183,7 +183,7 @@ pub enum AppError {
 }
 
 /// The final report of a controller run.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize, serde::Deserialize)]
 pub struct ControllerReport {
     pub ticks: u64,
     pub missed_ticks: u64,

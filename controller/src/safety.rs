@@ -72,7 +72,7 @@ pub fn check_state(state: &RobotState, now_ns: u64, max_age_ns: u64) -> Result<(
 }
 
 /// Rejections counted by reason.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub struct RejectionCounts {
     pub layout: u64,
     pub non_finite: u64,

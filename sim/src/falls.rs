@@ -10,15 +10,21 @@ pub const RECOVERY_LIMIT_S: f64 = 10.0;
 /// …and then stay up this long, s.
 pub const HOLD_S: f64 = 1.0;
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 enum State {
+    #[default]
     Up,
-    Down { since: f64 },
-    Rising { since: f64, up_at: f64 },
+    Down {
+        since: f64,
+    },
+    Rising {
+        since: f64,
+        up_at: f64,
+    },
 }
 
 /// Counts one robot's falls and recoveries.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct FallTracker {
     #[serde(skip)]
     state: State,

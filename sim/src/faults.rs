@@ -42,7 +42,7 @@ const CORRUPTIONS: [Corruption; 6] = [
 ];
 
 /// Counts of what was injected.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
 pub struct WireFaultCounts {
     /// States handed to the fault layer.
     pub states_in: u64,

@@ -8,7 +8,7 @@ use serde::Serialize;
 use tinker_shared::JointCommand;
 
 /// Percentiles in µs.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, Serialize, serde::Deserialize, PartialEq, Default)]
 pub struct Percentiles {
     pub p50: f64,
     pub p90: f64,
@@ -92,7 +92,7 @@ impl HopHistograms {
 }
 
 /// The hops in µs.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, Serialize, serde::Deserialize, PartialEq, Default)]
 pub struct HopSummary {
     /// Controller read time − state publish time.
     pub state_age_us: Percentiles,

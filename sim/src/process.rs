@@ -62,7 +62,7 @@ pub struct SimRun {
 }
 
 /// What the simulator process reports at the end.
-#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq, Default)]
 pub struct SimReport {
     pub steps: u64,
     pub sim_time_s: f64,

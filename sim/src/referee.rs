@@ -37,7 +37,7 @@ impl Default for MatchRules {
 }
 
 /// A goal: when and by whom.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct Goal {
     /// Sim time, s.
     pub t: f64,

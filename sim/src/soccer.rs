@@ -70,7 +70,7 @@ pub struct ViewSnapshot {
 }
 
 /// The match's result, as the simulator reports it.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
 pub struct MatchResult {
     pub sim_seconds: f64,
     pub score: [u32; 2],
@@ -82,6 +82,14 @@ pub struct MatchResult {
     pub falls: Vec<FallTracker>,
     /// Falls still going on at the end, younger than the recovery limit (not judged).
     pub falls_pending: u32,
+}
+
+/// What the simulator process reports after a match: the match and each robot's link.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct SoccerReport {
+    #[serde(rename = "match")]
+    pub result: MatchResult,
+    pub robots: Vec<crate::process::SimReport>,
 }
 
 impl MatchHook {

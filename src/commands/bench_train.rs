@@ -44,7 +44,7 @@ struct Report {
     frn: Option<TaskBench>,
     #[serde(skip_serializing_if = "Option::is_none")]
     bskn: Option<TaskBench>,
-    machine: serde_json::Value,
+    machine: tinker_lab::machine::Machine,
 }
 
 pub fn run(args: TrainBenchArgs) -> anyhow::Result<()> {
@@ -70,7 +70,7 @@ pub fn run(args: TrainBenchArgs) -> anyhow::Result<()> {
     let report = Report {
         frn,
         bskn,
-        machine: super::latency::machine(),
+        machine: tinker_lab::machine::Machine::this(),
     };
     if args.json {
         return print_json(&report);
@@ -98,8 +98,7 @@ pub fn run(args: TrainBenchArgs) -> anyhow::Result<()> {
     }
     println!(
         "machine: {} ({} cores)",
-        report.machine["cpu"].as_str().unwrap_or("?"),
-        report.machine["cores"]
+        report.machine.cpu, report.machine.cores
     );
     Ok(())
 }

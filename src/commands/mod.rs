@@ -3,27 +3,21 @@
 pub mod bench;
 pub mod bench_train;
 pub mod controller;
-pub mod corners;
 pub mod eval;
 pub mod falls;
-pub mod fault_harness;
-pub mod fault_scenarios;
 pub mod faults;
-pub mod latency;
 pub mod model;
-pub mod pingpong;
-pub mod record;
 pub mod replay;
 pub mod run;
 pub mod sim;
-pub mod soccer;
+pub mod soccer_match;
 pub mod stand;
-pub mod switches;
 pub mod train;
 
 use std::path::PathBuf;
 
 use anyhow::Context;
+use tinker_lab::SimFiles;
 use tinker_sim::{RobotModel, SimConfig};
 
 /// The controller's rise rule, for the commands that build their own tick (training, the corner
@@ -39,9 +33,10 @@ pub struct RiseArgs {
 
 impl RiseArgs {
     pub fn rule(&self) -> anyhow::Result<tinker_controller::posture::RiseRule> {
-        use tinker_controller::posture::{FALL_HEIGHT_M, RiseRule};
-        RiseRule::new(self.rise_tilt_deg, FALL_HEIGHT_M)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", e.option_name()))
+        tinker_lab::options::rise_rule(
+            self.rise_tilt_deg,
+            tinker_controller::posture::FALL_HEIGHT_M,
+        )
     }
 }
 
@@ -57,15 +52,6 @@ pub struct RetryArgs {
     pub getup_retry_s: f64,
 }
 
-impl RetryArgs {
-    /// The retry at the tick's control period, refused with the option's name.
-    pub fn retry(&self) -> anyhow::Result<Option<tinker_controller::retry::GetUpRetry>> {
-        let period_s = tinker_controller::TickConfig::default().period_s();
-        tinker_controller::retry::GetUpRetry::after_seconds(self.getup_retry_s, period_s)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", e.option_name()))
-    }
-}
-
 /// Options naming the robot description and simulator configuration.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SimOptions {
@@ -79,41 +65,33 @@ pub struct SimOptions {
 }
 
 impl SimOptions {
+    pub fn files(&self) -> SimFiles {
+        SimFiles {
+            urdf: self.urdf.clone(),
+            config: self.config.clone(),
+        }
+    }
+
     pub fn load_model(&self) -> anyhow::Result<RobotModel> {
-        let path = match &self.urdf {
-            Some(p) => p.clone(),
-            None => default_asset(tinker_sim::DEFAULT_URDF),
-        };
-        Ok(RobotModel::load(&path)?)
+        self.files().load_model()
     }
 
     pub fn load_config(&self) -> anyhow::Result<SimConfig> {
-        match &self.config {
-            Some(p) => Ok(SimConfig::load(p)?),
-            None => Ok(SimConfig::default()),
-        }
+        self.files().load_config()
     }
 }
 
-/// `relative` under the working directory if it exists there, else under the source tree (the
-/// controller's own rule, one for every command).
-pub use tinker_controller::app::shipped_asset as default_asset;
-
-/// The given policy file, else the shipped one ([`default_asset`]); it must exist — for the
-/// commands that cannot run without the network.
-pub fn required_policy(
-    given: &Option<PathBuf>,
-    shipped: &str,
-    network: &str,
-) -> anyhow::Result<PathBuf> {
-    let path = given.clone().unwrap_or_else(|| default_asset(shipped));
-    anyhow::ensure!(
-        path.exists(),
-        "no {} at {} (train one with `tinker train {network}`)",
-        network.to_uppercase(),
-        path.display()
-    );
-    Ok(path)
+/// Prints `report` as one line of JSON, or as its summary.
+pub fn print_report<T: serde::Serialize + std::fmt::Display>(
+    report: &T,
+    json: bool,
+) -> anyhow::Result<()> {
+    if json {
+        print_json(report)
+    } else {
+        println!("{report}");
+        Ok(())
+    }
 }
 
 /// Prints `value` as one line of JSON.

@@ -27,7 +27,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let report =
         replay_file(&args.file).with_context(|| format!("replaying {}", args.file.display()))?;
     if let Some(rrd) = &args.rrd {
-        super::record::to_rrd(&args.file, rrd, &args.sim)?;
+        tinker_lab::record::to_rrd(&args.file, rrd, &args.sim.files())?;
     }
     if args.json {
         print_json(&report)?;

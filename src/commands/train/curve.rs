@@ -65,7 +65,7 @@ pub fn plot_curve(kind: CurveKind, csv: &Path, png: &Path) -> anyhow::Result<()>
     let s = style(kind);
     let (column, label) = s.secondary;
     let (reward, secondary) = read_curve(csv, Some(column))?;
-    crate::plot::training_curve(png, s.title, s.y_desc, &reward, Some((label, &secondary)))
+    tinker_lab::plot::training_curve(png, s.title, s.y_desc, &reward, Some((label, &secondary)))
         .with_context(|| format!("writing {}", png.display()))
 }
 
@@ -92,6 +92,6 @@ pub fn plot_runs(kind: CurveKind, csvs: &[PathBuf], png: &Path) -> anyhow::Resul
         .iter()
         .map(|(n, p)| (n.as_str(), p.as_slice()))
         .collect();
-    crate::plot::training_curves(png, s.runs_title, s.y_desc, &runs, None)
+    tinker_lab::plot::training_curves(png, s.runs_title, s.y_desc, &runs, None)
         .with_context(|| format!("writing {}", png.display()))
 }

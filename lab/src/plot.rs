@@ -9,7 +9,7 @@ use plotters::prelude::*;
 /// Width and height of every figure, px.
 const SIZE: (u32, u32) = (1400, 900);
 
-static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
 /// Registers the shipped font as "sans-serif" once per process.
 fn register_font() -> anyhow::Result<()> {

@@ -1,20 +1,19 @@
 //! The fault harness every scenario runs in: it starts the real processes, watches both
 //! services as a passive monitor (what states and commands were seen, when), reads the
 //! processes' final reports, and judges the result (`ScenarioResult`, the state accounting,
-//! whether the motors stayed safe). The scenarios are `fault_scenarios.rs`; the command
-//! `faults.rs`.
+//! whether the motors stayed safe). The scenarios are `scenarios.rs`, the suite
+//! `mod.rs`.
 
-use std::io::Read;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use serde::Serialize;
-use serde_json::Value;
 use tinker_shared::clock::monotonic_ns;
 use tinker_shared::transport::MonitorPorts;
 
-use super::record::Recording;
+use crate::record::Recording;
+use crate::supervisor::{Argv, ControllerReport, Pacing, SimReport, finish};
 
 /// One scenario's outcome, in the documented shape.
 #[derive(Debug, Clone, Serialize, Default)]
@@ -74,47 +73,44 @@ impl<'r> Harness<'r> {
         }
     }
 
-    fn spawn(&self, args: &[String]) -> anyhow::Result<Child> {
-        let exe = std::env::current_exe().context("locating the tinker binary")?;
-        Command::new(exe)
-            .args(args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .with_context(|| format!("starting tinker {}", args.join(" ")))
+    /// `tinker sim` for this robot, its faults drawn from the harness's seed.
+    pub fn sim(&self, pacing: Pacing, seconds: f64, extra: &[&str]) -> anyhow::Result<Child> {
+        Argv::sim(&self.robot, pacing, seconds)
+            .opt("--fault-seed", self.seed)
+            .args(extra.iter().copied())
+            .start(Stdio::null())
     }
 
-    /// `tinker sim` for this robot, with its JSON report on stdout.
-    pub fn sim(&self, pacing: &str, seconds: f64, extra: &[&str]) -> anyhow::Result<Child> {
-        let mut args: Vec<String> = vec![
-            "sim".into(),
-            "--robot".into(),
-            self.robot.clone(),
-            pacing.into(),
-            "--seconds".into(),
-            seconds.to_string(),
-            "--json".into(),
-            "--fault-seed".into(),
-            self.seed.to_string(),
-        ];
-        args.extend(extra.iter().map(|s| s.to_string()));
-        self.spawn(&args)
+    /// `tinker controller` for this robot.
+    pub fn controller(&self, pacing: Pacing, extra: &[&str]) -> anyhow::Result<Child> {
+        Argv::controller(&self.robot, pacing)
+            .args(extra.iter().copied())
+            .args(self.recording.map(Recording::flags).into_iter().flatten())
+            .start(Stdio::null())
     }
 
-    /// `tinker controller` for this robot, with its JSON report on stdout.
-    pub fn controller(&self, extra: &[&str]) -> anyhow::Result<Child> {
-        let mut args: Vec<String> = vec![
-            "controller".into(),
-            "--robot".into(),
-            self.robot.clone(),
-            "--json".into(),
-        ];
-        args.extend(extra.iter().map(|s| s.to_string()));
-        if let Some(r) = self.recording {
-            args.extend(r.flags());
+    /// Waits for the simulator to end (SIGTERM after `grace`); its report is required.
+    pub fn finish_sim(&self, child: Child, grace: Duration) -> anyhow::Result<SimReport> {
+        finish(child, grace, "simulator")?.context("the simulator produced no report")
+    }
+
+    /// Waits for the controller to end (SIGTERM after `grace`); its report is required.
+    pub fn finish_controller(
+        &self,
+        child: Child,
+        grace: Duration,
+    ) -> anyhow::Result<ControllerReport> {
+        finish(child, grace, "controller")?.context("the controller produced no report")
+    }
+
+    /// Waits for a child that was killed to be gone; what it printed is not read.
+    pub fn discard(&self, mut child: Child, grace: Duration) {
+        let end = Instant::now() + grace;
+        while Instant::now() < end && matches!(child.try_wait(), Ok(None)) {
+            std::thread::sleep(Duration::from_millis(5));
         }
-        self.spawn(&args)
+        crate::supervisor::terminate(&child);
+        let _ = child.wait();
     }
 
     pub fn monitor(&self) -> anyhow::Result<MonitorPorts> {
@@ -159,52 +155,14 @@ impl<'r> Harness<'r> {
     }
 }
 
-/// Sends `signal` to a child.
-pub fn signal(child: &Child, signal: i32) {
-    // SAFETY: kill(2) on our own child's pid.
-    unsafe {
-        libc::kill(child.id() as libc::pid_t, signal);
-    }
-}
-
-/// Waits for a child to end (SIGTERM after `grace`), returning its JSON report (Null if none).
-pub fn finish(mut child: Child, grace: Duration) -> anyhow::Result<Value> {
-    let end = Instant::now() + grace;
-    loop {
-        if child.try_wait()?.is_some() {
-            break;
-        }
-        if Instant::now() > end {
-            signal(&child, libc::SIGTERM);
-            let _ = child.wait();
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    let mut text = String::new();
-    if let Some(out) = child.stdout.as_mut() {
-        let _ = out.read_to_string(&mut text);
-    }
-    Ok(serde_json::from_str(text.trim()).unwrap_or(Value::Null))
-}
-
-/// Reads a u64 field (0 if absent).
-pub fn n(v: &Value, path: &[&str]) -> u64 {
-    let mut cur = v;
-    for p in path {
-        cur = &cur[*p];
-    }
-    cur.as_u64().unwrap_or(0)
-}
-
 /// Fills the counting fields common to every scenario from the two reports.
-pub fn counts(r: &mut ScenarioResult, sim: &Value, ctl: &Value) {
-    r.nonfinite_commands += n(sim, &["nonfinite_commands"]);
-    r.limit_violations += n(sim, &["limit_violations"]);
-    r.states_published += n(sim, &["states_published"]);
-    r.states_received += n(ctl, &["states_received"]);
-    r.states_rejected += n(ctl, &["rejected_states"]);
-    r.states_dropped_injected += n(sim, &["injected", "dropped"]);
+pub fn counts(r: &mut ScenarioResult, sim: &SimReport, ctl: &ControllerReport) {
+    r.nonfinite_commands += sim.nonfinite_commands;
+    r.limit_violations += sim.limit_violations;
+    r.states_published += sim.states_published;
+    r.states_received += ctl.states_received;
+    r.states_rejected += ctl.rejected_states;
+    r.states_dropped_injected += sim.injected.dropped;
 }
 
 /// The common safety bar: nothing non-finite or out of limits reached a motor.

@@ -8,70 +8,56 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, ensure};
 use hdrhistogram::Histogram;
-use serde_json::{Value, json};
+use serde::Serialize;
 use tinker_sim::hops::Percentiles;
 
 use super::pingpong::{self, Transport};
-use super::run::{self, Supervised};
-use super::{SimOptions, print_json};
+use crate::machine::Machine;
+use crate::run::{self, RunOptions, Supervised};
 
-#[derive(clap::Args, Debug)]
-pub struct Args {
+/// What to measure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LatencyOptions {
     /// Seconds of the real loop (100 ticks per second).
-    #[arg(long, default_value_t = 20.0)]
-    seconds: f64,
+    pub seconds: f64,
     /// SCHED_FIFO + mlockall + CPU affinity (sim on CPU 0, controller on CPU 1).
-    #[arg(long)]
-    rt: bool,
+    pub rt: bool,
     /// Controller sleeps to 0.5 ms before each deadline, then spins.
-    #[arg(long)]
-    spin: bool,
-    /// Run a CPU-load generator (one busy thread per core) during all measurements.
-    #[arg(long)]
-    load: bool,
+    pub spin: bool,
+    /// A CPU-load generator (one busy thread per core) during all measurements.
+    pub load: bool,
     /// Round trips per polling baseline (blocking ones get a quarter).
-    #[arg(long, default_value_t = 20_000)]
-    round_trips: u64,
-    /// Skip the baselines.
-    #[arg(long)]
-    no_baselines: bool,
+    pub round_trips: u64,
+    pub no_baselines: bool,
     /// Write the latency CDF of every hop and baseline to this PNG.
-    #[arg(long)]
-    plot: Option<PathBuf>,
-    /// Append a markdown table of the results to this file (e.g. BENCHMARKS.md).
-    #[arg(long)]
-    markdown: Option<PathBuf>,
-    /// Print one JSON object.
-    #[arg(long)]
-    json: bool,
+    pub plot: Option<PathBuf>,
+    /// Append a markdown table of the results to this file.
+    pub markdown: Option<PathBuf>,
 }
 
-fn read_file(path: &str) -> String {
-    std::fs::read_to_string(path)
-        .unwrap_or_default()
-        .trim()
-        .to_string()
+/// The machine, with the real-time settings the controller obtained.
+#[derive(Debug, Clone, Serialize)]
+pub struct LatencyMachine {
+    #[serde(flatten)]
+    pub machine: Machine,
+    /// None: the controller left no report.
+    pub realtime_obtained: Option<Vec<String>>,
 }
 
-/// The machine a benchmark ran on: CPU model, cores, kernel, virtualisation, clock source.
-pub(crate) fn machine() -> Value {
-    let cpuinfo = read_file("/proc/cpuinfo");
-    let model = cpuinfo
-        .lines()
-        .find(|l| l.starts_with("model name"))
-        .and_then(|l| l.split(':').nth(1))
-        .unwrap_or("unknown")
-        .trim()
-        .to_string();
-    let hypervisor = cpuinfo.contains(" hypervisor");
-    json!({
-        "cpu": model,
-        "cores": std::thread::available_parallelism().map(|n| n.get()).unwrap_or(0),
-        "kernel": read_file("/proc/sys/kernel/osrelease"),
-        "kernel_version": read_file("/proc/sys/kernel/version"),
-        "virtualised": hypervisor,
-        "clocksource": read_file("/sys/devices/system/clocksource/clocksource0/current_clocksource"),
-    })
+/// Every hop of the loop and every baseline, in µs.
+#[derive(Debug, Clone, Serialize)]
+pub struct LatencyReport {
+    pub seconds: f64,
+    pub rt: bool,
+    pub spin: bool,
+    pub load: bool,
+    pub ticks: Option<u64>,
+    pub missed_ticks: Option<u64>,
+    pub hops: BTreeMap<String, Percentiles>,
+    pub baselines: BTreeMap<String, Percentiles>,
+    /// Each baseline against iceoryx2 busy-poll (None: a baseline was not run).
+    pub ratios: BTreeMap<String, Option<f64>>,
+    pub machine: LatencyMachine,
 }
 
 struct Load {
@@ -111,19 +97,16 @@ impl Load {
 }
 
 /// Rebuilds a histogram from the sim's (value ns, count) pairs.
-fn histogram_from_pairs(pairs: &Value) -> Histogram<u64> {
+fn histogram_from_pairs(pairs: &[[u64; 2]]) -> Histogram<u64> {
     let mut h = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds");
-    if let Some(list) = pairs.as_array() {
-        for p in list {
-            if let (Some(v), Some(c)) = (p[0].as_u64(), p[1].as_u64()) {
-                let _ = h.record_n(v.max(1), c);
-            }
-        }
+    for [v, c] in pairs {
+        let _ = h.record_n((*v).max(1), *c);
     }
     h
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
+/// Runs the loop, then the baselines; writes the plot and the table if asked.
+pub fn run(args: LatencyOptions) -> anyhow::Result<LatencyReport> {
     ensure!(
         args.seconds.is_finite() && args.seconds >= 1.0 && args.seconds <= 3600.0,
         "--seconds must be in [1, 3600], got {}",
@@ -137,16 +120,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     // 1. The real loop.
     let robot = format!("bench{}", std::process::id());
-    let mut run_args = run::Args::default_run();
-    run_args.sim = SimOptions {
-        urdf: None,
-        config: None,
+    let run_args = RunOptions {
+        seconds: args.seconds,
+        robot,
+        rt: args.rt,
+        spin: args.spin,
+        quiet: true,
+        ..RunOptions::default()
     };
-    run_args.seconds = args.seconds;
-    run_args.robot = robot;
-    run_args.rt = args.rt;
-    run_args.spin = args.spin;
-    run_args.quiet = true;
     // The sim busy-polls for 2 ms after each publish (the answer is due ~0.5 ms later), so command
     // arrival is timed to the µs; it naps the rest of the period.
     let mut extra_sim: Vec<String> = vec![
@@ -168,14 +149,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         controller_report,
         ..
     } = run::supervise(&run_args, &extra_sim, &extra_ctl)?;
-    ensure!(!sim_report.is_null(), "the simulator produced no report");
-    let samples = &sim_report["hop_samples"];
-    let mut hop_hists: BTreeMap<String, Histogram<u64>> = BTreeMap::new();
-    if let Some(obj) = samples.as_object() {
-        for (k, v) in obj {
-            hop_hists.insert(k.clone(), histogram_from_pairs(v));
-        }
-    }
+    let sim_report = sim_report.context("the simulator produced no report")?;
+    let hop_hists: BTreeMap<String, Histogram<u64>> = sim_report
+        .hop_samples
+        .unwrap_or_default()
+        .iter()
+        .map(|(k, v)| (k.clone(), histogram_from_pairs(v)))
+        .collect();
 
     // 2. Baselines, same run.
     let mut baselines: BTreeMap<&'static str, Histogram<u64>> = BTreeMap::new();
@@ -199,45 +179,58 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         l.stop();
     }
 
-    let hops: BTreeMap<&String, Percentiles> = hop_hists
+    let hops: BTreeMap<String, Percentiles> = hop_hists
         .iter()
-        .map(|(k, h)| (k, Percentiles::of(h)))
+        .map(|(k, h)| (k.clone(), Percentiles::of(h)))
         .collect();
-    let base: BTreeMap<&str, Percentiles> = baselines
+    let base: BTreeMap<String, Percentiles> = baselines
         .iter()
-        .map(|(k, h)| (*k, Percentiles::of(h)))
+        .map(|(k, h)| (k.to_string(), Percentiles::of(h)))
         .collect();
-    let ratio = |a: &str, b: &str, q: fn(&Percentiles) -> f64| -> Value {
-        match (base.get(a), base.get(b)) {
-            (Some(x), Some(y)) if q(x) > 0.0 => json!(q(y) / q(x)),
-            _ => Value::Null,
-        }
+    let ratio = |a: &str, b: &str, q: fn(&Percentiles) -> f64| match (base.get(a), base.get(b)) {
+        (Some(x), Some(y)) if q(x) > 0.0 => Some(q(y) / q(x)),
+        _ => None,
     };
-    let ratios = json!({
-        "udp_poll_over_iceoryx2_poll_p99": ratio("iceoryx2_poll", "udp_poll", |h| h.p99),
-        "udp_block_over_iceoryx2_poll_p50": ratio("iceoryx2_poll", "udp_block", |h| h.p50),
-        "uds_poll_over_iceoryx2_poll_p99": ratio("iceoryx2_poll", "uds_poll", |h| h.p99),
-        "uds_block_over_iceoryx2_poll_p50": ratio("iceoryx2_poll", "uds_block", |h| h.p50),
-        "iceoryx2_event_over_iceoryx2_poll_p50": ratio("iceoryx2_poll", "iceoryx2_event", |h| h.p50),
-    });
-    let realtime = controller_report
-        .get("realtime")
-        .cloned()
-        .unwrap_or(Value::Null);
-    let mut machine = machine();
-    machine["realtime_obtained"] = realtime;
-    let report = json!({
-        "seconds": args.seconds,
-        "rt": args.rt,
-        "spin": args.spin,
-        "load": args.load,
-        "ticks": controller_report.get("ticks"),
-        "missed_ticks": controller_report.get("missed_ticks"),
-        "hops": hops,
-        "baselines": base,
-        "ratios": ratios,
-        "machine": machine,
-    });
+    let ratios: BTreeMap<String, Option<f64>> = [
+        (
+            "udp_poll_over_iceoryx2_poll_p99",
+            ratio("iceoryx2_poll", "udp_poll", |h| h.p99),
+        ),
+        (
+            "udp_block_over_iceoryx2_poll_p50",
+            ratio("iceoryx2_poll", "udp_block", |h| h.p50),
+        ),
+        (
+            "uds_poll_over_iceoryx2_poll_p99",
+            ratio("iceoryx2_poll", "uds_poll", |h| h.p99),
+        ),
+        (
+            "uds_block_over_iceoryx2_poll_p50",
+            ratio("iceoryx2_poll", "uds_block", |h| h.p50),
+        ),
+        (
+            "iceoryx2_event_over_iceoryx2_poll_p50",
+            ratio("iceoryx2_poll", "iceoryx2_event", |h| h.p50),
+        ),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect();
+    let report = LatencyReport {
+        seconds: args.seconds,
+        rt: args.rt,
+        spin: args.spin,
+        load: args.load,
+        ticks: controller_report.as_ref().map(|c| c.ticks),
+        missed_ticks: controller_report.as_ref().map(|c| c.missed_ticks),
+        hops,
+        baselines: base,
+        ratios,
+        machine: LatencyMachine {
+            machine: Machine::this(),
+            realtime_obtained: controller_report.map(|c| c.realtime),
+        },
+    };
 
     if let Some(path) = &args.plot {
         let mut curves: Vec<(String, &Histogram<u64>)> = hop_hists
@@ -256,15 +249,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         append_markdown(path, &report, &args)?;
         eprintln!("latency: table appended to {}", path.display());
     }
-    if args.json {
-        print_json(&report)
-    } else {
-        println!("{}", serde_json::to_string_pretty(&report)?);
-        Ok(())
-    }
+    Ok(report)
 }
 
-fn plot_cdf(path: &Path, curves: &[(String, &Histogram<u64>)], args: &Args) -> anyhow::Result<()> {
+fn plot_cdf(
+    path: &Path,
+    curves: &[(String, &Histogram<u64>)],
+    args: &LatencyOptions,
+) -> anyhow::Result<()> {
     use plotters::prelude::*;
     let root = crate::plot::figure(path)?;
     let min_us = curves
@@ -326,9 +318,14 @@ fn plot_cdf(path: &Path, curves: &[(String, &Histogram<u64>)], args: &Args) -> a
     Ok(())
 }
 
-fn append_markdown(path: &PathBuf, report: &Value, args: &Args) -> anyhow::Result<()> {
+fn append_markdown(
+    path: &PathBuf,
+    report: &LatencyReport,
+    args: &LatencyOptions,
+) -> anyhow::Result<()> {
     use std::fmt::Write;
-    let m = &report["machine"];
+    let m = &report.machine;
+    let or_unknown = |v: Option<u64>| v.map_or("unknown".to_string(), |v| v.to_string());
     let mut s = String::new();
     writeln!(
         s,
@@ -341,58 +338,43 @@ fn append_markdown(path: &PathBuf, report: &Value, args: &Args) -> anyhow::Resul
     writeln!(
         s,
         "Machine: {} ({} cores{}), kernel {} ({}), clocksource {}; RT obtained: {}. Ticks {}, missed ticks {}.\n",
-        m["cpu"].as_str().unwrap_or("?"),
-        m["cores"],
-        if m["virtualised"] == true {
+        m.machine.cpu,
+        m.machine.cores,
+        if m.machine.virtualised {
             ", virtualised"
         } else {
             ""
         },
-        m["kernel"].as_str().unwrap_or("?"),
-        m["kernel_version"].as_str().unwrap_or("?"),
-        m["clocksource"].as_str().unwrap_or("?"),
-        if m["realtime_obtained"]
-            .as_array()
-            .is_some_and(|a| !a.is_empty())
-        {
-            m["realtime_obtained"].to_string()
-        } else {
-            "none requested".to_string()
+        m.machine.kernel,
+        m.machine.kernel_version,
+        m.machine.clocksource,
+        match &m.realtime_obtained {
+            Some(r) if !r.is_empty() => format!("{r:?}"),
+            _ => "none requested".to_string(),
         },
-        report["ticks"],
-        report["missed_ticks"]
+        or_unknown(report.ticks),
+        or_unknown(report.missed_ticks)
     )?;
     writeln!(
         s,
         "| what (µs) | p50 | p90 | p99 | p99.9 | max | count |\n|---|---|---|---|---|---|---|"
     )?;
-    for (group, label) in [("hops", "hop"), ("baselines", "round trip")] {
-        if let Some(obj) = report[group].as_object() {
-            for (k, h) in obj {
-                let f = |key: &str| {
-                    h[key]
-                        .as_f64()
-                        .map(|v| format!("{v:.1}"))
-                        .unwrap_or_default()
-                };
-                writeln!(
-                    s,
-                    "| {label} {k} | {} | {} | {} | {} | {} | {} |",
-                    f("p50"),
-                    f("p90"),
-                    f("p99"),
-                    f("p999"),
-                    f("max"),
-                    h["count"]
-                )?;
-            }
+    for (group, label) in [(&report.hops, "hop"), (&report.baselines, "round trip")] {
+        for (k, h) in group {
+            writeln!(
+                s,
+                "| {label} {k} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} |",
+                h.p50, h.p90, h.p99, h.p999, h.max, h.count
+            )?;
         }
     }
-    let r = &report["ratios"];
     let f = |k: &str| {
-        r[k].as_f64()
-            .map(|v| format!("{v:.1}×"))
-            .unwrap_or("n/a".into())
+        report
+            .ratios
+            .get(k)
+            .copied()
+            .flatten()
+            .map_or("n/a".into(), |v| format!("{v:.1}×"))
     };
     writeln!(
         s,

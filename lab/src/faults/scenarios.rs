@@ -5,16 +5,14 @@
 use std::time::Duration;
 
 use anyhow::Context;
-use serde_json::Value;
 use tinker_shared::clock::monotonic_ns;
 use tinker_shared::messages::{WireServoMode, state_flags};
 use tinker_shared::transport;
 
-use super::bench::median;
-use super::fault_harness::{
-    Harness, ScenarioResult, SeenCommand, SeenState, counts, finish, n, safe, signal,
-};
-use super::switches::Switches;
+use super::harness::{Harness, ScenarioResult, SeenCommand, SeenState, counts, safe};
+use crate::stats::median;
+use crate::supervisor::{Argv, ControllerReport, Pacing, SimReport, signal};
+use crate::switches::Switches;
 
 pub type Scenario = fn(&Harness) -> anyhow::Result<ScenarioResult>;
 
@@ -86,9 +84,9 @@ fn kill_controller(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
     let mut mon = h.monitor()?;
     let (mut states, mut cmds) = (Vec::new(), Vec::new());
-    let controller = h.controller(&[])?;
+    let controller = h.controller(Pacing::Realtime, &[])?;
     settle();
-    let sim = h.sim("--realtime", 4.0, &[])?;
+    let sim = h.sim(Pacing::Realtime, 4.0, &[])?;
     h.watch(
         &mut mon,
         Duration::from_millis(1200),
@@ -97,7 +95,7 @@ fn kill_controller(h: &Harness) -> anyhow::Result<ScenarioResult> {
     )?;
     signal(&controller, libc::SIGKILL);
     let killed_at = monotonic_ns();
-    let _ = finish(controller, Duration::from_millis(100));
+    h.discard(controller, Duration::from_millis(100));
     h.watch(
         &mut mon,
         Duration::from_millis(1000),
@@ -105,15 +103,15 @@ fn kill_controller(h: &Harness) -> anyhow::Result<ScenarioResult> {
         &mut cmds,
     )?;
     let restarted_at = monotonic_ns();
-    let controller = h.controller(&[])?;
+    let controller = h.controller(Pacing::Realtime, &[])?;
     h.watch(
         &mut mon,
         Duration::from_millis(1500),
         &mut states,
         &mut cmds,
     )?;
-    let sim_report = finish(sim, GRACE)?;
-    let ctl_report = finish(controller, Duration::from_millis(200))?;
+    let sim_report = h.finish_sim(sim, GRACE)?;
+    let ctl_report = h.finish_controller(controller, Duration::from_millis(200))?;
     counts(&mut r, &sim_report, &ctl_report);
 
     // Detection: silent periods between the last command and the watchdog's trip. A state
@@ -152,10 +150,8 @@ fn kill_controller(h: &Harness) -> anyhow::Result<ScenarioResult> {
             .map(|i| i as u64);
     }
     r.recovered = r.recovery_ticks.is_some();
-    r.notes.push(format!(
-        "watchdog trips {}",
-        n(&sim_report, &["watchdog_trips"])
-    ));
+    r.notes
+        .push(format!("watchdog trips {}", sim_report.watchdog_trips));
     r.passed = safe(&r)
         && r.detected_after_ticks.is_some_and(|t| t <= 3)
         && damped
@@ -170,9 +166,9 @@ fn kill_sim(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
     let mut mon = h.monitor()?;
     let (mut states, mut cmds) = (Vec::new(), Vec::new());
-    let controller = h.controller(&[])?;
+    let controller = h.controller(Pacing::Realtime, &[])?;
     settle();
-    let sim = h.sim("--realtime", 30.0, &[])?;
+    let sim = h.sim(Pacing::Realtime, 30.0, &[])?;
     h.watch(
         &mut mon,
         Duration::from_millis(1200),
@@ -181,7 +177,7 @@ fn kill_sim(h: &Harness) -> anyhow::Result<ScenarioResult> {
     )?;
     signal(&sim, libc::SIGKILL);
     let killed_at = monotonic_ns();
-    let first = finish(sim, Duration::from_millis(100))?;
+    h.discard(sim, Duration::from_millis(100));
     h.watch(
         &mut mon,
         Duration::from_millis(1000),
@@ -191,17 +187,16 @@ fn kill_sim(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut controller = controller;
     let alive = controller.try_wait()?.is_none();
     let restarted_at = monotonic_ns();
-    let sim = h.sim("--realtime", 1.5, &[])?;
+    let sim = h.sim(Pacing::Realtime, 1.5, &[])?;
     h.watch(
         &mut mon,
         Duration::from_millis(1800),
         &mut states,
         &mut cmds,
     )?;
-    let sim_report = finish(sim, GRACE)?;
-    let ctl_report = finish(controller, Duration::from_millis(100))?;
+    let sim_report = h.finish_sim(sim, GRACE)?;
+    let ctl_report = h.finish_controller(controller, Duration::from_millis(100))?;
     counts(&mut r, &sim_report, &ctl_report);
-    let _ = first;
     r.notes.push(
         "states_published counts the restarted simulator only (the killed one leaves no report)"
             .into(),
@@ -243,10 +238,10 @@ fn kill_sim(h: &Harness) -> anyhow::Result<ScenarioResult> {
         .push(format!("controller alive through the outage: {alive}"));
     r.notes.push(format!(
         "controller rejections: stale {}, missing {}, seq rewind {}, out of range {}; after the restart the monitor saw {} states and {} commands, the first command {}",
-        n(&ctl_report, &["rejected", "stale"]),
-        n(&ctl_report, &["rejected", "missing"]),
-        n(&ctl_report, &["rejected", "seq_rewind"]),
-        n(&ctl_report, &["rejected", "out_of_range"]),
+        ctl_report.rejected.stale,
+        ctl_report.rejected.missing,
+        ctl_report.rejected.seq_rewind,
+        ctl_report.rejected.out_of_range,
         states.iter().filter(|s| s.at_ns >= restarted_at).count(),
         after_restart.len(),
         // The failure this note is for may have no command at all: say so, not a sentinel.
@@ -265,32 +260,32 @@ fn kill_sim(h: &Harness) -> anyhow::Result<ScenarioResult> {
 
 fn stale_shm(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
-    let controller = h.controller(&[])?;
+    let controller = h.controller(Pacing::Realtime, &[])?;
     settle();
-    let sim = h.sim("--realtime", 30.0, &[])?;
+    let sim = h.sim(Pacing::Realtime, 30.0, &[])?;
     std::thread::sleep(Duration::from_millis(800));
     let ours = [format!("-{}", sim.id()), format!("-{}", controller.id())];
     let is_ours = |name: &String| ours.iter().any(|suffix| name.ends_with(suffix.as_str()));
     signal(&sim, libc::SIGKILL);
     signal(&controller, libc::SIGKILL);
-    let _ = finish(sim, Duration::from_millis(200));
-    let _ = finish(controller, Duration::from_millis(200));
+    h.discard(sim, Duration::from_millis(200));
+    h.discard(controller, Duration::from_millis(200));
     let stale = transport::dead_node_names()
         .iter()
         .filter(|n| is_ours(n))
         .count();
     // Start again on the same services: the stale resources of the dead nodes must not block.
-    let controller = h.controller(&["--lockstep"])?;
+    let controller = h.controller(Pacing::Lockstep, &[])?;
     settle();
-    let sim = h.sim("--lockstep", 2.0, &[])?;
-    let sim_report = finish(sim, GRACE)?;
-    let ctl_report = finish(controller, Duration::from_millis(50))?;
+    let sim = h.sim(Pacing::Lockstep, 2.0, &[])?;
+    let sim_report = h.finish_sim(sim, GRACE)?;
+    let ctl_report = h.finish_controller(controller, Duration::from_millis(50))?;
     counts(&mut r, &sim_report, &ctl_report);
     let left = transport::dead_node_names()
         .iter()
         .filter(|n| is_ours(n))
         .count();
-    let applied = n(&sim_report, &["commands_applied"]);
+    let applied = sim_report.commands_applied;
     r.detected_after_ticks = Some(0);
     r.safe_action = format!(
         "{stale} dead nodes left by SIGKILL, {left} after the restart (cleaned at start-up)"
@@ -306,22 +301,17 @@ fn stale_shm(h: &Harness) -> anyhow::Result<ScenarioResult> {
 /// One realtime run with the given simulator fault flags; returns (sim, controller) reports.
 fn faulty_run(
     h: &Harness,
-    pacing: &str,
+    pacing: Pacing,
     seconds: f64,
     sim_flags: &[&str],
-) -> anyhow::Result<(Value, Value)> {
-    let controller = h.controller(if pacing == "--lockstep" {
-        &["--lockstep"]
-    } else {
-        &[]
-    })?;
+) -> anyhow::Result<(SimReport, ControllerReport)> {
+    let controller = h.controller(pacing, &[])?;
     settle();
     let sim = h.sim(pacing, seconds, sim_flags)?;
-    let sim_report = finish(sim, GRACE + Duration::from_secs_f64(seconds))?;
+    let sim_report = h.finish_sim(sim, GRACE + Duration::from_secs_f64(seconds))?;
     // The robot is done: stop the controller soon (it has read the last state within a
     // period), so its report covers the run only.
-    let ctl_report = finish(controller, Duration::from_millis(200))?;
-    anyhow::ensure!(!sim_report.is_null(), "the simulator produced no report");
+    let ctl_report = h.finish_controller(controller, Duration::from_millis(200))?;
     Ok((sim_report, ctl_report))
 }
 
@@ -329,22 +319,22 @@ fn drop_states(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
     let mut ok = true;
     for p in ["0.1", "0.3", "0.5"] {
-        let (sim, ctl) = faulty_run(h, "--realtime", 3.0, &["--drop-states", p])?;
+        let (sim, ctl) = faulty_run(h, Pacing::Realtime, 3.0, &["--drop-states", p])?;
         let mut part = ScenarioResult::default();
         counts(&mut part, &sim, &ctl);
         counts(&mut r, &sim, &ctl);
-        let generated = n(&sim, &["states_generated"]);
-        let dropped = n(&sim, &["injected", "dropped"]);
-        let received = n(&ctl, &["states_received"]);
+        let generated = sim.states_generated;
+        let dropped = sim.injected.dropped;
+        let received = ctl.states_received;
         // Every state is accounted for: received + dropped = generated, exactly.
         let balanced = received + dropped == generated;
-        let fell = sim["fell"] == true;
+        let fell = sim.fell;
         r.notes.push(format!(
             "{p}: generated {generated}, dropped {dropped}, received {received}, stale rejections {}, seq gaps seen {}, fell {fell}",
-            n(&ctl, &["rejected", "stale"]),
+            ctl.rejected.stale,
             // Gaps are the drops between received states plus any displaced in the queue: on
             // an imbalance they say whether a state was overwritten or never reached the reader.
-            n(&ctl, &["states_skipped"])
+            ctl.states_skipped
         ));
         ok &= balanced && safe(&part) && (p != "0.1" || !fell);
     }
@@ -359,13 +349,13 @@ fn delay_states(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
     let mut ok = true;
     for d in ["1", "3"] {
-        let (sim, ctl) = faulty_run(h, "--realtime", 3.0, &["--delay-states", d])?;
+        let (sim, ctl) = faulty_run(h, Pacing::Realtime, 3.0, &["--delay-states", d])?;
         let mut part = ScenarioResult::default();
         counts(&mut part, &sim, &ctl);
         counts(&mut r, &sim, &ctl);
-        let stale = n(&ctl, &["rejected", "stale"]);
-        let damping = n(&ctl, &["damping_ticks"]);
-        let fell = sim["fell"] == true;
+        let stale = ctl.rejected.stale;
+        let damping = ctl.damping_ticks;
+        let fell = sim.fell;
         r.notes.push(format!(
             "{d} tick(s) late: stale rejections {stale}, damping ticks {damping}, fell {fell}"
         ));
@@ -386,28 +376,28 @@ fn delay_states(h: &Harness) -> anyhow::Result<ScenarioResult> {
 
 fn corrupt_states(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
-    let (sim, ctl) = faulty_run(h, "--lockstep", 4.0, &["--corrupt-states", "0.1"])?;
+    let (sim, ctl) = faulty_run(h, Pacing::Lockstep, 4.0, &["--corrupt-states", "0.1"])?;
     counts(&mut r, &sim, &ctl);
-    let injected = n(&sim, &["injected", "corrupted_rejectable"]);
-    let jumps = n(&sim, &["injected", "seq_jumps"]);
-    let rejected = n(&ctl, &["rejected_states"]);
-    let missing = n(&ctl, &["rejected", "missing"]);
-    let skipped = n(&ctl, &["states_skipped"]);
+    let injected = sim.injected.corrupted_rejectable;
+    let jumps = sim.injected.seq_jumps;
+    let rejected = ctl.rejected_states;
+    let missing = ctl.rejected.missing;
+    let skipped = ctl.states_skipped;
     r.notes.push(format!(
         "injected {injected} rejectable (NaN {}, Inf {}, huge {}, layout {}, rewind {}) + {jumps} seq jumps; controller rejected {rejected} (layout {}, non-finite {}, range {}, rewind {}), saw {skipped} seqs skipped",
-        n(&sim, &["injected", "nan"]),
-        n(&sim, &["injected", "infinity"]),
-        n(&sim, &["injected", "huge"]),
-        n(&sim, &["injected", "wrong_layout"]),
-        n(&sim, &["injected", "seq_rewind"]),
-        n(&ctl, &["rejected", "layout"]),
-        n(&ctl, &["rejected", "non_finite"]),
-        n(&ctl, &["rejected", "out_of_range"]),
-        n(&ctl, &["rejected", "seq_rewind"]),
+        sim.injected.nan,
+        sim.injected.infinity,
+        sim.injected.huge,
+        sim.injected.wrong_layout,
+        sim.injected.seq_rewind,
+        ctl.rejected.layout,
+        ctl.rejected.non_finite,
+        ctl.rejected.out_of_range,
+        ctl.rejected.seq_rewind,
     ));
     r.detected_after_ticks = Some(0);
     r.safe_action = "bad samples rejected; last targets held, Damping after 3 in a row".into();
-    r.recovered = sim["fell"] == false;
+    r.recovered = !sim.fell;
     // Every rejectable corruption is rejected (the very first "missing" tick before data is not
     // a corruption), and every seq jump shows up as a counted gap.
     r.passed = safe(&r) && rejected - missing == injected && skipped >= jumps * 999 && r.recovered;
@@ -426,15 +416,15 @@ fn sensor_faults(h: &Harness) -> anyhow::Result<ScenarioResult> {
         "--stuck-encoder",
         "2:1.5",
     ];
-    let (sim, ctl) = faulty_run(h, "--lockstep", 4.0, &flags)?;
+    let (sim, ctl) = faulty_run(h, Pacing::Lockstep, 4.0, &flags)?;
     counts(&mut r, &sim, &ctl);
-    let fell = sim["fell"] == true;
+    let fell = sim.fell;
     r.detected_after_ticks = None;
     r.safe_action = "none needed: values stay plausible and in range".into();
     r.recovered = !fell;
     r.notes.push(format!(
         "gyro noise 0.05 rad/s + bias, encoder noise 5 mrad, J_L2 encoder stuck from 1.5 s: fell {fell}, rejected {}",
-        n(&ctl, &["rejected_states"])
+        ctl.rejected_states
     ));
     r.notes.push(
         "not detected: the controller has no encoder-consistency or IMU-bias estimator yet".into(),
@@ -447,21 +437,21 @@ fn weak_motors(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
     let (sim, ctl) = faulty_run(
         h,
-        "--lockstep",
+        Pacing::Lockstep,
         14.0,
         &["--effort-scale", "0.5", "--push", "2.0:0,10,0"],
     )?;
     counts(&mut r, &sim, &ctl);
-    let fell = sim["fell"] == true;
-    let switches = Switches::from_report(&ctl).unwrap_or_else(Switches::none);
+    let fell = sim.fell;
+    let switches = Switches::from_report(&ctl);
     // Detection: from the first raw-fallen state to the posture switch (lockstep ticks are
     // physics steps); the push lands at step 200.
-    let fallen = sim["first_fallen_step"].as_u64();
+    let fallen = sim.first_fallen_step;
     r.detected_after_ticks = fallen
         .zip(switches.ticks.first())
         .map(|(f, s)| s.saturating_sub(f));
     r.safe_action = "posture FSM switched to fall recovery".into();
-    let (up, ticks) = switches.ended_up(n(&sim, &["steps"]));
+    let (up, ticks) = switches.ended_up(sim.steps);
     r.recovered = fell && up;
     r.recovery_ticks = ticks;
     r.notes.push(format!(
@@ -470,8 +460,8 @@ fn weak_motors(h: &Harness) -> anyhow::Result<ScenarioResult> {
     ));
     r.notes.push(format!(
         "expected: back up on half effort within 10 s, standing 1 s; final tilt {:.0}°, torso {:.2} m",
-        sim["final_tilt_deg"].as_f64().unwrap_or(f64::NAN),
-        sim["final_base_height_m"].as_f64().unwrap_or(f64::NAN)
+        sim.final_tilt_deg,
+        sim.final_base_height_m
     ));
     r.passed = safe(&r) && fell && r.detected_after_ticks == Some(2) && r.recovered;
     Ok(r)
@@ -480,17 +470,15 @@ fn weak_motors(h: &Harness) -> anyhow::Result<ScenarioResult> {
 fn pushes(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
     // Pushes land between 1 s and the midpoint; the second half is for getting up.
-    let (sim, ctl) = faulty_run(h, "--lockstep", 16.0, &["--random-pushes", "3"])?;
+    let (sim, ctl) = faulty_run(h, Pacing::Lockstep, 16.0, &["--random-pushes", "3"])?;
     counts(&mut r, &sim, &ctl);
-    let fell = sim["fell"] == true;
-    let switches = Switches::from_report(&ctl).unwrap_or_else(Switches::none);
+    let fell = sim.fell;
+    let switches = Switches::from_report(&ctl);
     // Detection: from the first state meeting the raw fallen rule to the posture switch
     // (lockstep: one tick per physics step); the fall itself takes longer.
-    let first_push = sim["pushes_applied"]
-        .as_array()
-        .and_then(|a| a.first())
-        .and_then(|p| p[0].as_u64());
-    let fallen = sim["first_fallen_step"].as_u64();
+    let push_steps: Vec<u64> = sim.pushes_applied.iter().map(|p| p.0).collect();
+    let first_push = push_steps.first().copied();
+    let fallen = sim.first_fallen_step;
     r.detected_after_ticks = fallen
         .zip(switches.ticks.first())
         .map(|(f, s)| s.saturating_sub(f));
@@ -499,19 +487,18 @@ fn pushes(h: &Harness) -> anyhow::Result<ScenarioResult> {
     } else {
         "posture FSM switched to fall recovery".into()
     };
-    let (up, ticks) = switches.ended_up(n(&sim, &["steps"]));
+    let (up, ticks) = switches.ended_up(sim.steps);
     r.recovered = up;
     r.recovery_ticks = ticks;
     r.notes.push(format!(
-        "pushes at steps {}: first raw-fallen state at step {fallen:?} ({} steps after the first push), posture switches at ticks {:?}",
-        sim["pushes_applied"],
+        "pushes at steps {push_steps:?}: first raw-fallen state at step {fallen:?} ({} steps after the first push), posture switches at ticks {:?}",
         fallen.zip(first_push).map(|(f, p)| f.saturating_sub(p)).unwrap_or(0),
         switches.ticks
     ));
     r.notes.push(format!(
         "expected: every fall detected on its 3rd tick and recovered within 10 s, standing at the end; final tilt {:.0}°, torso {:.2} m",
-        sim["final_tilt_deg"].as_f64().unwrap_or(f64::NAN),
-        sim["final_base_height_m"].as_f64().unwrap_or(f64::NAN)
+        sim.final_tilt_deg,
+        sim.final_base_height_m
     ));
     // The FSM switches on the 3rd consecutive raw-fallen tick: 2 ticks after the first.
     r.passed = safe(&r) && (!fell || r.detected_after_ticks == Some(2)) && r.recovered;
@@ -520,21 +507,21 @@ fn pushes(h: &Harness) -> anyhow::Result<ScenarioResult> {
 
 fn rogue_publisher(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
-    let controller = h.controller(&[])?;
+    let controller = h.controller(Pacing::Realtime, &[])?;
     settle();
-    let sim = h.sim("--realtime", 2.0, &[])?;
+    let sim = h.sim(Pacing::Realtime, 2.0, &[])?;
     std::thread::sleep(Duration::from_millis(500));
-    let exe = std::env::current_exe()?;
-    let rogue = std::process::Command::new(exe)
-        .args(["controller", "--robot", &h.robot, "--seconds", "1"])
+    let rogue = Argv::controller(&h.robot, Pacing::Realtime)
+        .opt("--seconds", 1)
+        .command()?
         .output()
         .context("starting the rogue controller")?;
-    let sim_report = finish(sim, GRACE)?;
-    let ctl_report = finish(controller, Duration::from_millis(200))?;
+    let sim_report = h.finish_sim(sim, GRACE)?;
+    let ctl_report = h.finish_controller(controller, Duration::from_millis(200))?;
     counts(&mut r, &sim_report, &ctl_report);
     let stderr = String::from_utf8_lossy(&rogue.stderr);
     let refused = rogue.status.code() == Some(1) && stderr.contains("only one publisher");
-    let applied = n(&sim_report, &["commands_applied"]);
+    let applied = sim_report.commands_applied;
     r.detected_after_ticks = Some(0);
     r.safe_action = if refused {
         "second publisher refused at connect".into()
@@ -558,9 +545,9 @@ fn controller_stall(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
     let mut mon = h.monitor()?;
     let (mut states, mut cmds) = (Vec::new(), Vec::new());
-    let controller = h.controller(&[])?;
+    let controller = h.controller(Pacing::Realtime, &[])?;
     settle();
-    let sim = h.sim("--realtime", 3.0, &[])?;
+    let sim = h.sim(Pacing::Realtime, 3.0, &[])?;
     h.watch(
         &mut mon,
         Duration::from_millis(1200),
@@ -577,10 +564,10 @@ fn controller_stall(h: &Harness) -> anyhow::Result<ScenarioResult> {
         &mut states,
         &mut cmds,
     )?;
-    let sim_report = finish(sim, GRACE)?;
-    let ctl_report = finish(controller, Duration::from_millis(200))?;
+    let sim_report = h.finish_sim(sim, GRACE)?;
+    let ctl_report = h.finish_controller(controller, Duration::from_millis(200))?;
     counts(&mut r, &sim_report, &ctl_report);
-    let missed = n(&ctl_report, &["missed_ticks"]);
+    let missed = ctl_report.missed_ticks;
     // No burst: after the stall the ticks jump (skipped deadlines) and commands keep their
     // 10 ms spacing. A replay of the missed ticks would send them back to back: a run of 5
     // commands under 2 ms apart. One late tick followed by the already-due next one is a pair,
@@ -622,7 +609,7 @@ fn controller_stall(h: &Harness) -> anyhow::Result<ScenarioResult> {
     r.safe_action = format!(
         "{missed} missed ticks counted, skipped (first tick after the stall is +{}), {close_pairs} commands under 2 ms after the one before (longest run {longest_burst}); sim watchdog trips {}",
         jump.unwrap_or(0),
-        n(&sim_report, &["watchdog_trips"])
+        sim_report.watchdog_trips
     );
     r.recovered = phase_kept;
     r.recovery_ticks = Some(0);
@@ -630,7 +617,6 @@ fn controller_stall(h: &Harness) -> anyhow::Result<ScenarioResult> {
         "phase kept on the 10 ms grid: {phase_kept} (median shift {:.2} ms)",
         phase_shift_ms.unwrap_or(f64::NAN)
     ));
-    r.passed =
-        safe(&r) && missed >= 4 && longest_burst <= 2 && phase_kept && sim_report["fell"] == false;
+    r.passed = safe(&r) && missed >= 4 && longest_burst <= 2 && phase_kept && !sim_report.fell;
     Ok(r)
 }

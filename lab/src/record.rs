@@ -64,7 +64,7 @@ impl Recording {
 }
 
 /// Converts a recording into a Rerun `.rrd` (needs the `rerun` feature).
-pub fn to_rrd(tlog: &Path, rrd: &Path, sim: &super::SimOptions) -> anyhow::Result<()> {
+pub fn to_rrd(tlog: &Path, rrd: &Path, sim: &crate::SimFiles) -> anyhow::Result<()> {
     #[cfg(feature = "rerun")]
     {
         let model = sim.load_model()?;
@@ -103,7 +103,7 @@ pub fn tlog_for(record: &Option<PathBuf>, rrd: &Option<PathBuf>) -> Option<(Path
 pub fn finish_rrd(
     tlog: Option<(PathBuf, bool)>,
     rrd: &Option<PathBuf>,
-    sim: &super::SimOptions,
+    sim: &crate::SimFiles,
 ) -> anyhow::Result<()> {
     if let (Some((tlog, scratch)), Some(rrd)) = (tlog, rrd) {
         let result = to_rrd(&tlog, rrd, sim);

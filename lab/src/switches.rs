@@ -2,9 +2,7 @@
 //! recovery they show: when the robot first got up, and whether every fall was followed by a
 //! stand that held. Read by the recovery evaluation and by the fault scenarios.
 
-use serde_json::Value;
-
-use super::fault_harness::n;
+use crate::supervisor::ControllerReport;
 
 /// Control ticks per second (lockstep: one tick per 10 ms physics step).
 pub(crate) const TICKS_PER_S: u64 = 100;
@@ -23,15 +21,12 @@ pub struct Switches {
 }
 
 impl Switches {
-    /// From a controller's JSON report (None if it has no switch list).
-    pub fn from_report(ctl: &Value) -> Option<Self> {
-        let ticks: Vec<u64> = ctl["posture_switch_ticks"]
-            .as_array()?
-            .iter()
-            .filter_map(Value::as_u64)
-            .collect();
-        let complete = n(ctl, &["posture_switches"]) <= ticks.len() as u64;
-        Some(Self { ticks, complete })
+    /// From a controller's report.
+    pub fn from_report(ctl: &ControllerReport) -> Self {
+        Self {
+            ticks: ctl.posture_switch_ticks.clone(),
+            complete: ctl.posture_switches <= ctl.posture_switch_ticks.len() as u64,
+        }
     }
 
     /// No switch at all (a report without a list: nothing seen to fall).
@@ -125,10 +120,13 @@ mod tests {
 
     #[test]
     fn switches_read_from_a_report_know_when_they_are_cut_off() {
-        let full = serde_json::json!({"posture_switch_ticks": [5, 9], "posture_switches": 2});
-        assert_eq!(Switches::from_report(&full), Some(sw(&[5, 9], 2)));
-        let cut = serde_json::json!({"posture_switch_ticks": [5, 9], "posture_switches": 300});
-        assert!(!Switches::from_report(&cut).unwrap().complete);
-        assert_eq!(Switches::from_report(&serde_json::json!({})), None);
+        let report = |ticks: &[u64], switches: u64| ControllerReport {
+            posture_switch_ticks: ticks.to_vec(),
+            posture_switches: switches,
+            ..ControllerReport::default()
+        };
+        assert_eq!(Switches::from_report(&report(&[5, 9], 2)), sw(&[5, 9], 2));
+        assert!(!Switches::from_report(&report(&[5, 9], 300)).complete);
+        assert_eq!(Switches::from_report(&report(&[], 0)), sw(&[], 0));
     }
 }

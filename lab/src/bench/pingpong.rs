@@ -27,7 +27,7 @@ const HELLO: u64 = u64::MAX;
 const PEER_TIMEOUT: Duration = Duration::from_secs(20);
 
 /// The transports compared.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Transport {
     Iceoryx2Poll,
     Iceoryx2Event,
@@ -59,7 +59,8 @@ impl Transport {
         }
     }
 
-    fn arg(self) -> &'static str {
+    /// Its name on the peer's command line.
+    pub fn arg(self) -> &'static str {
         match self {
             Transport::Iceoryx2Poll => "iceoryx2-poll",
             Transport::Iceoryx2Event => "iceoryx2-event",
@@ -68,6 +69,11 @@ impl Transport {
             Transport::UdsPoll => "uds-poll",
             Transport::UdsBlock => "uds-block",
         }
+    }
+
+    /// The transport of this command-line name.
+    pub fn from_arg(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|t| t.arg() == name)
     }
 
     fn blocking(self) -> bool {

@@ -8,6 +8,7 @@
 //! code `tinker controller --lockstep` runs, without the iceoryx2 hop, which in lockstep changes
 //! nothing the tick sees (`tinker match --lockstep` plays the same stack across processes).
 
+use std::fmt;
 use std::path::PathBuf;
 
 use anyhow::{Context, ensure};
@@ -26,40 +27,28 @@ use tinker_train::bskn::SHOT_GAIN_M;
 use tinker_train::env::control_traced;
 use tinker_train::starts::{corner_ball, random_robot};
 
-use super::record::Recording;
-use super::{RetryArgs, RiseArgs, SimOptions, print_json, required_policy};
+use crate::SimFiles;
+use crate::options::{getup_retry, required_policy, rise_rule};
 use crate::plot::{TrialEnd, TrialPaths};
+use crate::record::Recording;
 
-#[derive(clap::Args, Debug)]
-pub struct CornersArgs {
-    #[command(flatten)]
-    sim: SimOptions,
-    #[command(flatten)]
-    rise: RiseArgs,
-    #[command(flatten)]
-    retry: RetryArgs,
-    /// Trials per corner.
-    #[arg(long, default_value_t = 5)]
-    trials_per_corner: u32,
+/// What to play.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CornersOptions {
+    pub sim: SimFiles,
+    /// The controller's rise rule tilt, degrees, and get-up retry, s.
+    pub rise_tilt_deg: f64,
+    pub getup_retry_s: f64,
+    pub trials_per_corner: u32,
     /// Seed of the ball and robot placements.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// Ball-seeking-and-kicking policy (default: the shipped one).
-    #[arg(long)]
-    bskn: Option<PathBuf>,
-    /// Fall-recovery policy (default: the shipped one).
-    #[arg(long)]
-    frn: Option<PathBuf>,
-    /// Record every trial's tick (the in-process controller's input and command) into this
-    /// `.tlog`, a stream per trial; `tinker replay` checks it.
-    #[arg(long)]
-    record: Option<PathBuf>,
+    pub seed: u64,
+    /// Policies (None: the shipped ones).
+    pub bskn: Option<PathBuf>,
+    pub frn: Option<PathBuf>,
+    /// Record every trial's tick into this `.tlog`, a stream per trial.
+    pub record: Option<PathBuf>,
     /// Draw every trial's ball and robot paths, a panel per corner, into this PNG.
-    #[arg(long)]
-    plot: Option<PathBuf>,
-    /// Print one JSON object.
-    #[arg(long)]
-    json: bool,
+    pub plot: Option<PathBuf>,
 }
 
 /// Path samples for `--plot`, this far apart, s.
@@ -69,7 +58,7 @@ const SHOT_LIMIT_S: f64 = 30.0;
 const GOAL_LIMIT_S: f64 = 60.0;
 
 #[derive(Debug, Clone, Serialize)]
-struct Trial {
+pub struct Trial {
     ball: [f64; 2],
     robot: [f64; 3],
     shot_s: Option<f64>,
@@ -97,7 +86,7 @@ impl Trial {
 }
 
 #[derive(Debug, Serialize)]
-struct CornerSummary {
+pub struct CornerSummary {
     corner: &'static str,
     trials: usize,
     shots: usize,
@@ -113,7 +102,7 @@ struct CornerSummary {
 
 /// Where the trials without a shot went: what to work on to raise the shot rate.
 #[derive(Debug, Default, PartialEq, Serialize)]
-struct Misses {
+pub struct Misses {
     /// The ball went into the robot's own goal first (a trial ends there).
     own_goal: usize,
     /// A goal, but later than the shot limit (30 s) and without a shot before it.
@@ -137,16 +126,45 @@ impl Misses {
 }
 
 #[derive(Debug, Serialize)]
-struct Report {
-    corners: Vec<CornerSummary>,
-    shot_rate: f64,
-    goal_rate: f64,
-    trials: usize,
-    seed: u64,
-    policies: Vec<String>,
+pub struct CornersReport {
+    pub corners: Vec<CornerSummary>,
+    pub shot_rate: f64,
+    pub goal_rate: f64,
+    pub trials: usize,
+    pub seed: u64,
+    pub policies: Vec<String>,
 }
 
-pub fn run(args: CornersArgs) -> anyhow::Result<()> {
+impl fmt::Display for CornersReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for c in &self.corners {
+            writeln!(
+                f,
+                "{:<10} {} trials: {} shots, {} goals, mean shot time {}, {} own goals, {} falls ({} unrecovered); no shot: {} own goal first, {} goal after 30 s, {} neither",
+                c.corner,
+                c.trials,
+                c.shots,
+                c.goals,
+                c.mean_shot_time_s
+                    .map_or("-".into(), |t| format!("{t:.1} s")),
+                c.own_goals,
+                c.falls,
+                c.unrecovered_falls,
+                c.misses.own_goal,
+                c.misses.late_goal,
+                c.misses.no_shot
+            )?;
+        }
+        write!(
+            f,
+            "shot rate {:.2} (target 0.80), goal rate {:.2}",
+            self.shot_rate, self.goal_rate
+        )
+    }
+}
+
+/// Plays the trials, corner by corner.
+pub fn run(args: CornersOptions) -> anyhow::Result<CornersReport> {
     ensure!(
         (1..=1000).contains(&args.trials_per_corner),
         "--trials-per-corner must be in 1..=1000"
@@ -168,8 +186,11 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
         frn_path.display().to_string(),
     );
     let tick_config = TickConfig {
-        rise: args.rise.rule()?,
-        getup_retry: args.retry.retry()?,
+        rise: rise_rule(
+            args.rise_tilt_deg,
+            tinker_controller::posture::FALL_HEIGHT_M,
+        )?,
+        getup_retry: getup_retry(args.getup_retry_s)?,
         ..TickConfig::walking()
     };
     let field = FieldSpec::default();
@@ -310,7 +331,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
         crate::plot::corner_paths(png, &field, &title, &panels)
             .with_context(|| format!("drawing {}", png.display()))?;
     }
-    let report = Report {
+    Ok(CornersReport {
         shot_rate: corners.iter().map(|c| c.shots).sum::<usize>() as f64 / trials as f64,
         goal_rate: corners.iter().map(|c| c.goals).sum::<usize>() as f64 / trials as f64,
         trials,
@@ -320,33 +341,7 @@ pub fn run(args: CornersArgs) -> anyhow::Result<()> {
             format!("frn: {}", frn_path.display()),
         ],
         corners,
-    };
-    if args.json {
-        print_json(&report)
-    } else {
-        for c in &report.corners {
-            println!(
-                "{:<10} {} trials: {} shots, {} goals, mean shot time {}, {} own goals, {} falls ({} unrecovered); no shot: {} own goal first, {} goal after 30 s, {} neither",
-                c.corner,
-                c.trials,
-                c.shots,
-                c.goals,
-                c.mean_shot_time_s
-                    .map_or("-".into(), |t| format!("{t:.1} s")),
-                c.own_goals,
-                c.falls,
-                c.unrecovered_falls,
-                c.misses.own_goal,
-                c.misses.late_goal,
-                c.misses.no_shot
-            );
-        }
-        println!(
-            "shot rate {:.2} (target 0.80), goal rate {:.2}",
-            report.shot_rate, report.goal_rate
-        );
-        Ok(())
-    }
+    })
 }
 
 #[cfg(test)]

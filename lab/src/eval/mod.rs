@@ -1,0 +1,5 @@
+//! The policies measured as they will run on the robot: fall recovery through the real
+//! two-process runtime, the corner scenario over the runtime's tick.
+
+pub mod corners;
+pub mod recovery;
