@@ -19,7 +19,7 @@ use ratatui::text::Line as TextLine;
 use ratatui::widgets::canvas::{Canvas, Circle, Line, Points, Rectangle};
 use ratatui::widgets::{Block, Paragraph};
 use tinker_shared::messages::{WirePolicy, WirePosture};
-use tinker_sim::soccer::{VIEW_PREFIX, ViewSnapshot};
+use tinker_sim::soccer::match_hook::{VIEW_PREFIX, ViewSnapshot};
 
 /// Log lines kept for the log pane.
 const LOG_LINES: usize = 4;
@@ -189,7 +189,7 @@ fn status(s: Option<&ViewSnapshot>) -> Paragraph<'static> {
 mod tests {
     use ratatui::Terminal;
     use ratatui::backend::TestBackend;
-    use tinker_sim::soccer::RobotView;
+    use tinker_sim::soccer::match_hook::RobotView;
 
     use super::*;
 

@@ -16,7 +16,7 @@ use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use rerun::RecordingStream;
 use tinker_controller::tlog::{KIND_EVENT, KIND_TICK, TlogReader};
 use tinker_shared::messages::state_flags;
-use tinker_sim::perception::{heading, pose_from_goals};
+use tinker_sim::soccer::perception::{heading, pose_from_goals};
 use tinker_sim::{FieldSpec, GoalSide, RobotModel};
 
 /// What was converted.

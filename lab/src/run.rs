@@ -15,7 +15,7 @@ use tinker_controller::app::stop_flag;
 use tinker_shared::messages::{WirePolicy, WirePosture};
 use tinker_shared::services::{DEFAULT_ROBOT_ID, validate_robot_id};
 use tinker_shared::transport::{self, MonitorPorts};
-use tinker_sim::hops::Percentiles;
+use tinker_sim::process::hops::Percentiles;
 
 use crate::SimFiles;
 use crate::options::check_seconds;

@@ -6,10 +6,10 @@ use std::time::Duration;
 use anyhow::{Context, bail, ensure};
 use tinker_controller::app::stop_flag;
 use tinker_shared::transport::RobotPorts;
-use tinker_sim::faults::{SensorFaults, WireFaultPlan};
+use tinker_sim::process::faults::{SensorFaults, WireFaultPlan};
 use tinker_sim::process::{self, SimPacing, SimRun};
-use tinker_sim::referee::{MatchRules, kickoff_placement};
-use tinker_sim::soccer::{MatchHook, SoccerReport};
+use tinker_sim::soccer::match_hook::{MatchHook, SoccerReport};
+use tinker_sim::soccer::referee::{MatchRules, kickoff_placement};
 use tinker_sim::{FieldSpec, Scene, SimWorld};
 
 use crate::SimFiles;

@@ -16,8 +16,8 @@ use serde::Serialize;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, stop_flag};
 use tinker_shared::services::{match_robot_ids, validate_robot_id};
 use tinker_shared::transport;
-use tinker_sim::falls::FallTracker;
-use tinker_sim::referee::Goal;
+use tinker_sim::soccer::falls::FallTracker;
+use tinker_sim::soccer::referee::Goal;
 
 use crate::SimFiles;
 use crate::live_view::{Feed, LiveView, follow};

@@ -13,7 +13,7 @@ use serde::de::DeserializeOwned;
 
 pub use tinker_controller::app::ControllerReport;
 pub use tinker_sim::process::SimReport;
-pub use tinker_sim::soccer::SoccerReport;
+pub use tinker_sim::soccer::match_hook::SoccerReport;
 
 /// How the simulator paces its steps, and how patient both processes are.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -2,8 +2,13 @@
 //!
 //! The robot comes from `assets/tinker.urdf` ([`RobotModel`]), checked against the joint table,
 //! and becomes a rapier multibody with PD servos that behave like the real motor drivers
-//! ([`servo`]), an IMU and encoders ([`sensors`]) on flat ground ([`SimWorld`]). A
+//! ([`robot::servo`]), an IMU and encoders ([`robot::sensors`]) on flat ground ([`SimWorld`]). A
 //! [`stand`] scenario measures whether the servos alone hold the crouch.
+//!
+//! Modules by concern: [`robot`] (the model, the multibody, servos, sensors, the hardware
+//! trait's simulated side), [`soccer`] (field, referee, perception, fall counting, the match
+//! hook), [`process`] (the simulator process on the wire: the loop, the command bridge, hop
+//! timing, injected faults, the watchdog), [`world`] (robots and field in one rapier world).
 //!
 //! ```no_run
 //! use tinker_sim::{RobotModel, SimConfig, SimWorld};
@@ -17,35 +22,22 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-pub mod bridge;
 pub mod config;
 pub mod error;
-pub mod falls;
-pub mod faults;
-pub mod field;
-pub mod hardware;
-pub mod hops;
-pub mod model;
-pub mod perception;
 pub mod process;
-pub mod referee;
 pub mod robot;
-pub mod sensors;
-pub mod servo;
 pub mod soccer;
 pub mod stand;
-pub mod watchdog;
 pub mod world;
 
 pub use config::SimConfig;
 pub use error::{CommandError, ConfigError, ModelError, SimError};
-pub use field::{FieldSpec, GoalSide};
-pub use hardware::RobotHardware;
-pub use model::{ModelSummary, RobotModel};
 pub use robot::Placement;
-pub use sensors::Exteroception;
-pub use sensors::SensorReadings;
-pub use servo::{ServoCommand, ServoMode};
+pub use robot::hardware::RobotHardware;
+pub use robot::model::{ModelSummary, RobotModel};
+pub use robot::sensors::{Exteroception, SensorReadings};
+pub use robot::servo::{ServoCommand, ServoMode};
+pub use soccer::field::{FieldSpec, GoalSide};
 pub use world::{Scene, SimWorld};
 
 /// Path of the shipped robot description, relative to the repository root.

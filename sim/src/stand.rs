@@ -6,7 +6,7 @@ use std::time::Instant;
 use serde::Serialize;
 use tinker_shared::fall;
 
-use crate::sensors::SensorReadings;
+use crate::robot::sensors::SensorReadings;
 use crate::world::SimWorld;
 
 /// Running extremes of the torso's posture over a run.

@@ -11,13 +11,13 @@ use tinker_shared::NUM_JOINTS;
 
 use crate::config::SimConfig;
 use crate::error::{CommandError, SimError};
-use crate::field::{self, FieldSpec};
-use crate::hardware::{RobotHardware, arr3, vec3};
-use crate::model::RobotModel;
-use crate::perception::{self, BallTruth};
+use crate::robot::hardware::{RobotHardware, arr3, vec3};
+use crate::robot::model::RobotModel;
+use crate::robot::sensors::SensorReadings;
+use crate::robot::servo::{ServoCommand, ServoMode};
 use crate::robot::{self, Placement, SCENE_GROUP};
-use crate::sensors::SensorReadings;
-use crate::servo::{ServoCommand, ServoMode};
+use crate::soccer::field::{self, FieldSpec};
+use crate::soccer::perception::{self, BallTruth};
 
 /// Half extent of the square ground plane, m (a slab, top face at z = 0).
 const GROUND_HALF_EXTENT: Real = 50.0;
@@ -282,7 +282,7 @@ impl SimWorld {
         }
         let ball = self.ball();
         let field = self.field.as_ref().map(|(spec, _)| *spec);
-        let truths: [Option<crate::sensors::GroundTruth>; MAX_ROBOTS] =
+        let truths: [Option<crate::robot::sensors::GroundTruth>; MAX_ROBOTS] =
             std::array::from_fn(|i| self.robots.get(i).map(|hw| hw.readings.truth));
         let two = self.robots.len() == MAX_ROBOTS;
         for (i, hw) in self.robots.iter_mut().enumerate() {

@@ -7,7 +7,8 @@ use tinker_controller::posture::{self, Posture};
 use tinker_controller::{Controller, TickConfig, TickInput, ZeroPolicy};
 use tinker_shared::messages::WirePosture;
 use tinker_shared::{JOINTS, JointCommand};
-use tinker_sim::{SimWorld, bridge};
+use tinker_sim::SimWorld;
+use tinker_sim::process::bridge;
 
 const PERIOD_NS: u64 = 10_000_000;
 

@@ -99,7 +99,7 @@ fn exteroception_matches_the_truth_for_both_robots() {
     assert!((e1.target_goal[0] - 4.0).abs() < 0.02);
     assert!((e1.own_goal[0] + 2.0).abs() < 0.02);
     // The wire carries it.
-    let s = tinker_sim::bridge::state_from_readings(w.robot(1).readings(), 1, 0);
+    let s = tinker_sim::process::bridge::state_from_readings(w.robot(1).readings(), 1, 0);
     assert_ne!(
         s.flags & tinker_shared::messages::state_flags::BALL_VALID,
         0
@@ -126,8 +126,8 @@ fn a_scene_holds_one_or_two_robots() {
 fn the_referee_puts_a_robot_standing_off_the_field_back_inside() {
     use tinker_shared::messages::{WirePolicy, WirePosture};
     use tinker_sim::process::SceneHook;
-    use tinker_sim::referee::{MatchRules, PUT_BACK_INSET_M};
-    use tinker_sim::soccer::MatchHook;
+    use tinker_sim::soccer::match_hook::MatchHook;
+    use tinker_sim::soccer::referee::{MatchRules, PUT_BACK_INSET_M};
     let field = FieldSpec::default();
     let outside = Placement {
         xy: [0.8, field.width / 2.0 + 0.5],

@@ -16,8 +16,8 @@ use tinker_controller::observation::gravity_in_body;
 use tinker_controller::posture::{FALL_HEIGHT_M, Posture, PostureFsm, RiseRule, is_fallen_raw};
 use tinker_controller::{Policy, TickConfig};
 use tinker_shared::NUM_JOINTS;
-use tinker_sim::field::ground_distance;
-use tinker_sim::perception::heading;
+use tinker_sim::soccer::field::ground_distance;
+use tinker_sim::soccer::perception::heading;
 use tinker_sim::{FieldSpec, GoalSide, SimWorld};
 
 use crate::env::{Outcome, Task};

@@ -15,7 +15,8 @@ use tinker_controller::posture::is_fallen_raw;
 use tinker_controller::{Controller, Policy, TickConfig, TickInput, ZeroPolicy};
 use tinker_shared::NUM_JOINTS;
 use tinker_shared::messages::{JointCommand, WirePosture};
-use tinker_sim::{SimWorld, bridge};
+use tinker_sim::SimWorld;
+use tinker_sim::process::bridge;
 
 use crate::net::RunningNorm;
 use crate::profile::{self, Timed};

@@ -26,7 +26,7 @@ use tinker_controller::observation::gravity_in_body;
 use tinker_controller::policy::Policy;
 use tinker_controller::posture::RiseRule;
 use tinker_shared::NUM_JOINTS;
-use tinker_sim::field::ground_distance;
+use tinker_sim::soccer::field::ground_distance;
 use tinker_sim::{FieldSpec, Placement, SensorReadings, SimWorld};
 
 use crate::curriculum::Assist;

@@ -7,7 +7,7 @@
 use crate::frozen::FrozenPolicy;
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::{Controller, TickConfig};
-use tinker_sim::field::ground_distance;
+use tinker_sim::soccer::field::ground_distance;
 use tinker_sim::{FieldSpec, Placement, SimWorld};
 
 use crate::env::control_robot;

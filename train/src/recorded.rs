@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use tinker_controller::posture::is_fallen_raw;
 use tinker_shared::{JOINTS, NUM_JOINTS};
-use tinker_sim::perception::{heading, to_heading_frame};
+use tinker_sim::soccer::perception::{heading, to_heading_frame};
 use tinker_sim::{FieldSpec, Placement, SimWorld};
 
 use crate::recovery_start::Start;

@@ -6,7 +6,7 @@
 use std::f64::consts::PI;
 
 use rand::Rng;
-use tinker_sim::field::{CORNERS, ground_distance};
+use tinker_sim::soccer::field::{CORNERS, ground_distance};
 use tinker_sim::{FieldSpec, GoalSide, Placement, SimWorld};
 
 /// A ball within 0.3 m of corner `sign` (one of [`CORNERS`]): its centre 3 cm clear of both

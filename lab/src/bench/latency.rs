@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context, ensure};
 use hdrhistogram::Histogram;
 use serde::Serialize;
-use tinker_sim::hops::Percentiles;
+use tinker_sim::process::hops::Percentiles;
 
 use super::pingpong::{self, Transport};
 use crate::machine::Machine;

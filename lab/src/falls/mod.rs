@@ -21,9 +21,9 @@ use serde::Serialize;
 use tinker_controller::posture::tilt_deg;
 use tinker_controller::tlog::{KIND_TICK, TlogReader};
 use tinker_shared::messages::{WirePosture, state_flags};
-use tinker_sim::falls::RECOVERY_LIMIT_S;
-use tinker_sim::field::ground_distance;
-use tinker_sim::perception::pose_from_goals;
+use tinker_sim::soccer::falls::RECOVERY_LIMIT_S;
+use tinker_sim::soccer::field::ground_distance;
+use tinker_sim::soccer::perception::pose_from_goals;
 use tinker_sim::{FieldSpec, GoalSide};
 use tinker_train::recorded::RecordedStart;
 

@@ -10,7 +10,7 @@ use super::{NEAR_OPPONENT_M, Seen};
 /// long spell's pose alone got up in the training environment as often as any (`frn_check
 /// --recorded`), so what held the robot down was looked for in what the recording can tell —
 /// and over 100 matches the opponent stood near through most of one long spell of eight, and
-/// lay near in none (BENCHMARKS.md "Where a get-up fails").
+/// lay near in none (docs/experiments.md "Where a get-up fails").
 #[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct Spell {
     pub ticks: u64,

@@ -90,7 +90,7 @@ pub struct CommonArgs {
     lr: Option<f64>,
     /// The critic's learning rate, on the same decay (default: --lr's; a resumed run: the
     /// checkpoint's). For a fine-tune from --init-policy: a small actor rate with a fresh
-    /// critic at a fresh run's rate (BENCHMARKS.md "A torso-height term").
+    /// critic at a fresh run's rate (docs/experiments.md "A torso-height term").
     #[arg(long)]
     critic_lr: Option<f64>,
     /// Write the ONNX, the curve and the checkpoint every this many iterations.

@@ -3,8 +3,8 @@
 //! simulator plays the camera pipeline; the controller only ever sees the result on the wire,
 //! so on the real robot the same fields come from perception instead.
 
-use crate::field::{FieldSpec, GoalSide};
-use crate::sensors::{Exteroception, GroundTruth};
+use crate::robot::sensors::{Exteroception, GroundTruth};
+use crate::soccer::field::{FieldSpec, GoalSide};
 
 /// Heading (yaw about world z) of a torso orientation `[w, x, y, z]`: the direction its x axis
 /// points, projected on the ground.

@@ -5,13 +5,18 @@
 //! dt = 10 ms (docs/sources.md §5); impulse joints sag and fall. The loader maps each URDF axis onto the
 //! joint's `AngX`, so a joint coordinate equals the URDF joint value, axis sign included.
 
+pub mod hardware;
+pub mod model;
+pub mod sensors;
+pub mod servo;
+
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use tinker_shared::{JOINTS, NUM_JOINTS};
 
 use crate::config::SimConfig;
 use crate::error::SimError;
-use crate::model::RobotModel;
+use crate::robot::model::RobotModel;
 
 /// Collision group of robot links.
 pub const ROBOT_GROUP: Group = Group::GROUP_2;

@@ -7,6 +7,11 @@
 //! watchdog takes over, exactly as when a real bus goes quiet. Before the first answer it keeps
 //! re-sending the first state (the start-up handshake: iceoryx2 keeps no history).
 
+pub mod bridge;
+pub mod faults;
+pub mod hops;
+pub mod watchdog;
+
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
@@ -17,13 +22,12 @@ use tinker_shared::messages::{WirePolicy, WirePosture, state_flags};
 use tinker_shared::transport::{RobotPorts, TransportError};
 use tinker_shared::{JOINTS, JointCommand, NUM_JOINTS};
 
-use crate::bridge;
-use crate::faults::{SensorFaults, WireFaultCounts, WireFaultPlan, WireFaults};
-use crate::hops::record_hops;
-pub use crate::hops::{HopHistograms, HopSummary, Percentiles};
-use crate::servo::{ServoCommand, ServoMode};
-use crate::watchdog::{ServoWatchdog, WatchdogConfig};
+use crate::robot::servo::{ServoCommand, ServoMode};
 use crate::world::SimWorld;
+use faults::{SensorFaults, WireFaultCounts, WireFaultPlan, WireFaults};
+use hops::record_hops;
+pub use hops::{HopHistograms, HopSummary, Percentiles};
+use watchdog::{ServoWatchdog, WatchdogConfig};
 
 /// How the simulator is paced.
 #[derive(Debug, Clone, Copy, PartialEq)]

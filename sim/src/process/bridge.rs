@@ -4,8 +4,8 @@
 use tinker_shared::messages::{WireServoMode, state_flags};
 use tinker_shared::{JointCommand, LAYOUT_VERSION, NUM_JOINTS, RobotState};
 
-use crate::sensors::SensorReadings;
-use crate::servo::{ServoCommand, ServoMode};
+use crate::robot::sensors::SensorReadings;
+use crate::robot::servo::{ServoCommand, ServoMode};
 
 /// Why a command from the wire was not applied.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -2,7 +2,7 @@
 //! a few control periods, the stiffness ramps down to zero (damping kept) over a fixed time;
 //! a fresh command ramps it back up, so control resumes without a jolt.
 
-use crate::servo::{ServoCommand, ServoMode};
+use crate::robot::servo::{ServoCommand, ServoMode};
 use tinker_shared::NUM_JOINTS;
 
 /// Watchdog timing, in physics steps.

@@ -7,9 +7,9 @@ use tinker_shared::{JOINTS, JointSpec, NUM_JOINTS};
 
 use crate::config::SimConfig;
 use crate::error::CommandError;
+use crate::robot::sensors::{GroundTruth, Imu, SensorNoise, SensorReadings};
+use crate::robot::servo::{self, ServoCommand, ServoMode};
 use crate::robot::{self, RobotHandles};
-use crate::sensors::{GroundTruth, Imu, SensorNoise, SensorReadings};
-use crate::servo::{self, ServoCommand, ServoMode};
 
 /// One robot's drivers, sensors and faults.
 pub struct RobotHardware {

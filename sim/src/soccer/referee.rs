@@ -7,14 +7,14 @@
 //! limit. Pure logic over (time, ball), so it is tested without physics and replays exactly.
 //!
 //! The one other teleport: a robot standing off the field — the walls are low, and one walked
-//! over a wall and played 110 s outside it (BENCHMARKS.md "Where a get-up fails") — is put back
+//! over a wall and played 110 s outside it (docs/experiments.md "Where a get-up fails") — is put back
 //! inside by the wall it crossed ([`put_back_placement`]), counted. Never a fallen one: falls are
 //! the FRN's business.
 
 use serde::Serialize;
 
-use crate::field::{FieldSpec, GoalSide};
 use crate::robot::Placement;
+use crate::soccer::field::{FieldSpec, GoalSide};
 
 /// The rules of a match.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -10,11 +10,11 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 use tinker_shared::messages::{WirePolicy, WirePosture};
 
-use crate::falls::{self, FallTracker};
-use crate::field::FieldSpec;
-use crate::perception::heading;
 use crate::process::SceneHook;
-use crate::referee::{
+use crate::soccer::falls::{self, FallTracker};
+use crate::soccer::field::FieldSpec;
+use crate::soccer::perception::heading;
+use crate::soccer::referee::{
     Call, Goal, MatchRules, Referee, is_off_field, kickoff_placement, put_back_placement,
 };
 use crate::world::SimWorld;
