@@ -356,42 +356,48 @@ impl MonitorPorts {
     }
 
     /// Calls `f` for every state received since the last call.
-    pub fn drain_states(&mut self, mut f: impl FnMut(&RobotState)) -> Result<(), TransportError> {
-        loop {
-            match self.states.receive() {
-                Ok(Some(s)) => {
-                    self.state_seq.observe(s.seq);
-                    f(&s);
-                }
-                Ok(None) => return Ok(()),
-                Err(e) => {
-                    return Err(TransportError::Receive {
-                        service: self.state_name.clone(),
-                        message: format!("{e:?}"),
-                    });
-                }
-            }
-        }
+    pub fn drain_states(&mut self, f: impl FnMut(&RobotState)) -> Result<(), TransportError> {
+        drain(
+            &self.states,
+            &self.state_name,
+            |s| s.seq,
+            &mut self.state_seq,
+            f,
+        )
     }
 
     /// Calls `f` for every command received since the last call.
-    pub fn drain_commands(
-        &mut self,
-        mut f: impl FnMut(&JointCommand),
-    ) -> Result<(), TransportError> {
-        loop {
-            match self.commands.receive() {
-                Ok(Some(c)) => {
-                    self.command_seq.observe(c.seq);
-                    f(&c);
-                }
-                Ok(None) => return Ok(()),
-                Err(e) => {
-                    return Err(TransportError::Receive {
-                        service: self.command_name.clone(),
-                        message: format!("{e:?}"),
-                    });
-                }
+    pub fn drain_commands(&mut self, f: impl FnMut(&JointCommand)) -> Result<(), TransportError> {
+        drain(
+            &self.commands,
+            &self.command_name,
+            |c| c.seq,
+            &mut self.command_seq,
+            f,
+        )
+    }
+}
+
+/// Every sample received since the last call, in order, through `f`.
+fn drain<T: std::fmt::Debug + ZeroCopySend + 'static>(
+    subscriber: &Subscriber<Ipc, T, ()>,
+    service: &str,
+    seq_of: impl Fn(&T) -> u64,
+    seq: &mut SeqTracker,
+    mut f: impl FnMut(&T),
+) -> Result<(), TransportError> {
+    loop {
+        match subscriber.receive() {
+            Ok(Some(sample)) => {
+                seq.observe(seq_of(&sample));
+                f(&sample);
+            }
+            Ok(None) => return Ok(()),
+            Err(e) => {
+                return Err(TransportError::Receive {
+                    service: service.to_string(),
+                    message: format!("{e:?}"),
+                });
             }
         }
     }

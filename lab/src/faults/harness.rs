@@ -13,7 +13,7 @@ use tinker_shared::clock::monotonic_ns;
 use tinker_shared::transport::MonitorPorts;
 
 use crate::record::Recording;
-use crate::supervisor::{Argv, ControllerReport, Pacing, SimReport, finish};
+use crate::supervisor::{Argv, ControllerReport, Pacing, SimReport, finish, signal};
 
 /// One scenario's outcome, in the documented shape.
 #[derive(Debug, Clone, Serialize, Default)]
@@ -113,25 +113,60 @@ impl<'r> Harness<'r> {
         let _ = child.wait();
     }
 
-    pub fn monitor(&self) -> anyhow::Result<MonitorPorts> {
-        Ok(MonitorPorts::open(
-            &self.robot,
-            &format!("{}-monitor", self.robot),
-        )?)
-    }
-
-    /// Drains the monitor for `duration`, appending what it sees.
-    pub fn watch(
+    /// The start every drill shares: a monitor on both services, the controller, a moment for
+    /// its services to come up, then the simulator for `seconds` with `sim_flags`.
+    pub fn start(
         &self,
-        monitor: &mut MonitorPorts,
-        duration: Duration,
-        states: &mut Vec<SeenState>,
-        commands: &mut Vec<SeenCommand>,
-    ) -> anyhow::Result<()> {
+        pacing: Pacing,
+        seconds: f64,
+        sim_flags: &[&str],
+    ) -> anyhow::Result<Drill<'_, 'r>> {
+        let monitor = MonitorPorts::open(&self.robot, &format!("{}-monitor", self.robot))?;
+        let controller = self.controller(pacing, &[])?;
+        settle();
+        let sim = self.sim(pacing, seconds, sim_flags)?;
+        Ok(Drill {
+            harness: self,
+            controller: Some(controller),
+            sim: Some(sim),
+            monitor,
+            states: Vec::new(),
+            commands: Vec::new(),
+        })
+    }
+}
+
+/// Lets the controller's services come up before the simulator starts publishing.
+fn settle() {
+    std::thread::sleep(Duration::from_millis(150));
+}
+
+/// One drill under way: its two processes and what the monitor has seen of them.
+pub struct Drill<'h, 'r> {
+    harness: &'h Harness<'r>,
+    controller: Option<Child>,
+    sim: Option<Child>,
+    monitor: MonitorPorts,
+    pub states: Vec<SeenState>,
+    pub commands: Vec<SeenCommand>,
+}
+
+/// What a drill left: both reports and everything the monitor saw.
+pub struct Finished {
+    pub sim: SimReport,
+    pub controller: ControllerReport,
+    pub states: Vec<SeenState>,
+    pub commands: Vec<SeenCommand>,
+}
+
+impl Drill<'_, '_> {
+    /// Drains the monitor for `duration`, keeping what it sees.
+    pub fn watch(&mut self, duration: Duration) -> anyhow::Result<()> {
         let end = Instant::now() + duration;
         while Instant::now() < end {
             let now = monotonic_ns();
-            monitor.drain_states(|s| {
+            let states = &mut self.states;
+            self.monitor.drain_states(|s| {
                 states.push(SeenState {
                     at_ns: now,
                     seq: s.seq,
@@ -140,7 +175,8 @@ impl<'r> Harness<'r> {
                     commands_applied: s.commands_applied,
                 })
             })?;
-            monitor.drain_commands(|c| {
+            let commands = &mut self.commands;
+            self.monitor.drain_commands(|c| {
                 commands.push(SeenCommand {
                     at_ns: now,
                     tick: c.tick,
@@ -153,7 +189,87 @@ impl<'r> Harness<'r> {
         }
         Ok(())
     }
+
+    /// The process ids of the simulator and the controller now running (0: none).
+    pub fn pids(&self) -> (u32, u32) {
+        let id = |c: &Option<Child>| c.as_ref().map_or(0, Child::id);
+        (id(&self.sim), id(&self.controller))
+    }
+
+    /// Sends `sig` to the controller (if one runs).
+    pub fn signal_controller(&self, sig: i32) {
+        if let Some(c) = &self.controller {
+            signal(c, sig);
+        }
+    }
+
+    /// Whether the controller is still running.
+    pub fn controller_alive(&mut self) -> anyhow::Result<bool> {
+        match self.controller.as_mut() {
+            Some(c) => Ok(c.try_wait()?.is_none()),
+            None => Ok(false),
+        }
+    }
+
+    /// SIGKILLs the controller and reaps it; returns when (monotonic ns).
+    pub fn kill_controller(&mut self) -> u64 {
+        kill(&mut self.controller, self.harness)
+    }
+
+    /// SIGKILLs the simulator and reaps it; returns when (monotonic ns).
+    pub fn kill_sim(&mut self) -> u64 {
+        kill(&mut self.sim, self.harness)
+    }
+
+    /// A new controller in place of a killed one; returns when it was started (monotonic ns).
+    pub fn restart_controller(&mut self, pacing: Pacing) -> anyhow::Result<u64> {
+        let at = monotonic_ns();
+        self.controller = Some(self.harness.controller(pacing, &[])?);
+        Ok(at)
+    }
+
+    /// A new simulator for `seconds` in place of a killed one; returns when it was started.
+    pub fn restart_sim(&mut self, pacing: Pacing, seconds: f64) -> anyhow::Result<u64> {
+        let at = monotonic_ns();
+        self.sim = Some(self.harness.sim(pacing, seconds, &[])?);
+        Ok(at)
+    }
+
+    /// Ends the drill: waits `sim_grace` for the simulator to finish its run, then gives the
+    /// controller `controller_grace` (it has read the last state within a period, so its report
+    /// covers the run only). Both reports are required.
+    pub fn finish(
+        self,
+        sim_grace: Duration,
+        controller_grace: Duration,
+    ) -> anyhow::Result<Finished> {
+        let (Some(sim), Some(controller)) = (self.sim, self.controller) else {
+            anyhow::bail!("the drill ended with a process killed and not restarted");
+        };
+        let sim = self.harness.finish_sim(sim, sim_grace)?;
+        let controller = self
+            .harness
+            .finish_controller(controller, controller_grace)?;
+        Ok(Finished {
+            sim,
+            controller,
+            states: self.states,
+            commands: self.commands,
+        })
+    }
 }
+
+fn kill(child: &mut Option<Child>, harness: &Harness) -> u64 {
+    let at = monotonic_ns();
+    if let Some(c) = child.take() {
+        signal(&c, libc::SIGKILL);
+        harness.discard(c, KILLED);
+    }
+    at
+}
+
+/// How long a killed child is given to be gone before it is reaped.
+const KILLED: Duration = Duration::from_millis(200);
 
 /// Fills the counting fields common to every scenario from the two reports.
 pub fn counts(r: &mut ScenarioResult, sim: &SimReport, ctl: &ControllerReport) {

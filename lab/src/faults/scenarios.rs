@@ -9,9 +9,9 @@ use tinker_shared::clock::monotonic_ns;
 use tinker_shared::messages::{WireServoMode, state_flags};
 use tinker_shared::transport;
 
-use super::harness::{Harness, ScenarioResult, SeenCommand, SeenState, counts, safe};
+use super::harness::{Finished, Harness, ScenarioResult, SeenCommand, SeenState, counts, safe};
 use crate::stats::median;
-use crate::supervisor::{Argv, ControllerReport, Pacing, SimReport, signal};
+use crate::supervisor::{Argv, ControllerReport, Pacing, SimReport};
 use crate::switches::Switches;
 
 pub type Scenario = fn(&Harness) -> anyhow::Result<ScenarioResult>;
@@ -75,43 +75,20 @@ fn degraded(s: &SeenState) -> bool {
     s.flags & state_flags::SERVOS_DEGRADED != 0
 }
 
-/// Lets the controller's services come up before the simulator starts publishing.
-fn settle() {
-    std::thread::sleep(Duration::from_millis(150));
-}
-
 fn kill_controller(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
-    let mut mon = h.monitor()?;
-    let (mut states, mut cmds) = (Vec::new(), Vec::new());
-    let controller = h.controller(Pacing::Realtime, &[])?;
-    settle();
-    let sim = h.sim(Pacing::Realtime, 4.0, &[])?;
-    h.watch(
-        &mut mon,
-        Duration::from_millis(1200),
-        &mut states,
-        &mut cmds,
-    )?;
-    signal(&controller, libc::SIGKILL);
-    let killed_at = monotonic_ns();
-    h.discard(controller, Duration::from_millis(100));
-    h.watch(
-        &mut mon,
-        Duration::from_millis(1000),
-        &mut states,
-        &mut cmds,
-    )?;
-    let restarted_at = monotonic_ns();
-    let controller = h.controller(Pacing::Realtime, &[])?;
-    h.watch(
-        &mut mon,
-        Duration::from_millis(1500),
-        &mut states,
-        &mut cmds,
-    )?;
-    let sim_report = h.finish_sim(sim, GRACE)?;
-    let ctl_report = h.finish_controller(controller, Duration::from_millis(200))?;
+    let mut drill = h.start(Pacing::Realtime, 4.0, &[])?;
+    drill.watch(Duration::from_millis(1200))?;
+    let killed_at = drill.kill_controller();
+    drill.watch(Duration::from_millis(1000))?;
+    let restarted_at = drill.restart_controller(Pacing::Realtime)?;
+    drill.watch(Duration::from_millis(1500))?;
+    let Finished {
+        sim: sim_report,
+        controller: ctl_report,
+        states,
+        commands: cmds,
+    } = drill.finish(GRACE, Duration::from_millis(200))?;
     counts(&mut r, &sim_report, &ctl_report);
 
     // Detection: silent periods between the last command and the watchdog's trip. A state
@@ -164,38 +141,19 @@ fn kill_controller(h: &Harness) -> anyhow::Result<ScenarioResult> {
 
 fn kill_sim(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
-    let mut mon = h.monitor()?;
-    let (mut states, mut cmds) = (Vec::new(), Vec::new());
-    let controller = h.controller(Pacing::Realtime, &[])?;
-    settle();
-    let sim = h.sim(Pacing::Realtime, 30.0, &[])?;
-    h.watch(
-        &mut mon,
-        Duration::from_millis(1200),
-        &mut states,
-        &mut cmds,
-    )?;
-    signal(&sim, libc::SIGKILL);
-    let killed_at = monotonic_ns();
-    h.discard(sim, Duration::from_millis(100));
-    h.watch(
-        &mut mon,
-        Duration::from_millis(1000),
-        &mut states,
-        &mut cmds,
-    )?;
-    let mut controller = controller;
-    let alive = controller.try_wait()?.is_none();
-    let restarted_at = monotonic_ns();
-    let sim = h.sim(Pacing::Realtime, 1.5, &[])?;
-    h.watch(
-        &mut mon,
-        Duration::from_millis(1800),
-        &mut states,
-        &mut cmds,
-    )?;
-    let sim_report = h.finish_sim(sim, GRACE)?;
-    let ctl_report = h.finish_controller(controller, Duration::from_millis(100))?;
+    let mut drill = h.start(Pacing::Realtime, 30.0, &[])?;
+    drill.watch(Duration::from_millis(1200))?;
+    let killed_at = drill.kill_sim();
+    drill.watch(Duration::from_millis(1000))?;
+    let alive = drill.controller_alive()?;
+    let restarted_at = drill.restart_sim(Pacing::Realtime, 1.5)?;
+    drill.watch(Duration::from_millis(1800))?;
+    let Finished {
+        sim: sim_report,
+        controller: ctl_report,
+        states,
+        commands: cmds,
+    } = drill.finish(GRACE, Duration::from_millis(100))?;
     counts(&mut r, &sim_report, &ctl_report);
     r.notes.push(
         "states_published counts the restarted simulator only (the killed one leaves no report)"
@@ -260,26 +218,26 @@ fn kill_sim(h: &Harness) -> anyhow::Result<ScenarioResult> {
 
 fn stale_shm(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
-    let controller = h.controller(Pacing::Realtime, &[])?;
-    settle();
-    let sim = h.sim(Pacing::Realtime, 30.0, &[])?;
-    std::thread::sleep(Duration::from_millis(800));
-    let ours = [format!("-{}", sim.id()), format!("-{}", controller.id())];
+    let mut drill = h.start(Pacing::Realtime, 30.0, &[])?;
+    drill.watch(Duration::from_millis(800))?;
+    let (sim_pid, controller_pid) = drill.pids();
+    let ours = [format!("-{sim_pid}"), format!("-{controller_pid}")];
     let is_ours = |name: &String| ours.iter().any(|suffix| name.ends_with(suffix.as_str()));
-    signal(&sim, libc::SIGKILL);
-    signal(&controller, libc::SIGKILL);
-    h.discard(sim, Duration::from_millis(200));
-    h.discard(controller, Duration::from_millis(200));
+    drill.kill_sim();
+    drill.kill_controller();
     let stale = transport::dead_node_names()
         .iter()
         .filter(|n| is_ours(n))
         .count();
     // Start again on the same services: the stale resources of the dead nodes must not block.
-    let controller = h.controller(Pacing::Lockstep, &[])?;
-    settle();
-    let sim = h.sim(Pacing::Lockstep, 2.0, &[])?;
-    let sim_report = h.finish_sim(sim, GRACE)?;
-    let ctl_report = h.finish_controller(controller, Duration::from_millis(50))?;
+    drop(drill);
+    let Finished {
+        sim: sim_report,
+        controller: ctl_report,
+        ..
+    } = h
+        .start(Pacing::Lockstep, 2.0, &[])?
+        .finish(GRACE, Duration::from_millis(50))?;
     counts(&mut r, &sim_report, &ctl_report);
     let left = transport::dead_node_names()
         .iter()
@@ -305,14 +263,11 @@ fn faulty_run(
     seconds: f64,
     sim_flags: &[&str],
 ) -> anyhow::Result<(SimReport, ControllerReport)> {
-    let controller = h.controller(pacing, &[])?;
-    settle();
-    let sim = h.sim(pacing, seconds, sim_flags)?;
-    let sim_report = h.finish_sim(sim, GRACE + Duration::from_secs_f64(seconds))?;
-    // The robot is done: stop the controller soon (it has read the last state within a
-    // period), so its report covers the run only.
-    let ctl_report = h.finish_controller(controller, Duration::from_millis(200))?;
-    Ok((sim_report, ctl_report))
+    let done = h.start(pacing, seconds, sim_flags)?.finish(
+        GRACE + Duration::from_secs_f64(seconds),
+        Duration::from_millis(200),
+    )?;
+    Ok((done.sim, done.controller))
 }
 
 fn drop_states(h: &Harness) -> anyhow::Result<ScenarioResult> {
@@ -507,17 +462,18 @@ fn pushes(h: &Harness) -> anyhow::Result<ScenarioResult> {
 
 fn rogue_publisher(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
-    let controller = h.controller(Pacing::Realtime, &[])?;
-    settle();
-    let sim = h.sim(Pacing::Realtime, 2.0, &[])?;
-    std::thread::sleep(Duration::from_millis(500));
+    let mut drill = h.start(Pacing::Realtime, 2.0, &[])?;
+    drill.watch(Duration::from_millis(500))?;
     let rogue = Argv::controller(&h.robot, Pacing::Realtime)
         .opt("--seconds", 1)
         .command()?
         .output()
         .context("starting the rogue controller")?;
-    let sim_report = h.finish_sim(sim, GRACE)?;
-    let ctl_report = h.finish_controller(controller, Duration::from_millis(200))?;
+    let Finished {
+        sim: sim_report,
+        controller: ctl_report,
+        ..
+    } = drill.finish(GRACE, Duration::from_millis(200))?;
     counts(&mut r, &sim_report, &ctl_report);
     let stderr = String::from_utf8_lossy(&rogue.stderr);
     let refused = rogue.status.code() == Some(1) && stderr.contains("only one publisher");
@@ -543,29 +499,19 @@ fn rogue_publisher(h: &Harness) -> anyhow::Result<ScenarioResult> {
 
 fn controller_stall(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
-    let mut mon = h.monitor()?;
-    let (mut states, mut cmds) = (Vec::new(), Vec::new());
-    let controller = h.controller(Pacing::Realtime, &[])?;
-    settle();
-    let sim = h.sim(Pacing::Realtime, 3.0, &[])?;
-    h.watch(
-        &mut mon,
-        Duration::from_millis(1200),
-        &mut states,
-        &mut cmds,
-    )?;
-    signal(&controller, libc::SIGSTOP);
+    let mut drill = h.start(Pacing::Realtime, 3.0, &[])?;
+    drill.watch(Duration::from_millis(1200))?;
+    drill.signal_controller(libc::SIGSTOP);
     let stopped_at = monotonic_ns();
     std::thread::sleep(Duration::from_millis(50));
-    signal(&controller, libc::SIGCONT);
-    h.watch(
-        &mut mon,
-        Duration::from_millis(1300),
-        &mut states,
-        &mut cmds,
-    )?;
-    let sim_report = h.finish_sim(sim, GRACE)?;
-    let ctl_report = h.finish_controller(controller, Duration::from_millis(200))?;
+    drill.signal_controller(libc::SIGCONT);
+    drill.watch(Duration::from_millis(1300))?;
+    let Finished {
+        sim: sim_report,
+        controller: ctl_report,
+        commands: cmds,
+        ..
+    } = drill.finish(GRACE, Duration::from_millis(200))?;
     counts(&mut r, &sim_report, &ctl_report);
     let missed = ctl_report.missed_ticks;
     // No burst: after the stall the ticks jump (skipped deadlines) and commands keep their
