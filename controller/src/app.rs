@@ -67,6 +67,9 @@ pub struct ControllerArgs {
     /// 0.6 s, then the FRN again, s (0: off, the paper's FRN alone; why 5: `retry`).
     #[arg(long, default_value_t = crate::retry::RETRY_AFTER_S)]
     pub getup_retry_s: f64,
+    /// Show the BSKN the real ball always, not the planned approach (`plan`): the BSKN alone.
+    #[arg(long)]
+    pub no_plan: bool,
     /// States older than this when read are stale and rejected, ms (default 2 control
     /// periods). `tinker match --lockstep` widens it with the simulator's answer timeout, so a
     /// loaded machine's stall does not change a replay.
@@ -303,6 +306,9 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
                 reason: e.to_string(),
             }
         })?;
+    if args.no_plan {
+        config.plan = None;
+    }
     if let Some(ms) = args.max_state_age_ms {
         if !(ms.is_finite() && ms > 0.0 && ms <= 60_000.0) {
             return Err(AppError::Option {

@@ -10,6 +10,7 @@ pub mod mlp;
 pub mod observation;
 pub mod onnx;
 pub mod oscillator;
+pub mod plan;
 pub mod policy;
 pub mod posture;
 pub mod recorder;

@@ -7,11 +7,12 @@
 //! No I/O, no clock reads, no allocation after construction, no panics on any input: the same
 //! code runs against the simulator, the real robot and unit tests.
 
-use tinker_shared::messages::{WirePolicy, WirePosture, WireServoMode};
+use tinker_shared::messages::{WirePolicy, WirePosture, WireServoMode, state_flags};
 use tinker_shared::{JOINTS, JointCommand, LAYOUT_VERSION, NUM_JOINTS, RobotState};
 
 use crate::observation::{self, OBS_DIM};
 use crate::oscillator::{self, OscillatorMode};
+use crate::plan::{self, PlanConfig};
 use crate::policy::Policy;
 use crate::posture::{Posture, PostureFsm, RiseRule};
 use crate::retry::GetUpRetry;
@@ -51,6 +52,10 @@ pub struct TickConfig {
     /// what training and every recording made before this field existed ran with).
     #[serde(default)]
     pub getup_retry: Option<GetUpRetry>,
+    /// The planned approach shown to the BSKN in place of the ball (`plan`; `None`: the BSKN
+    /// sees the ball itself, what every recording made before this field existed ran with).
+    #[serde(default)]
+    pub plan: Option<PlanConfig>,
 }
 
 impl Default for TickConfig {
@@ -69,6 +74,7 @@ impl Default for TickConfig {
             action_filter: 0.9,
             rise: RiseRule::default(),
             getup_retry: Some(GetUpRetry::default()),
+            plan: Some(PlanConfig::default()),
         }
     }
 }
@@ -141,6 +147,7 @@ pub struct Controller {
     u: [f64; NUM_JOINTS],
     last_targets: Option<[f64; NUM_JOINTS]>,
     last_state: Option<RobotState>,
+    last_plan: Option<plan::Plan>,
     last_seq: u64,
     last_session: Option<u32>,
     bad_streak: u32,
@@ -174,6 +181,7 @@ impl Controller {
             u: [0.0; NUM_JOINTS],
             last_targets: None,
             last_state: None,
+            last_plan: None,
             last_seq: 0,
             last_session: None,
             bad_streak: 0,
@@ -276,8 +284,9 @@ impl Controller {
         let need_bskn = active == WirePolicy::Bskn || blending;
         let need_frn = active == WirePolicy::Frn || blending;
         if need_bskn {
+            let shown = self.planned_view(&state);
             observation::build(
-                &state,
+                &shown,
                 &self.nominal,
                 &self.u,
                 phase.encoding,
@@ -379,6 +388,30 @@ impl Controller {
 
     /// The raw posture test for `state` from the posture held now: the fall rule while
     /// standing, the rise rule while fallen.
+    /// The state as the BSKN sees it: with the plan on and the ball seen, the ball replaced by
+    /// the plan's target (at rest) until the robot is lined up behind it.
+    fn planned_view(&mut self, state: &RobotState) -> RobotState {
+        let mut shown = *state;
+        let Some(cfg) = &self.config.plan else {
+            return shown;
+        };
+        if state.flags & state_flags::BALL_VALID == 0 {
+            return shown;
+        }
+        let p = plan::plan(state.ball_position, state.target_goal, state.own_goal, cfg);
+        self.last_plan = Some(p);
+        if p.phase != plan::Phase::Kick {
+            shown.ball_position = p.target;
+            shown.ball_velocity = [0.0, 0.0];
+        }
+        shown
+    }
+
+    /// The plan of the last tick that saw the ball (None: none yet, or the plan is off).
+    pub fn last_plan(&self) -> Option<plan::Plan> {
+        self.last_plan
+    }
+
     fn raw_fallen(&self, state: &RobotState) -> bool {
         self.config
             .rise

@@ -9,6 +9,15 @@ use common::ALLOCATIONS;
 #[global_allocator]
 static GLOBAL: common::Counting = common::Counting;
 
+fn with_ball(mut s: tinker_shared::RobotState, k: u64) -> tinker_shared::RobotState {
+    let a = k as f64 * 0.37;
+    s.flags |= tinker_shared::messages::state_flags::BALL_VALID;
+    s.ball_position = [1.5 * a.cos(), 1.5 * a.sin()];
+    s.target_goal = [3.0, 0.5];
+    s.own_goal = [-3.0, 0.5];
+    s
+}
+
 #[test]
 fn tick_allocates_nothing_in_steady_state() {
     let mut c = common::controller();
@@ -18,7 +27,9 @@ fn tick_allocates_nothing_in_steady_state() {
     for k in 1..=3700u64 {
         let s = match (k / 100) % 5 {
             _ if k > 3000 => common::tilted(k, 90.0),
-            0 | 4 => common::standing(k),
+            0 => common::standing(k),
+            // The ball seen, all round the robot: every phase of the planned approach.
+            4 => with_ball(common::standing(k), k),
             1 | 2 => common::tilted(k, 60.0),
             _ => {
                 let mut s = common::standing(k);
@@ -42,6 +53,7 @@ fn tick_allocates_nothing_in_steady_state() {
     assert!(c.stats().posture_switches >= 4, "{:?}", c.stats());
     assert!(c.stats().damping_ticks > 0);
     assert!(c.stats().getup_retries > 0, "{:?}", c.stats());
+    assert!(c.last_plan().is_some(), "the plan ran");
     assert_eq!(
         after - before,
         0,

@@ -52,6 +52,8 @@ pub struct MatchOptions {
     pub rise_tilt_deg: Option<f64>,
     pub rise_height_m: Option<f64>,
     pub getup_retry_s: Option<f64>,
+    /// Both controllers show their BSKN the real ball, not the planned approach.
+    pub no_plan: bool,
     /// No status lines.
     pub quiet: bool,
     /// Draw the match in the terminal (ratatui) instead of status lines.
@@ -76,6 +78,7 @@ impl Default for MatchOptions {
             rise_tilt_deg: None,
             rise_height_m: None,
             getup_retry_s: None,
+            no_plan: false,
             quiet: false,
             live_view: false,
         }
@@ -214,6 +217,7 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
             .opt_some("--rise-tilt-deg", args.rise_tilt_deg)
             .opt_some("--rise-height-m", args.rise_height_m)
             .opt_some("--getup-retry-s", args.getup_retry_s)
+            .flag_if("--no-plan", args.no_plan)
             .args(
                 recording
                     .as_ref()

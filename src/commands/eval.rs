@@ -57,6 +57,9 @@ pub struct CornersArgs {
     rise: RiseArgs,
     #[command(flatten)]
     retry: RetryArgs,
+    /// Show the BSKN the real ball, not the planned approach.
+    #[arg(long)]
+    no_plan: bool,
     /// Trials per corner.
     #[arg(long, default_value_t = 5)]
     trials_per_corner: u32,
@@ -103,6 +106,7 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
                 sim: a.sim.files(),
                 rise_tilt_deg: a.rise.rise_tilt_deg,
                 getup_retry_s: a.retry.getup_retry_s,
+                no_plan: a.no_plan,
                 trials_per_corner: a.trials_per_corner,
                 seed: a.seed,
                 bskn: a.bskn,

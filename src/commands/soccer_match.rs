@@ -57,6 +57,9 @@ pub struct Args {
     /// controller's 5; 0: off, the paper's FRN alone).
     #[arg(long)]
     pub getup_retry_s: Option<f64>,
+    /// Both controllers show their BSKN the real ball, not the planned approach.
+    #[arg(long)]
+    pub no_plan: bool,
     /// No status lines.
     #[arg(long)]
     pub quiet: bool,
@@ -82,6 +85,7 @@ impl Args {
             rise_tilt_deg: self.rise_tilt_deg,
             rise_height_m: self.rise_height_m,
             getup_retry_s: self.getup_retry_s,
+            no_plan: self.no_plan,
             quiet: self.quiet,
             // In a terminal the match is drawn; otherwise a status line per second.
             live_view: !self.json && std::io::stdout().is_terminal(),

@@ -221,10 +221,13 @@ fn controller_for<T: Task>(task: &T, sampler: &Arc<Mutex<Sampler>>) -> Controlle
 
 /// A tick as training runs it: without the get-up retry (`tinker_controller::retry`), which
 /// overrides the FRN's action — PPO must record the action applied, and the shipped policies,
-/// frozen ones included, were trained without it.
+/// frozen ones included, were trained without it — and without the planned approach
+/// (`tinker_controller::plan`): the BSKN's reward pays for reaching the real ball, so it is
+/// trained seeing the real ball, as the shipped one was.
 pub fn as_trained(config: TickConfig) -> TickConfig {
     TickConfig {
         getup_retry: None,
+        plan: None,
         ..config
     }
 }

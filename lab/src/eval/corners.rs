@@ -39,6 +39,8 @@ pub struct CornersOptions {
     /// The controller's rise rule tilt, degrees, and get-up retry, s.
     pub rise_tilt_deg: f64,
     pub getup_retry_s: f64,
+    /// Show the BSKN the real ball, not the planned approach.
+    pub no_plan: bool,
     pub trials_per_corner: u32,
     /// Seed of the ball and robot placements.
     pub seed: u64,
@@ -192,6 +194,10 @@ pub fn run(args: CornersOptions) -> anyhow::Result<CornersReport> {
         )?,
         getup_retry: getup_retry(args.getup_retry_s)?,
         ..TickConfig::walking()
+    };
+    let tick_config = TickConfig {
+        plan: if args.no_plan { None } else { tick_config.plan },
+        ..tick_config
     };
     let field = FieldSpec::default();
     let goal = field.goal_centre(GoalSide::attacked_by(0));
