@@ -140,7 +140,67 @@ fn eval_corners_prints_the_documented_json_and_draws_the_paths() {
     let rate = v["shot_rate"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&rate));
     assert!((0.0..=1.0).contains(&v["goal_rate"].as_f64().unwrap()));
+    let own: u64 = corners
+        .iter()
+        .map(|c| c["own_goals"].as_u64().unwrap())
+        .sum();
+    assert_eq!(v["own_goal_rate"].as_f64(), Some(own as f64 / 4.0), "{v}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn eval_matches_adds_up_its_matches_in_the_documented_json() {
+    let v = tinker(&[
+        "eval",
+        "matches",
+        "--matches",
+        "3",
+        "--seconds",
+        "15",
+        "--seed",
+        "7",
+        "--json",
+    ]);
+    for key in [
+        "matches",
+        "minutes",
+        "goals",
+        "goals_per_min",
+        "falls",
+        "falls_per_robot_min",
+        "unrecovered_falls",
+        "matches_with_unrecovered",
+        "own_goals",
+        "mean_recovery_s",
+        "per_match",
+    ] {
+        assert!(v.get(key).is_some(), "{key}: {v}");
+    }
+    let per = v["per_match"].as_array().unwrap();
+    assert_eq!(v["matches"], 3);
+    let seeds: Vec<u64> = per.iter().map(|m| m["seed"].as_u64().unwrap()).collect();
+    assert_eq!(seeds, [7, 8, 9], "consecutive seeds, in order");
+    let sum = |k: &str| per.iter().map(|m| m[k].as_u64().unwrap()).sum::<u64>();
+    assert_eq!(v["falls"].as_u64(), Some(sum("falls")));
+    assert_eq!(v["goals"].as_u64(), Some(sum("goals")));
+    assert_eq!(v["own_goals"].as_u64(), Some(sum("own_goals")));
+    let minutes = v["minutes"].as_f64().unwrap();
+    assert!((minutes - 0.75).abs() < 1e-9 || minutes < 0.75, "{minutes}");
+    let per_robot_min = v["falls_per_robot_min"].as_f64().unwrap();
+    assert!((per_robot_min - sum("falls") as f64 / 2.0 / minutes).abs() < 1e-9);
+    // The same seed plays the same match alone: lockstep matches do not depend on their
+    // neighbour.
+    let alone = tinker(&[
+        "match",
+        "--seconds",
+        "15",
+        "--lockstep",
+        "--seed",
+        "8",
+        "--json",
+    ]);
+    assert_eq!(alone["falls"], per[1]["falls"]);
+    assert_eq!(alone["score"], per[1]["score"]);
 }
 
 #[test]

@@ -268,7 +268,12 @@ pub fn run(args: SimProcessOptions) -> anyhow::Result<SimProcessReport> {
     } else {
         SimWorld::new(&model, &config)?
     };
-    world.set_effort_scale(args.faults.effort_scale);
+    for i in 0..world.robot_count() {
+        let rated = config.servo.effort_scale;
+        world
+            .robot_mut(i)
+            .set_effort_scale(rated * args.faults.effort_scale);
+    }
     let stop = stop_flag().context("installing the signal handler")?;
     if args.rt {
         let setup = tinker_shared::clock::setup_realtime(80, Some(args.cpu));

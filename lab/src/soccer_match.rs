@@ -123,6 +123,8 @@ pub struct MatchReport {
     pub sim_seconds: f64,
     pub score: [u32; 2],
     pub goals: Vec<Goal>,
+    /// Goals the defending robot touched last (`Goal::own_goal`).
+    pub own_goals: u64,
     pub falls: u64,
     pub recoveries: u64,
     pub unrecovered_falls: u64,
@@ -351,6 +353,7 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
         sim_seconds: m.sim_seconds,
         score: m.score,
         goals: m.goals.clone(),
+        own_goals: m.goals.iter().filter(|g| g.own_goal).count() as u64,
         falls: sum(|f| f.falls),
         recoveries: sum(|f| f.recoveries),
         unrecovered_falls: sum(|f| f.unrecovered),

@@ -63,6 +63,9 @@ pub struct ServoConfig {
     pub kp: [f64; JOINTS_PER_LEG],
     /// Damping, N·m·s/rad.
     pub kd: [f64; JOINTS_PER_LEG],
+    /// Share of the rated effort every motor delivers, 0..=1 (1: as rated; the `--effort-scale`
+    /// fault multiplies it).
+    pub effort_scale: f64,
 }
 
 /// Sensor noise (white, Gaussian; 0 = ideal) and the seed that makes it repeatable.
@@ -110,6 +113,7 @@ impl Default for ServoConfig {
         Self {
             kp: [100.0; JOINTS_PER_LEG],
             kd: [3.0; JOINTS_PER_LEG],
+            effort_scale: 1.0,
         }
     }
 }
@@ -197,6 +201,8 @@ impl SimConfig {
         for v in self.servo.kd {
             check("servo.kd", v, v >= 0.0, ">= 0")?;
         }
+        let e = self.servo.effort_scale;
+        check("servo.effort_scale", e, (0.0..=1.0).contains(&e), "0..=1")?;
         let s = &self.sensors;
         for (field, v) in [
             ("sensors.gyro_noise", s.gyro_noise),
@@ -218,6 +224,24 @@ mod tests {
     fn shipped_config_equals_defaults() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/sim.toml");
         assert_eq!(SimConfig::load(path).unwrap(), SimConfig::default());
+    }
+
+    #[test]
+    fn the_rough_config_loads_and_differs_only_where_it_says() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/sim_rough.toml");
+        let rough = SimConfig::load(path).unwrap();
+        assert_eq!(rough.contact.friction, 0.5);
+        assert_eq!(rough.servo.effort_scale, 0.85);
+        assert_eq!(rough.sensors.gyro_noise, 0.05);
+        assert_eq!(rough.sensors.accel_noise, 0.2);
+        assert_eq!(rough.sensors.joint_position_noise, 0.01);
+        assert_eq!(rough.sensors.joint_velocity_noise, 0.1);
+        assert_eq!(rough.physics, PhysicsConfig::default());
+        assert_eq!(rough.servo.kp, ServoConfig::default().kp);
+        let mut c = SimConfig::default();
+        c.servo.effort_scale = 1.5;
+        let err = c.validate().unwrap_err();
+        assert!(err.to_string().contains("servo.effort_scale"), "{err}");
     }
 
     #[test]

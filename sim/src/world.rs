@@ -211,6 +211,37 @@ impl SimWorld {
         })
     }
 
+    /// Which robots touch the ball now (an active contact between the ball and any of their
+    /// links); none without a field.
+    pub fn ball_touched_by(&self) -> [bool; MAX_ROBOTS] {
+        let mut touched = [false; MAX_ROBOTS];
+        let Some((_, ball)) = &self.field else {
+            return touched;
+        };
+        let p = &self.physics;
+        for &collider in p.bodies[*ball].colliders() {
+            for pair in p.narrow_phase.contact_pairs_with(collider) {
+                if !pair.has_any_active_contact() {
+                    continue;
+                }
+                let other = if pair.collider1 == collider {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                let Some(body) = p.colliders.get(other).and_then(|c| c.parent()) else {
+                    continue;
+                };
+                for (i, robot) in self.robots.iter().enumerate() {
+                    if robot.handles.links.contains(&body) {
+                        touched[i] = true;
+                    }
+                }
+            }
+        }
+        touched
+    }
+
     /// The field's figures, if there is one.
     pub fn field(&self) -> Option<&FieldSpec> {
         self.field.as_ref().map(|(spec, _)| spec)

@@ -167,3 +167,33 @@ fn the_referee_puts_a_robot_standing_off_the_field_back_inside() {
     hook.after_step(&mut world);
     assert_eq!(hook.put_back, vec![1, 0]);
 }
+
+#[test]
+fn a_ball_rolled_into_a_robot_is_touched_by_that_robot_only() {
+    let mut w = field_world(vec![
+        Placement {
+            xy: [0.0, 0.0],
+            ..Placement::default()
+        },
+        far_robot(),
+    ]);
+    w.hold_pose(&tinker_shared::joints::nominal_pose());
+    // Rolling at robot 0's left shin from 0.6 m in front of it.
+    w.place_ball([0.6, 0.1], [-1.5, 0.0]);
+    let mut touched = [false; 2];
+    for _ in 0..100 {
+        w.step();
+        for (i, t) in w.ball_touched_by().into_iter().enumerate() {
+            touched[i] |= t;
+        }
+    }
+    assert_eq!(touched, [true, false]);
+    assert!(
+        w.ball().unwrap().position[0] > 0.1,
+        "stopped by the shin, not rolled through"
+    );
+    // Without a field nothing is touched.
+    let mut open = SimWorld::new(&common::model(), &SimConfig::default()).unwrap();
+    open.step();
+    assert_eq!(open.ball_touched_by(), [false, false]);
+}

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use tinker_lab::eval::corners::{self, CornersOptions};
+use tinker_lab::eval::matches::{self, MatchesOptions};
 use tinker_lab::eval::recovery::{self, RecoveryOptions};
 
 use super::{RetryArgs, RiseArgs, SimOptions, print_report};
@@ -14,9 +15,13 @@ pub enum Eval {
     Recovery(RecoveryArgs),
     /// The corner scenario: the ball near each corner, shots and goals counted.
     Corners(CornersArgs),
+    /// Many lockstep matches on consecutive seeds, two at a time: goals, falls, own goals.
+    Matches(MatchesArgs),
 }
 #[derive(clap::Args, Debug)]
 pub struct RecoveryArgs {
+    #[command(flatten)]
+    sim: SimOptions,
     /// Trials (each one knock-down).
     #[arg(long, default_value_t = 100)]
     trials: u32,
@@ -84,10 +89,35 @@ pub struct CornersArgs {
     json: bool,
 }
 
+#[derive(clap::Args, Debug)]
+pub struct MatchesArgs {
+    #[command(flatten)]
+    sim: SimOptions,
+    /// Matches, on seeds --seed … --seed + N − 1.
+    #[arg(long, default_value_t = 100)]
+    matches: u32,
+    /// Simulated seconds per match (it also ends when a robot scores 3).
+    #[arg(long, default_value_t = 300.0)]
+    seconds: f64,
+    /// The first match's seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Matches played at once (each is three processes).
+    #[arg(long, default_value_t = 2)]
+    parallel: u32,
+    /// Both controllers show their BSKN the real ball, not the planned approach.
+    #[arg(long)]
+    no_plan: bool,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
 pub fn run(cmd: Eval) -> anyhow::Result<()> {
     match cmd {
         Eval::Recovery(a) => {
             let report = recovery::run(RecoveryOptions {
+                sim: a.sim.files(),
                 trials: a.trials,
                 seed: a.seed,
                 frn: a.frn,
@@ -113,6 +143,18 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
                 frn: a.frn,
                 record: a.record,
                 plot: a.plot,
+            })?;
+            print_report(&report, a.json)
+        }
+        Eval::Matches(a) => {
+            let report = matches::run(MatchesOptions {
+                sim: a.sim.files(),
+                matches: a.matches,
+                seconds: a.seconds,
+                seed: a.seed,
+                parallel: a.parallel,
+                no_plan: a.no_plan,
+                progress: !a.json,
             })?;
             print_report(&report, a.json)
         }

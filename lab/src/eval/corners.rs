@@ -132,6 +132,8 @@ pub struct CornersReport {
     pub corners: Vec<CornerSummary>,
     pub shot_rate: f64,
     pub goal_rate: f64,
+    /// Trials in which the ball went into the robot's own goal.
+    pub own_goal_rate: f64,
     pub trials: usize,
     pub seed: u64,
     pub policies: Vec<String>,
@@ -159,8 +161,8 @@ impl fmt::Display for CornersReport {
         }
         write!(
             f,
-            "shot rate {:.2} (target 0.80), goal rate {:.2}",
-            self.shot_rate, self.goal_rate
+            "shot rate {:.2} (target 0.80), goal rate {:.2}, own-goal rate {:.2} (target 0.05)",
+            self.shot_rate, self.goal_rate, self.own_goal_rate
         )
     }
 }
@@ -340,6 +342,7 @@ pub fn run(args: CornersOptions) -> anyhow::Result<CornersReport> {
     Ok(CornersReport {
         shot_rate: corners.iter().map(|c| c.shots).sum::<usize>() as f64 / trials as f64,
         goal_rate: corners.iter().map(|c| c.goals).sum::<usize>() as f64 / trials as f64,
+        own_goal_rate: corners.iter().map(|c| c.own_goals).sum::<usize>() as f64 / trials as f64,
         trials,
         seed: args.seed,
         policies: vec![

@@ -2,4 +2,5 @@
 //! two-process runtime, the corner scenario over the runtime's tick.
 
 pub mod corners;
+pub mod matches;
 pub mod recovery;

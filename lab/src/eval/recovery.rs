@@ -32,6 +32,7 @@ use crate::switches::{HOLD_TICKS, LIMIT_TICKS, Switches, TICKS_PER_S};
 /// What to measure.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecoveryOptions {
+    pub sim: crate::SimFiles,
     /// Trials (each one knock-down).
     pub trials: u32,
     /// Seed of the pushes (direction, magnitude, time).
@@ -292,7 +293,10 @@ fn run_trial(
         "{push_time_s:.3}:{:.4},{:.4},{:.4}",
         push[0], push[1], push[2]
     );
-    let sim = h.sim(Pacing::ExactLockstep, seconds, &["--push", &push_flag])?;
+    let mut sim_flags = vec!["--push".to_string(), push_flag];
+    sim_flags.extend(args.sim.flags());
+    let sim_refs: Vec<&str> = sim_flags.iter().map(String::as_str).collect();
+    let sim = h.sim(Pacing::ExactLockstep, seconds, &sim_refs)?;
     let sim_report = h.finish_sim(sim, Duration::from_secs(60))?;
     let ctl_report = h.finish_controller(controller, Duration::from_millis(300))?;
     Ok((sim_report, ctl_report))

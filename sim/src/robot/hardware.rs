@@ -48,7 +48,7 @@ impl RobotHardware {
             noise: SensorNoise::new(&sensors),
             readings: SensorReadings::default(),
             rejected_commands: 0,
-            effort_scale: 1.0,
+            effort_scale: config.servo.effort_scale,
             dt: config.physics.dt,
         }
     }

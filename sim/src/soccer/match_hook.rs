@@ -212,6 +212,11 @@ impl SceneHook for MatchHook {
             }
         }
         self.put_back_off_field(world);
+        for (robot, touching) in world.ball_touched_by().into_iter().enumerate() {
+            if touching {
+                self.referee.touched(robot);
+            }
+        }
         match self.referee.observe(&self.field, t, ball.position) {
             Call::Play | Call::Goal(_) => {}
             Call::KickOff => {

@@ -41,8 +41,11 @@ impl Default for MatchRules {
 pub struct Goal {
     /// Sim time, s.
     pub t: f64,
-    /// The scoring robot (0 attacks east, 1 west).
+    /// The robot credited (0 attacks east, 1 west): the attacker of the goal scored in.
     pub by: usize,
+    /// The last robot to touch the ball before it went in was the defending one.
+    #[serde(default)]
+    pub own_goal: bool,
 }
 
 /// What the referee says after a step.
@@ -64,6 +67,8 @@ pub struct Referee {
     goals: Vec<Goal>,
     kickoff_at: Option<f64>,
     over: bool,
+    /// The robot that touched the ball last since the last goal (None: nobody yet).
+    last_touch: Option<usize>,
 }
 
 impl Referee {
@@ -74,7 +79,13 @@ impl Referee {
             goals: Vec::new(),
             kickoff_at: None,
             over: false,
+            last_touch: None,
         }
+    }
+
+    /// Robot `robot` touches the ball now.
+    pub fn touched(&mut self, robot: usize) {
+        self.last_touch = Some(robot);
     }
 
     /// Looks at the ball after the step that ended at `time`.
@@ -97,10 +108,13 @@ impl Referee {
         let Some(side) = field.goal_containing(ball) else {
             return Call::Play;
         };
+        let by = side.scorer();
         let goal = Goal {
             t: time,
-            by: side.scorer(),
+            by,
+            own_goal: self.last_touch.is_some_and(|r| r != by),
         };
+        self.last_touch = None;
         self.score[goal.by] += 1;
         self.goals.push(goal);
         if self.score[goal.by] >= self.rules.goals_to_win {
@@ -209,7 +223,11 @@ mod tests {
         assert_eq!(r.observe(&f, 1.0, CENTRE), Call::Play);
         assert_eq!(
             r.observe(&f, 2.0, IN_EAST),
-            Call::Goal(Goal { t: 2.0, by: 0 })
+            Call::Goal(Goal {
+                t: 2.0,
+                by: 0,
+                own_goal: false
+            })
         );
         // The ball still sits in the goal: no second goal, and no kick-off before 1 s.
         assert_eq!(r.observe(&f, 2.5, IN_EAST), Call::Play);
@@ -217,10 +235,41 @@ mod tests {
         assert_eq!(r.observe(&f, 3.01, CENTRE), Call::Play);
         assert_eq!(
             r.observe(&f, 9.0, IN_WEST),
-            Call::Goal(Goal { t: 9.0, by: 1 })
+            Call::Goal(Goal {
+                t: 9.0,
+                by: 1,
+                own_goal: false
+            })
         );
         assert_eq!(r.score(), [1, 1]);
         assert_eq!(r.goals().len(), 2);
+    }
+
+    #[test]
+    fn a_goal_last_touched_by_the_defender_is_an_own_goal() {
+        let f = FieldSpec::default();
+        let mut r = Referee::new(MatchRules::default());
+        // Robot 1 defends the east goal; it touched the ball last.
+        r.touched(0);
+        r.touched(1);
+        let Call::Goal(g) = r.observe(&f, 2.0, IN_EAST) else {
+            panic!("a goal")
+        };
+        assert_eq!((g.by, g.own_goal), (0, true));
+        // After the kick-off nobody has touched the ball: not an own goal.
+        assert_eq!(r.observe(&f, 3.0, IN_EAST), Call::KickOff);
+        let Call::Goal(g) = r.observe(&f, 9.0, IN_WEST) else {
+            panic!("a goal")
+        };
+        assert_eq!((g.by, g.own_goal), (1, false));
+        // The attacker's own touch: a goal like any other.
+        r.observe(&f, 10.0, IN_WEST);
+        r.observe(&f, 10.01, CENTRE);
+        r.touched(0);
+        let Call::Goal(g) = r.observe(&f, 12.0, IN_EAST) else {
+            panic!("a goal")
+        };
+        assert_eq!((g.by, g.own_goal), (0, false));
     }
 
     #[test]

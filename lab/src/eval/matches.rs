@@ -1,0 +1,189 @@
+//! `tinker eval matches`: many lockstep matches on consecutive seeds, two at a time on the two
+//! cores, and what they add up to — the play figures the soccer targets are stated in.
+
+use std::fmt;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use anyhow::ensure;
+use serde::Serialize;
+
+use crate::SimFiles;
+use crate::soccer_match::{self, MatchOptions, MatchReport};
+
+/// Which matches to play.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MatchesOptions {
+    pub sim: SimFiles,
+    /// Matches, on seeds `seed` … `seed + matches − 1`.
+    pub matches: u32,
+    /// Simulated seconds per match (a match also ends at its goals to win).
+    pub seconds: f64,
+    pub seed: u64,
+    /// Matches played at once.
+    pub parallel: u32,
+    /// Both controllers show their BSKN the real ball, not the planned approach.
+    pub no_plan: bool,
+    /// A line per match on stderr.
+    pub progress: bool,
+}
+
+/// One match, as the aggregate counts it.
+#[derive(Debug, Clone, Serialize)]
+pub struct MatchLine {
+    pub seed: u64,
+    pub minutes: f64,
+    pub score: [u32; 2],
+    pub goals: u64,
+    pub own_goals: u64,
+    pub falls: u64,
+    pub unrecovered_falls: u64,
+    pub mean_recovery_s: Option<f64>,
+    pub sim_exit: String,
+}
+
+/// What the matches add up to.
+#[derive(Debug, Clone, Serialize)]
+pub struct MatchesReport {
+    pub matches: usize,
+    pub minutes: f64,
+    pub goals: u64,
+    pub goals_per_min: f64,
+    /// As each match counts them: a re-fall before the robot has held 1 s is the same fall.
+    pub falls: u64,
+    /// falls ÷ 2 robots ÷ minutes.
+    pub falls_per_robot_min: f64,
+    pub unrecovered_falls: u64,
+    pub matches_with_unrecovered: usize,
+    pub own_goals: u64,
+    /// Over every recovered fall of every match, s.
+    pub mean_recovery_s: Option<f64>,
+    pub seed: u64,
+    pub plan: bool,
+    pub config: Option<String>,
+    pub per_match: Vec<MatchLine>,
+}
+
+impl fmt::Display for MatchesReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} matches, {:.1} min: {} goals ({:.2}/min, {} own), {} falls ({:.2} per robot-min), {} unrecovered in {} matches, mean recovery {}",
+            self.matches,
+            self.minutes,
+            self.goals,
+            self.goals_per_min,
+            self.own_goals,
+            self.falls,
+            self.falls_per_robot_min,
+            self.unrecovered_falls,
+            self.matches_with_unrecovered,
+            self.mean_recovery_s
+                .map_or("-".into(), |s| format!("{s:.2} s"))
+        )
+    }
+}
+
+/// Plays the matches and adds them up; an error if a match could not be played or its
+/// simulator failed.
+pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
+    ensure!(
+        (1..=10_000).contains(&args.matches),
+        "--matches must be in 1..=10000"
+    );
+    ensure!(
+        (1..=16).contains(&args.parallel),
+        "--parallel must be in 1..=16"
+    );
+    let next = AtomicU32::new(0);
+    let played: Mutex<Vec<(u64, anyhow::Result<MatchReport>)>> = Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..args.parallel.min(args.matches) {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    if i >= args.matches {
+                        break;
+                    }
+                    let seed = args.seed + u64::from(i);
+                    let report = soccer_match::run(MatchOptions {
+                        sim: args.sim.clone(),
+                        seconds: args.seconds,
+                        lockstep: true,
+                        seed,
+                        robot: format!("em{}-{seed}", std::process::id()),
+                        no_plan: args.no_plan,
+                        quiet: true,
+                        ..MatchOptions::default()
+                    });
+                    if args.progress {
+                        match &report {
+                            Ok(r) => eprintln!("match seed {seed}: {r}"),
+                            Err(e) => eprintln!("match seed {seed}: {e:#}"),
+                        }
+                    }
+                    played
+                        .lock()
+                        .expect("no panic holds it")
+                        .push((seed, report));
+                }
+            });
+        }
+    });
+    let mut played = played.into_inner().expect("no panic held it");
+    played.sort_by_key(|(seed, _)| *seed);
+    let mut reports = Vec::with_capacity(played.len());
+    for (seed, r) in played {
+        let r = r.map_err(|e| e.context(format!("match seed {seed}")))?;
+        ensure!(
+            r.sim_exit == "ok",
+            "match seed {seed}: the simulator failed ({})",
+            r.sim_exit
+        );
+        reports.push(r);
+    }
+    Ok(aggregate(&args, &reports))
+}
+
+fn aggregate(args: &MatchesOptions, reports: &[MatchReport]) -> MatchesReport {
+    let per_match: Vec<MatchLine> = reports
+        .iter()
+        .map(|r| MatchLine {
+            seed: r.seed,
+            minutes: r.sim_seconds / 60.0,
+            score: r.score,
+            goals: r.goals.len() as u64,
+            own_goals: r.own_goals,
+            falls: r.falls,
+            unrecovered_falls: r.unrecovered_falls,
+            mean_recovery_s: r.mean_recovery_s,
+            sim_exit: r.sim_exit.clone(),
+        })
+        .collect();
+    let minutes: f64 = per_match.iter().map(|m| m.minutes).sum();
+    let goals: u64 = per_match.iter().map(|m| m.goals).sum();
+    let falls: u64 = per_match.iter().map(|m| m.falls).sum();
+    let times: Vec<f64> = reports
+        .iter()
+        .flat_map(|r| r.robots.iter())
+        .flat_map(|robot| robot.falls.recovery_times_s.iter().copied())
+        .collect();
+    let per_min = |n: f64| if minutes > 0.0 { n / minutes } else { 0.0 };
+    MatchesReport {
+        matches: per_match.len(),
+        minutes,
+        goals,
+        goals_per_min: per_min(goals as f64),
+        falls,
+        falls_per_robot_min: per_min(falls as f64 / 2.0),
+        unrecovered_falls: per_match.iter().map(|m| m.unrecovered_falls).sum(),
+        matches_with_unrecovered: per_match.iter().filter(|m| m.unrecovered_falls > 0).count(),
+        own_goals: per_match.iter().map(|m| m.own_goals).sum(),
+        mean_recovery_s: (!times.is_empty())
+            .then(|| times.iter().sum::<f64>() / times.len() as f64),
+        seed: args.seed,
+        plan: !args.no_plan,
+        config: args.sim.config.as_ref().map(|p| p.display().to_string()),
+        per_match,
+    }
+}
