@@ -283,6 +283,7 @@ impl Controller {
         let blending = beta < 1.0;
         let need_bskn = active == WirePolicy::Bskn || blending;
         let need_frn = active == WirePolicy::Frn || blending;
+        self.last_plan = None;
         if need_bskn {
             let shown = self.planned_view(&state);
             observation::build(
@@ -407,7 +408,8 @@ impl Controller {
         shown
     }
 
-    /// The plan of the last tick that saw the ball (None: none yet, or the plan is off).
+    /// The plan of the last tick, if that tick built the BSKN's observation with one (the plan
+    /// on, the ball seen).
     pub fn last_plan(&self) -> Option<plan::Plan> {
         self.last_plan
     }

@@ -268,11 +268,15 @@ impl TrialEnd {
 pub struct TrialPaths {
     pub robot: Vec<(f64, f64)>,
     pub ball: Vec<(f64, f64)>,
+    /// The planned target the BSKN was shown in place of the ball (`tinker_controller::plan`),
+    /// when it was not the ball itself.
+    pub targets: Vec<(f64, f64)>,
 }
 
 /// The corner scenario drawn as the paper's figure: a top-down panel per corner with the field,
 /// both goals (the attacked one east, thick), and every trial's ball path (solid) and robot path
-/// (thin), coloured by how the trial ended; a dot where each started.
+/// (thin), coloured by how the trial ended; a dot where each started; small grey crosses where
+/// the planned approach had the robot walk instead of at the ball.
 pub fn corner_paths(
     path: &Path,
     field: &tinker_sim::FieldSpec,
@@ -329,6 +333,12 @@ pub fn corner_paths(
             for w in paths.ball.windows(2) {
                 chart.draw_series(LineSeries::new(w.iter().copied(), c.stroke_width(3)))?;
             }
+            chart.draw_series(
+                paths
+                    .targets
+                    .iter()
+                    .map(|p| Cross::new(*p, 3, RGBColor(90, 90, 90).stroke_width(1))),
+            )?;
             for start in [paths.robot.first(), paths.ball.first()]
                 .into_iter()
                 .flatten()

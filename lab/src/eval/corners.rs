@@ -17,11 +17,13 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN};
 use tinker_controller::onnx::{load_policy_bytes, read_policy_file};
+use tinker_controller::plan::Phase;
 use tinker_controller::recorder::Recorder;
 use tinker_controller::tlog::{PolicySource, StreamHeader, TickRecord};
 use tinker_controller::{Controller, TickConfig};
 use tinker_sim::soccer::falls::FallTracker;
 use tinker_sim::soccer::field::{CORNERS, ground_distance};
+use tinker_sim::soccer::perception::heading;
 use tinker_sim::{FieldSpec, GoalSide, Scene, SimWorld};
 use tinker_train::bskn::SHOT_GAIN_M;
 use tinker_train::env::control_traced;
@@ -276,9 +278,22 @@ pub fn run(args: CornersOptions) -> anyhow::Result<CornersReport> {
                 let scored = field.goal_containing(b);
                 // Every `plot_every` ticks, and the last (the ball in a goal).
                 if args.plot.is_some() && ((tick - 1) % plot_every == 0 || scored.is_some()) {
-                    let r = world.robot(0).readings().truth.base_position;
+                    let truth = &world.robot(0).readings().truth;
+                    let r = truth.base_position;
                     trial.paths.robot.push((r[0], r[1]));
                     trial.paths.ball.push((b[0], b[1]));
+                    if let Some(p) = controller.last_plan()
+                        && p.phase != Phase::Kick
+                    {
+                        // The plan is in the heading frame the robot's state was given in.
+                        let yaw = heading(truth.base_orientation);
+                        let (s, c) = yaw.sin_cos();
+                        let [x, y] = p.target;
+                        trial
+                            .paths
+                            .targets
+                            .push((r[0] + c * x - s * y, r[1] + s * x + c * y));
+                    }
                 }
                 if trial.shot_s.is_none()
                     && t <= SHOT_LIMIT_S
