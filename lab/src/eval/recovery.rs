@@ -1,7 +1,5 @@
-//! `tinker eval`: the policies measured through the real two-process runtime, the way they will
-//! run on the robot — not in the trainer's in-process environment.
-//!
-//! `eval recovery`: per trial a fresh simulator and controller in lockstep; the robot stands on
+//! `tinker eval recovery`: the FRN measured through the real two-process runtime, the way it
+//! will run on the robot — not in the trainer's in-process environment. Per trial a fresh simulator and controller in lockstep; the robot stands on
 //! its standing network — the shipped BSKN on the walk oscillator, as in a match (on open ground
 //! it sees no ball and walks in place), or with `--zero-stand` the zero-residual stand — a push
 //! drawn from the seed knocks it down, the posture FSM hands over to the FRN, and the trial

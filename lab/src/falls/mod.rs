@@ -3,12 +3,9 @@
 //! a wall and the ball came. A recording holds only what the controller saw, so the place on the
 //! field comes from the robot's own view of the two goals ([`pose_from_goals`]).
 //!
-//! Why it exists: the match's counts (falls, unrecovered) say how often, not why. Sorting the
-//! falls of a match this way showed most were not in the open: a get-up the walking network could
-//! not hold, or a scrum with the other robot at the wall — which is what training has to see.
-//! Each fall also carries the torso's state at the hand-over before it (tilt, spin, rise speed):
-//! that is what showed the walking network being handed robots still swinging up at 20–25° of
-//! tilt, and led to the controller's rise rule (`posture::RiseRule`).
+//! The match's counts say how often the robots fall, this says why; each fall also carries the
+//! torso's state at the hand-over before it (tilt, spin, rise speed). What it found:
+//! docs/experiments.md "Where a get-up fails".
 //!
 //! `--poses FILE` also writes the robot's pose through every long spell down — the starts
 //! `frn_check --recorded` puts the FRN back in, to ask whether the pose is what held it down.
