@@ -5,8 +5,9 @@ use std::fmt;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use anyhow::ensure;
+use anyhow::{Context, bail, ensure};
 use serde::Serialize;
+use tinker_controller::app::stop_flag;
 
 use crate::SimFiles;
 use crate::soccer_match::{self, MatchOptions, MatchReport};
@@ -95,12 +96,18 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
         (1..=16).contains(&args.parallel),
         "--parallel must be in 1..=16"
     );
+    // Ctrl-C / SIGTERM stops the matches under way (each stops its processes) and starts no
+    // more; the run then ends with an error, not a partial aggregate.
+    let stop = stop_flag().context("installing the signal handler")?;
     let next = AtomicU32::new(0);
     let played: Mutex<Vec<(u64, anyhow::Result<MatchReport>)>> = Mutex::new(Vec::new());
     std::thread::scope(|scope| {
         for _ in 0..args.parallel.min(args.matches) {
             scope.spawn(|| {
                 loop {
+                    if stop.load(Ordering::Relaxed) {
+                        break;
+                    }
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     if i >= args.matches {
                         break;
@@ -131,6 +138,13 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
         }
     });
     let mut played = played.into_inner().expect("no panic held it");
+    if stop.load(Ordering::Relaxed) {
+        bail!(
+            "stopped by a signal after {} of {} matches",
+            played.len(),
+            args.matches
+        );
+    }
     played.sort_by_key(|(seed, _)| *seed);
     let mut reports = Vec::with_capacity(played.len());
     for (seed, r) in played {
