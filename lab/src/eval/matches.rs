@@ -96,6 +96,9 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
         (1..=16).contains(&args.parallel),
         "--parallel must be in 1..=16"
     );
+    // A bad file is refused once, here, not by every match's simulator.
+    args.sim.load_config()?;
+    args.sim.load_model()?;
     // Ctrl-C / SIGTERM stops the matches under way (each stops its processes) and starts no
     // more; the run then ends with an error, not a partial aggregate.
     let stop = stop_flag().context("installing the signal handler")?;
