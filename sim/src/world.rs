@@ -296,6 +296,16 @@ impl SimWorld {
         self.robots[0].set_effort_scale(scale);
     }
 
+    /// Robot 0's friction on everything it touches (see [`RobotHardware::set_friction`]).
+    pub fn set_friction(&mut self, friction: f64) {
+        self.robots[0].set_friction(&mut self.physics, friction);
+    }
+
+    /// Scales robot 0's servo gains (see [`RobotHardware::set_gain_scale`]).
+    pub fn set_gain_scale(&mut self, scale: f64) {
+        self.robots[0].set_gain_scale(scale);
+    }
+
     /// Advances the physics by one step and samples every robot's sensors.
     pub fn step(&mut self) {
         for hw in &mut self.robots {

@@ -28,6 +28,9 @@ pub struct RobotHardware {
     rejected_commands: u64,
     /// Share of the rated effort the motors deliver (fault injection: weak motors).
     effort_scale: f64,
+    /// Factor on the commanded stiffness and damping (domain randomisation: the drivers' gains
+    /// are not the ones asked for).
+    gain_scale: f64,
     dt: f64,
 }
 
@@ -49,6 +52,7 @@ impl RobotHardware {
             readings: SensorReadings::default(),
             rejected_commands: 0,
             effort_scale: config.servo.effort_scale,
+            gain_scale: 1.0,
             dt: config.physics.dt,
         }
     }
@@ -107,6 +111,35 @@ impl RobotHardware {
         };
     }
 
+    /// Scales the stiffness and damping of every command the servos apply (1: as commanded;
+    /// clamped to 0.5..=1.5). Domain randomisation for drivers whose gains are off.
+    pub fn set_gain_scale(&mut self, scale: f64) {
+        self.gain_scale = if scale.is_finite() {
+            scale.clamp(0.5, 1.5)
+        } else {
+            1.0
+        };
+    }
+
+    /// Sets the friction of every collider of this robot, combined with what it touches by
+    /// product: on the ground (1.0) the sole's coefficient is `friction` itself. Domain
+    /// randomisation; until it is called the colliders keep the config's friction, averaged.
+    pub fn set_friction(&mut self, physics: &mut PhysicsWorld, friction: f64) {
+        let friction = if friction.is_finite() {
+            friction.max(0.0) as Real
+        } else {
+            return;
+        };
+        for &b in &self.handles.links {
+            let colliders: Vec<ColliderHandle> = physics.bodies[b].colliders().to_vec();
+            for c in colliders {
+                let collider = &mut physics.colliders[c];
+                collider.set_friction(friction);
+                collider.set_friction_combine_rule(CoefficientCombineRule::Multiply);
+            }
+        }
+    }
+
     /// The latest sensor sample (taken after the last step).
     pub fn readings(&self) -> &SensorReadings {
         &self.readings
@@ -136,6 +169,14 @@ impl RobotHardware {
         spec
     }
 
+    /// Joint `i`'s command as the driver applies it: the gains scaled by `gain_scale`.
+    fn applied_command(&self, i: usize) -> ServoCommand {
+        let mut command = self.commands[i];
+        command.kp *= self.gain_scale;
+        command.kd *= self.gain_scale;
+        command
+    }
+
     /// Hands the servo law to rapier's joint motors (and direct torques) and the external forces
     /// to the torso, for the next physics step.
     pub(crate) fn apply(&mut self, physics: &mut PhysicsWorld) {
@@ -152,7 +193,7 @@ impl RobotHardware {
             .get_mut(h.joints[0])
             .expect("robot handles are valid");
         for i in 0..NUM_JOINTS {
-            let setting = servo::motor_setting(&specs[i], self.mode, &self.commands[i]);
+            let setting = servo::motor_setting(&specs[i], self.mode, &self.applied_command(i));
             let link = mb.link(h.link_ids[i]).expect("valid link");
             let q = link.joint.coords()[3] as f64;
             let dq = mb.joint_velocity(link)[0] as f64;
@@ -222,7 +263,7 @@ impl RobotHardware {
             r.joints.tau[i] = servo::applied_torque(
                 &self.joint(i),
                 self.mode,
-                &self.commands[i],
+                &self.applied_command(i),
                 r.joints.q[i],
                 r.joints.dq[i],
             );
