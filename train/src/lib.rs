@@ -15,6 +15,7 @@ pub mod net;
 pub mod opponent;
 pub mod ppo;
 pub mod profile;
+pub mod randomize;
 pub mod recorded;
 pub mod recovery_start;
 pub mod run;
