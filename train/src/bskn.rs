@@ -10,9 +10,11 @@
 //! docs/training.md "The BSKN"; the measurements behind them: docs/experiments.md.
 
 use crate::frozen::FrozenPolicy;
-use rand::Rng;
+use crate::randomize::Randomizer;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::observation::gravity_in_body;
+use tinker_controller::plan::{self, Plan, PlanConfig};
 use tinker_controller::posture::{FALL_HEIGHT_M, Posture, PostureFsm, RiseRule, is_fallen_raw};
 use tinker_controller::{Policy, TickConfig};
 use tinker_shared::NUM_JOINTS;
@@ -57,6 +59,9 @@ pub struct BsknWeights {
     /// Paid (negative) on the step the ball enters the goal robot 0 defends (failure). 0 in the
     /// shipped run, where the lost future reward was the only price.
     pub own_goal: f64,
+    /// R_away = −away·clamp(ball velocity toward the own goal's centre, 0, 1.5): the price on
+    /// walking the ball the wrong way (0: off, as the shipped run).
+    pub away: f64,
 }
 
 impl Default for BsknWeights {
@@ -74,6 +79,7 @@ impl Default for BsknWeights {
             goal: 50.0,
             fall: 20.0,
             own_goal: 0.0,
+            away: 0.0,
         }
     }
 }
@@ -146,6 +152,15 @@ pub struct BsknTask {
     pub opponent: Option<Opponent>,
     /// The frozen FRN in the fallen slot, and the share of episodes that start lying.
     pub getup: Option<(FrozenPolicy, f64)>,
+    /// Train on the planned approach (`tinker_controller::plan`): the tick shows the policy the
+    /// plan's target as the runtime does, and the seek, face and kick terms follow the plan —
+    /// close on its target, face it, drive the ball along its kick direction. None: the ball
+    /// itself and the point behind it on the goal line, as the shipped run.
+    pub plan: Option<PlanConfig>,
+    /// Domain randomisation of robot 0, drawn each episode (None: the nominal world).
+    pub randomizer: Option<Randomizer>,
+    /// The randomiser's own stream (pushes come between resets), seeded from the episode's.
+    randomizer_rng: ChaCha8Rng,
     /// Get-up start: the controller's own posture state machine, fed as the tick feeds it
     /// (None once handed over, and in standing starts).
     getting_up: Option<PostureFsm>,
@@ -170,6 +185,9 @@ impl BsknTask {
             rise: RiseRule::default(),
             opponent: None,
             getup: None,
+            plan: None,
+            randomizer: None,
+            randomizer_rng: ChaCha8Rng::seed_from_u64(0),
             getting_up: None,
             steps: 0,
             previous_seek: 0.0,
@@ -216,6 +234,41 @@ impl BsknTask {
     }
 }
 
+/// The plan for a robot at `me`, in the world frame: the planner is given the scene relative
+/// to the robot (it needs no heading: it is built from vectors alone), its points moved back.
+pub fn world_plan(
+    me: [f64; 2],
+    ball: [f64; 2],
+    goal: [f64; 2],
+    own_goal: [f64; 2],
+    cfg: &PlanConfig,
+) -> Plan {
+    let rel = |p: [f64; 2]| [p[0] - me[0], p[1] - me[1]];
+    let abs = |p: [f64; 2]| [p[0] + me[0], p[1] + me[1]];
+    let p = plan::plan(rel(ball), rel(goal), rel(own_goal), cfg);
+    Plan {
+        approach: abs(p.approach),
+        target: abs(p.target),
+        ..p
+    }
+}
+
+/// Ball velocity along the unit direction `d`, m/s.
+fn along(v: [f64; 2], d: [f64; 2]) -> f64 {
+    v[0] * d[0] + v[1] * d[1]
+}
+
+/// Unit vector from `a` to `b` (zero when they meet).
+fn unit_from(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let n = d[0].hypot(d[1]);
+    if n > 1e-6 {
+        [d[0] / n, d[1] / n]
+    } else {
+        [0.0, 0.0]
+    }
+}
+
 impl Task for BsknTask {
     fn reset(&mut self, world: &mut SimWorld, rng: &mut ChaCha8Rng) {
         let corner = rng.random_bool(self.corner_share);
@@ -243,6 +296,10 @@ impl Task for BsknTask {
         }
         self.getting_up = getup.then_some(PostureFsm::new(Posture::Fallen));
         self.steps = 0;
+        if let Some(r) = &mut self.randomizer {
+            self.randomizer_rng = ChaCha8Rng::seed_from_u64(rng.random());
+            r.reset(world, &mut self.randomizer_rng);
+        }
         if let Some(o) = &mut self.opponent {
             o.reset(world, &self.field, rng, ball, robot.xy);
         }
@@ -264,6 +321,9 @@ impl Task for BsknTask {
     fn before_step(&mut self, world: &mut SimWorld, _step: u32) {
         if let Some(o) = &mut self.opponent {
             o.control(world);
+        }
+        if let Some(r) = &mut self.randomizer {
+            r.before_step(world, &mut self.randomizer_rng);
         }
     }
 
@@ -328,14 +388,25 @@ impl Task for BsknTask {
         let d_max = self.field.length.hypot(self.field.width);
 
         let seek = ground_distance(me, self.seek_point(b, goal));
-        let closing = (self.previous_seek - seek) / self.dt;
+        let mut closing = (self.previous_seek - seek) / self.dt;
         self.previous_seek = seek;
         let to_ball = [b[0] - x, b[1] - y];
-        let bearing_cos =
+        let mut bearing_cos =
             (c * to_ball[0] + s * to_ball[1]) / to_ball[0].hypot(to_ball[1]).max(1e-6);
         let to_goal = [goal[0] - b[0], goal[1] - b[1]];
-        let toward_goal =
-            (ball.velocity[0] * to_goal[0] + ball.velocity[1] * to_goal[1]) / d_goal.max(1e-6);
+        let vb = [ball.velocity[0], ball.velocity[1]];
+        let mut toward_goal = (vb[0] * to_goal[0] + vb[1] * to_goal[1]) / d_goal.max(1e-6);
+        let own = self.field.goal_centre(target.other());
+        if let Some(cfg) = &self.plan {
+            // The plan's target jumps when its phase changes, so the closing rate is the
+            // robot's speed toward it now rather than a difference of distances.
+            let p = world_plan(me, b, goal, own, cfg);
+            let to_target = unit_from(me, p.target);
+            closing = along([v[0], v[1]], to_target);
+            bearing_cos = c * to_target[0] + s * to_target[1];
+            toward_goal = along(vb, p.kick_dir);
+        }
+        let toward_own = along(vb, unit_from(b, own));
 
         let reward = w.progress * v_fwd.clamp(-SPEED_CAP, SPEED_CAP)
             + w.approach * (1.0 - d_goal / d_max)
@@ -345,7 +416,8 @@ impl Task for BsknTask {
             + w.seek * closing.clamp(-SPEED_CAP, SPEED_CAP)
             + w.face * bearing_cos
             + w.kick * toward_goal.clamp(0.0, 1.5)
-            - w.height * height_shortfall(z);
+            - w.height * height_shortfall(z)
+            - w.away * toward_own.clamp(0.0, 1.5);
         (reward.max(0.0) as f32, Outcome::Continue)
     }
 
@@ -354,6 +426,10 @@ impl Task for BsknTask {
             rise: self.rise,
             ..TickConfig::walking()
         }
+    }
+
+    fn plan(&self) -> Option<PlanConfig> {
+        self.plan
     }
 
     fn frozen_fallen_policy(&self) -> Option<Box<dyn Policy>> {
@@ -399,5 +475,36 @@ mod tests {
             seek_point(open, goal, &field, None),
             seek_point(open, goal, &field, Some(0.15))
         );
+    }
+
+    #[test]
+    fn the_world_plan_is_the_heading_frame_plan_turned_and_moved() {
+        let cfg = PlanConfig::default();
+        let (me, yaw) = ([0.7, -0.4], 2.1_f64);
+        let (ball, goal, own) = ([1.6, 1.2], [2.5, 0.0], [-2.5, 0.0]);
+        let w = world_plan(me, ball, goal, own, &cfg);
+        // The same scene in the robot's heading frame.
+        let (s, c) = yaw.sin_cos();
+        let to_heading = |p: [f64; 2]| {
+            let d = [p[0] - me[0], p[1] - me[1]];
+            [c * d[0] + s * d[1], -s * d[0] + c * d[1]]
+        };
+        let from_heading = |p: [f64; 2]| [me[0] + c * p[0] - s * p[1], me[1] + s * p[0] + c * p[1]];
+        let h = plan::plan(to_heading(ball), to_heading(goal), to_heading(own), &cfg);
+        assert_eq!(w.phase, h.phase);
+        for (a, b) in [
+            (w.target, from_heading(h.target)),
+            (w.approach, from_heading(h.approach)),
+        ] {
+            assert!(
+                (a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9,
+                "{a:?} {b:?}"
+            );
+        }
+        let k = [
+            c * h.kick_dir[0] - s * h.kick_dir[1],
+            s * h.kick_dir[0] + c * h.kick_dir[1],
+        ];
+        assert!((w.kick_dir[0] - k[0]).abs() < 1e-9 && (w.kick_dir[1] - k[1]).abs() < 1e-9);
     }
 }

@@ -11,6 +11,7 @@ use rand_distr::{Distribution, StandardNormal};
 use tinker_controller::mlp::Mlp;
 use tinker_controller::observation::OBS_DIM;
 use tinker_controller::oscillator;
+use tinker_controller::plan::PlanConfig;
 use tinker_controller::posture::is_fallen_raw;
 use tinker_controller::{Controller, Policy, TickConfig, TickInput, ZeroPolicy};
 use tinker_shared::NUM_JOINTS;
@@ -149,6 +150,10 @@ pub trait Task: Send {
     fn reward(&mut self, world: &SimWorld, u: &[f64; NUM_JOINTS]) -> (f32, Outcome);
     /// The tick configuration (oscillator modes) this task trains under.
     fn tick_config(&self) -> TickConfig;
+    /// The planned approach the tick shows the policy (none by default: see [`as_trained`]).
+    fn plan(&self) -> Option<PlanConfig> {
+        None
+    }
     /// The runtime's hand-over: the policy under training fills the fallen slot only; the
     /// standing slot is the zero-residual stand, with the runtime's blend. Otherwise the policy
     /// fills both slots and the blend is one tick.
@@ -200,7 +205,10 @@ pub struct Env<T: Task> {
 
 fn controller_for<T: Task>(task: &T, sampler: &Arc<Mutex<Sampler>>) -> Controller {
     let policy = || Box::new(SamplingPolicy(Arc::clone(sampler)));
-    let config = as_trained(task.tick_config());
+    let config = TickConfig {
+        plan: task.plan(),
+        ..as_trained(task.tick_config())
+    };
     if task.fallen_slot_only() {
         let standing = task
             .frozen_standing_policy()

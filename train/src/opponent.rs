@@ -6,6 +6,7 @@
 
 use crate::frozen::FrozenPolicy;
 use rand_chacha::ChaCha8Rng;
+use tinker_controller::plan::PlanConfig;
 use tinker_controller::{Controller, TickConfig};
 use tinker_sim::soccer::field::ground_distance;
 use tinker_sim::{FieldSpec, Placement, SimWorld};
@@ -31,9 +32,18 @@ pub struct Opponent {
 
 impl Opponent {
     /// The opponent with the runtime's tick (`config`: `TickConfig::walking()`, with the
-    /// learner's rise rule) as training runs it (`env::as_trained`).
-    pub fn new(bskn: FrozenPolicy, frn: FrozenPolicy, config: TickConfig) -> Self {
-        let config = crate::env::as_trained(config);
+    /// learner's rise rule) as training runs it (`env::as_trained`), with `plan` in front of
+    /// its BSKN.
+    pub fn new(
+        bskn: FrozenPolicy,
+        frn: FrozenPolicy,
+        config: TickConfig,
+        plan: Option<PlanConfig>,
+    ) -> Self {
+        let config = TickConfig {
+            plan,
+            ..crate::env::as_trained(config)
+        };
         let controller = fresh_controller(&bskn, &frn, &config);
         Self {
             config,

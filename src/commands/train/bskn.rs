@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use tinker_train::randomize::Randomization;
 use tinker_train::run::bskn::{BsknOptions, train_bskn};
 
 use super::{CommonArgs, on_terminal};
@@ -56,6 +57,19 @@ pub struct BsknArgs {
     /// train/src/bskn.rs).
     #[arg(long)]
     height_weight: Option<f64>,
+    /// Train behind the planned approach, as the runtime plays: the policy (and the opponent's)
+    /// is shown the plan's target, and the seek, face and kick terms follow the plan (default:
+    /// the ball itself, as the shipped run; see docs/training.md "Training on the plan").
+    #[arg(long)]
+    plan: bool,
+    /// Price on ball speed toward the own goal, per m/s per step (default 0, as the shipped run).
+    #[arg(long)]
+    away_weight: Option<f64>,
+    /// Randomise the learner's world each episode: friction 0.3–2.5, motor effort 0.8–1.0,
+    /// servo gains ×0.8–1.2, pushes up to 0.5 m/s every ~6 s (see docs/training.md "Domain
+    /// randomisation"). Sensor noise comes from --config (e.g. assets/sim_rough.toml).
+    #[arg(long)]
+    randomize: bool,
 }
 
 pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
@@ -73,6 +87,9 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
         own_goal_penalty: args.own_goal_penalty,
         seek_clearance: args.seek_clearance,
         height_weight: args.height_weight,
+        plan: args.plan,
+        away_weight: args.away_weight,
+        randomize: args.randomize.then(Randomization::default),
     };
     on_terminal(|terminal| train_bskn(&options, terminal))
 }

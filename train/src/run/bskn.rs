@@ -17,6 +17,8 @@ use crate::bskn::{BsknEpisode, BsknTask, BsknWeights};
 use crate::env::Env;
 use crate::opponent::Opponent;
 use crate::ppo::{IterationStats, Trainer};
+use crate::randomize::{Randomization, Randomizer};
+use tinker_controller::plan::PlanConfig;
 
 /// The BSKN run's options (`tinker train bskn`).
 #[derive(Debug, Clone)]
@@ -41,6 +43,12 @@ pub struct BsknOptions {
     pub own_goal_penalty: Option<f64>,
     pub seek_clearance: Option<f64>,
     pub height_weight: Option<f64>,
+    /// Train on the planned approach (`BsknTask::plan`), the opponent's BSKN behind the plan too.
+    pub plan: bool,
+    /// The price on ball speed toward the own goal (`BsknWeights::away`).
+    pub away_weight: Option<f64>,
+    /// Domain randomisation of the learner (None: the nominal world).
+    pub randomize: Option<Randomization>,
 }
 
 impl BsknOptions {
@@ -60,6 +68,9 @@ impl BsknOptions {
             own_goal_penalty: None,
             seek_clearance: None,
             height_weight: None,
+            plan: false,
+            away_weight: None,
+            randomize: None,
         }
     }
 }
@@ -126,7 +137,7 @@ impl Run<BsknTask> for BsknRun {
 
 /// Largest price the reward may pay on an episode's last step (a fall, an own goal).
 const MAX_PRICE: f64 = 200.0;
-/// Largest weight of the per-step height term (at 10 it outweighs every other term).
+/// Largest weight of a per-step price term (at 10 the height term outweighs every other term).
 const MAX_HEIGHT_WEIGHT: f64 = 10.0;
 
 /// A reward weight or price from its option, in [0, `max`].
@@ -175,6 +186,9 @@ pub fn train_bskn(
     if let Some(h) = args.height_weight {
         weights.height = reward_weight("--height-weight", h, MAX_HEIGHT_WEIGHT)?;
     }
+    if let Some(a) = args.away_weight {
+        weights.away = reward_weight("--away-weight", a, MAX_HEIGHT_WEIGHT)?;
+    }
     if let Some(c) = args.seek_clearance {
         ensure(c.is_finite() && (0.0..=0.5).contains(&c), || {
             format!("--seek-clearance must be in [0, 0.5] m, got {c}")
@@ -198,6 +212,7 @@ pub fn train_bskn(
     } else {
         None
     };
+    let plan = args.plan.then(PlanConfig::default);
     // std 0.61, as the reference walk and ball-pushing probes.
     let (trainer, steps) = trainer(common, 30_000_000, -0.5, progress, |i, sampler| {
         // The first environments have the opponent: robot 1 of a two-robot scene.
@@ -209,7 +224,7 @@ pub fn train_bskn(
                     rise: common.rise,
                     ..TickConfig::walking()
                 };
-                Opponent::new(bskn.clone(), frn.clone(), config)
+                Opponent::new(bskn.clone(), frn.clone(), config, plan)
             });
         let robots = if opponent.is_some() { 2 } else { 1 };
         let scene = Scene {
@@ -227,6 +242,8 @@ pub fn train_bskn(
         task.weights = weights;
         task.opponent = opponent;
         task.getup = getup_frn.clone().map(|frn| (frn, args.getup_share));
+        task.plan = plan;
+        task.randomizer = args.randomize.map(Randomizer::new);
         Env::new(
             world,
             task,
