@@ -15,7 +15,6 @@
 //! 85–90 N lifts the robot from every side with the crouch held; above the 96.9 N weight it
 //! floats), moved per start by the success-driven curriculum in `curriculum.rs`.
 
-use std::f64::consts::FRAC_PI_2;
 use std::sync::Arc;
 
 use crate::frozen::FrozenPolicy;
@@ -26,6 +25,7 @@ use tinker_controller::observation::gravity_in_body;
 use tinker_controller::policy::Policy;
 use tinker_controller::posture::RiseRule;
 use tinker_shared::NUM_JOINTS;
+use tinker_sim::robot::lying::Lying;
 use tinker_sim::soccer::field::ground_distance;
 use tinker_sim::{FieldSpec, Placement, SensorReadings, SimWorld};
 
@@ -121,28 +121,22 @@ pub fn knock_down_impulse(rng: &mut impl Rng, yaw: f64) -> [f64; 3] {
 }
 
 /// Lying at `xy` facing `yaw`: on a side (rotated about body x) or on the front or back (about
-/// y) by 90° ± 14°, joints ±0.3 rad around the crouch. Also the BSKN's get-up starts.
+/// y) by 90° ± 14°, joints ±0.3 rad around the crouch (`tinker_sim::robot::lying`, the
+/// simulator's `--lying` spawn too). Also the BSKN's get-up starts.
 pub fn lying(rng: &mut impl Rng, xy: [f64; 2], yaw: f64) -> (Placement, Start) {
-    let mut joints = tinker_shared::joints::nominal_pose();
-    for (q, j) in joints.iter_mut().zip(tinker_shared::JOINTS.iter()) {
-        *q = j.clamp(*q + rng.random_range(-0.3..0.3));
-    }
-    let tilt = FRAC_PI_2 + rng.random_range(-0.25..0.25);
+    let (joints, tilt) = tinker_sim::robot::lying::jitter(rng);
     let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-    let (roll, pitch, start) = if rng.random_bool(0.5) {
-        (side * tilt, 0.0, Start::LyingRoll(side as i8))
+    let about_x = rng.random_bool(0.5);
+    let way = Lying::from_axis(about_x, side);
+    let start = if about_x {
+        Start::LyingRoll(side as i8)
     } else {
-        (0.0, side * tilt, Start::LyingPitch(side as i8))
+        Start::LyingPitch(side as i8)
     };
-    let placement = Placement {
-        joints,
-        xy,
-        yaw,
-        roll,
-        pitch,
-        clearance: 0.02,
-    };
-    (placement, start)
+    (
+        tinker_sim::robot::lying::placement(way, joints, tilt, xy, yaw),
+        start,
+    )
 }
 
 /// R_up = torso up axis · world up (1 upright, 0 on a side). With it R_act = −2 below 0.7,

@@ -6,6 +6,7 @@
 //! joint's `AngX`, so a joint coordinate equals the URDF joint value, axis sign included.
 
 pub mod hardware;
+pub mod lying;
 pub mod model;
 pub mod sensors;
 pub mod servo;
