@@ -387,8 +387,6 @@ impl Controller {
         }
     }
 
-    /// The raw posture test for `state` from the posture held now: the fall rule while
-    /// standing, the rise rule while fallen.
     /// The state as the BSKN sees it: with the plan on and the ball seen, the ball replaced by
     /// the plan's target (at rest) until the robot is lined up behind it.
     fn planned_view(&mut self, state: &RobotState) -> RobotState {
@@ -414,6 +412,8 @@ impl Controller {
         self.last_plan
     }
 
+    /// The raw posture test for `state` from the posture held now: the fall rule while
+    /// standing, the rise rule while fallen.
     fn raw_fallen(&self, state: &RobotState) -> bool {
         self.config
             .rise

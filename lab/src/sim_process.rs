@@ -13,6 +13,7 @@ use tinker_sim::soccer::referee::{MatchRules, kickoff_placement};
 use tinker_sim::{FieldSpec, Scene, SimWorld};
 
 use crate::SimFiles;
+use tinker_sim::robot::lying::{self, Lying};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimProcessOptions {
@@ -44,6 +45,8 @@ pub struct SimProcessOptions {
     pub spin_window_us: u64,
     /// Include raw hop histograms in the report (for plots).
     pub hop_samples: bool,
+    /// Start robot 0 lying this way (its body jittered by `seed`) instead of standing.
+    pub lying: Option<Lying>,
     pub faults: FaultOptions,
     /// Play a 1v1 match: the soccer field with its ball and two robots, on the services of
     /// robot ids <robot>-0 (attacks +x) and <robot>-1, with the referee. The run ends at
@@ -268,6 +271,12 @@ pub fn run(args: SimProcessOptions) -> anyhow::Result<SimProcessReport> {
     } else {
         SimWorld::new(&model, &config)?
     };
+    if let Some(way) = args.lying {
+        ensure!(!args.soccer, "--lying starts one robot, not a match");
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+        world.place(&lying::draw(&mut rng, way, [0.0, 0.0], 0.0));
+    }
     for i in 0..world.robot_count() {
         let rated = config.servo.effort_scale;
         world

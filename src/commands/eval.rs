@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use tinker_lab::eval::corners::{self, CornersOptions};
 use tinker_lab::eval::matches::{self, MatchesOptions};
-use tinker_lab::eval::recovery::{self, RecoveryOptions};
+use tinker_lab::eval::recovery::{self, RecoveryOptions, Starts};
 
 use super::{RetryArgs, RiseArgs, SimOptions, print_report};
 
@@ -22,10 +22,17 @@ pub enum Eval {
 pub struct RecoveryArgs {
     #[command(flatten)]
     sim: SimOptions,
-    /// Trials (each one knock-down).
+    /// Trials, split evenly across the classes of --starts.
     #[arg(long, default_value_t = 100)]
     trials: u32,
-    /// Seed of the pushes (direction, magnitude, time).
+    /// Which starts: knockdown (pushed over from standing), lying (on the back, the front, the
+    /// left and the right side, as the trainer's get-up starts) or all (the five classes).
+    #[arg(long, default_value = "knockdown")]
+    starts: Starts,
+    /// Motors deliver this share of their rated effort, on top of the config's (0..=1).
+    #[arg(long, default_value_t = 1.0)]
+    effort_scale: f64,
+    /// Seed of the pushes (direction, magnitude, time) and of the lying poses' jitter.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Fall-recovery policy. Default: the shipped assets/policies/frn.onnx.
@@ -119,6 +126,8 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
             let report = recovery::run(RecoveryOptions {
                 sim: a.sim.files(),
                 trials: a.trials,
+                starts: a.starts,
+                effort_scale: a.effort_scale,
                 seed: a.seed,
                 frn: a.frn,
                 bskn: a.bskn,

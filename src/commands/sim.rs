@@ -69,6 +69,10 @@ pub struct Args {
     /// Soccer: seed of the kick-off jitter (±5 cm, ±3°) and the sensor noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Start the robot lying: back, front, left or right (the trainer's get-up starts, its
+    /// body jittered by --seed); not with --soccer.
+    #[arg(long, conflicts_with = "soccer")]
+    pub lying: Option<tinker_sim::robot::lying::Lying>,
     /// Print the final report as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -127,6 +131,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         poll_us: args.poll_us,
         spin_window_us: args.spin_window_us,
         hop_samples: args.hop_samples,
+        lying: args.lying,
         faults: FaultOptions {
             drop_states: f.drop_states,
             delay_states: f.delay_states,
