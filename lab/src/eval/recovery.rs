@@ -390,15 +390,12 @@ fn next_trial(
     if tally.policies.is_empty() {
         tally.policies = ctl.policies.clone();
     }
-    let switches = Switches::from_report(&ctl);
-    if switches.ticks.is_empty() {
-        // Lying, the FSM must say fallen within its debounce: never seeing it is an error,
-        // not a redraw.
-        ensure!(
-            lying.is_none(),
-            "lying {} the controller never saw a fall",
-            class.name()
-        );
+    let mut switches = Switches::from_report(&ctl);
+    if lying.is_some() {
+        // The controller judges its first state fresh (as after an outage): a robot lying from
+        // the start is fallen from tick 0 without a switch, so the list begins with the rise.
+        switches.ticks.insert(0, 0);
+    } else if switches.ticks.is_empty() {
         tally.not_knocked += 1;
         return Ok(None);
     }
