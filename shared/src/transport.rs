@@ -36,6 +36,10 @@ pub enum TransportError {
     LayoutMismatch { service: String },
     #[error("cannot open service {service}: {message}")]
     Service { service: String, message: String },
+    /// The shared-memory file system is missing, read-only or (nearly) full; the message says
+    /// what to do.
+    #[error("{problem}")]
+    SharedMemory { problem: String },
     #[error(
         "another process already publishes on {service}: only one publisher is allowed \
          (is a second {role} running?)"
@@ -58,6 +62,9 @@ pub enum TransportError {
 pub fn open_node(name: &str) -> Result<(Node<Ipc>, u64), TransportError> {
     // iceoryx2 warns on stderr that it runs without a config file; the defaults are what we want.
     set_log_level(LogLevel::Error);
+    if let Some(problem) = shared_memory_problem(SHM_DIR, &format!("node {name}")) {
+        return Err(TransportError::SharedMemory { problem });
+    }
     let node_name: NodeName = name.try_into().map_err(|e| TransportError::Node {
         name: name.to_string(),
         message: format!("{e:?}"),
@@ -100,6 +107,9 @@ where
                 TransportError::LayoutMismatch {
                     service: name.to_string(),
                 }
+            } else if let Some(problem) = shared_memory_problem(SHM_DIR, &format!("service {name}"))
+            {
+                TransportError::SharedMemory { problem }
             } else {
                 TransportError::Service {
                     service: name.to_string(),
@@ -107,6 +117,47 @@ where
                 }
             }
         })
+}
+
+/// Where iceoryx2 keeps its shared memory.
+const SHM_DIR: &str = "/dev/shm";
+
+/// Below this much free space in the shared-memory directory a process refuses to start: its
+/// services' files are created sparse and a write past the file system's end is a SIGBUS
+/// (seen: a 16 kB /dev/shm killed the simulator so; one robot's services fit in 128 kB).
+const SHM_MIN_FREE_BYTES: u64 = 1 << 20;
+
+/// What is wrong with the shared-memory directory `dir` for `what` (a node or service), in
+/// words that say what to do — or None if it looks usable.
+pub fn shared_memory_problem(dir: &str, what: &str) -> Option<String> {
+    let Ok(c_dir) = std::ffi::CString::new(dir) else {
+        return Some(format!("{dir} is not a usable path for {what}"));
+    };
+    // SAFETY: statvfs(3) writes into the zeroed struct we own; the path is a valid C string.
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    if unsafe { libc::statvfs(c_dir.as_ptr(), &mut st) } != 0 {
+        return Some(format!(
+            "there is no {dir} for {what}: iceoryx2 needs a shared-memory file system there \
+             (mount one: `mount -t tmpfs -o size=64m tmpfs {dir}`)"
+        ));
+    }
+    // SAFETY: access(2) on a valid C string.
+    if st.f_flag & libc::ST_RDONLY != 0 || unsafe { libc::access(c_dir.as_ptr(), libc::W_OK) } != 0
+    {
+        return Some(format!(
+            "{dir} is not writable for {what}: iceoryx2 keeps its shared memory there \
+             (check its mount and permissions: `ls -ld {dir}`)"
+        ));
+    }
+    let free = st.f_bavail as u64 * st.f_frsize as u64;
+    (free < SHM_MIN_FREE_BYTES).then(|| {
+        format!(
+            "no space left in {dir} for {what} ({} kB free, at least {} kB needed): remove \
+             stale files there or enlarge it (`df -h {dir}`)",
+            free / 1024,
+            SHM_MIN_FREE_BYTES / 1024
+        )
+    })
 }
 
 fn publisher<T: std::fmt::Debug + ZeroCopySend + 'static>(
@@ -121,6 +172,9 @@ fn publisher<T: std::fmt::Debug + ZeroCopySend + 'static>(
                 service: service.to_string(),
                 role,
             }
+        } else if let Some(problem) = shared_memory_problem(SHM_DIR, &format!("service {service}"))
+        {
+            TransportError::SharedMemory { problem }
         } else {
             TransportError::Port {
                 service: service.to_string(),
@@ -444,6 +498,17 @@ pub fn cleanup_dead_nodes(node_name: &str) -> Result<u64, TransportError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_missing_shared_memory_directory_is_named_with_what_to_do() {
+        let problem = shared_memory_problem("/nonexistent/shm", "node n").unwrap();
+        assert!(
+            problem.contains("there is no /nonexistent/shm"),
+            "{problem}"
+        );
+        assert!(problem.contains("mount"), "{problem}");
+        assert!(problem.contains("node n"), "{problem}");
+    }
 
     #[test]
     fn seq_tracker_counts_gaps_and_repeats() {
