@@ -266,8 +266,26 @@ pub fn load_tract(path: &Path) -> Result<TractPolicy, PolicyError> {
     load_tract_bytes(path, &read_policy_file(path)?)
 }
 
-/// [`load_tract`] on a model already in memory; `path` names it.
+/// [`load_tract`] on a model already in memory; `path` names it. A panic inside tract on a
+/// malformed graph is caught and becomes [`PolicyError::Tract`].
 pub fn load_tract_bytes(path: &Path, bytes: &[u8]) -> Result<TractPolicy, PolicyError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        load_tract_unguarded(path, bytes)
+    }))
+    .unwrap_or_else(|panic| {
+        let message = panic
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".into());
+        Err(PolicyError::Tract {
+            path: path.to_path_buf(),
+            message: format!("tract panicked loading it: {message}"),
+        })
+    })
+}
+
+fn load_tract_unguarded(path: &Path, bytes: &[u8]) -> Result<TractPolicy, PolicyError> {
     let proto = decode_model(path, bytes)?;
     let graph = proto.graph.as_ref().ok_or_else(|| PolicyError::Parse {
         path: path.to_path_buf(),
