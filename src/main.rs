@@ -1,13 +1,15 @@
 //! `tinker`: the one command line of the Tinker soccer system.
 //!
 //! Every command that measures something prints a human summary, or one JSON object with `--json`.
-//! Errors go to stderr with exit code 1 (2 for a bad command line).
+//! Errors go to stderr with exit code 1 (2 for a bad command line, 3 when a child process died
+//! unexpectedly or left no report: `tinker_lab::supervisor::ChildFailed`).
 
 #![warn(clippy::too_many_lines)]
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use tinker_lab::supervisor::{CHILD_FAILED_EXIT_CODE, ChildFailed};
 
 mod commands;
 
@@ -107,7 +109,11 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            if e.chain().any(|c| c.is::<ChildFailed>()) {
+                ExitCode::from(CHILD_FAILED_EXIT_CODE)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }

@@ -240,3 +240,19 @@ fn a_reward_price_weight_or_learning_rate_out_of_range_is_refused() {
         assert_clean_failure(&out, &[option, value]);
     }
 }
+
+#[test]
+fn a_truncated_policy_is_named_before_any_process_starts() {
+    let bytes = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/policies/frn.onnx"
+    ))
+    .unwrap();
+    let path = std::env::temp_dir().join(format!("tinker-cli-cut-{}.onnx", std::process::id()));
+    std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+    let file = path.to_str().unwrap();
+    let out = tinker(&["eval", "recovery", "--trials", "1", "--frn", file]);
+    assert_clean_failure(&out, &[file, "not a valid ONNX model"]);
+    let out = tinker(&["match", "--lockstep", "--seconds", "1", "--frn", file]);
+    assert_clean_failure(&out, &[file, "not a valid ONNX model"]);
+}

@@ -221,3 +221,64 @@ fn a_second_controller_is_refused() {
     assert!(stderr.contains("only one publisher"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+/// The pids of `parent`'s children whose command line contains `word`.
+fn children_running(parent: u32, word: &str) -> Vec<u32> {
+    let list = std::fs::read_to_string(format!("/proc/{parent}/task/{parent}/children"))
+        .unwrap_or_default();
+    list.split_whitespace()
+        .filter_map(|p| p.parse::<u32>().ok())
+        .filter(|p| {
+            std::fs::read(format!("/proc/{p}/cmdline"))
+                .map(|c| String::from_utf8_lossy(&c).split('\0').any(|a| a == word))
+                .unwrap_or(false)
+        })
+        .collect()
+}
+
+#[test]
+fn a_controller_killed_by_hand_fails_the_run_naming_it_and_the_signal() {
+    let id = robot_id("handkill");
+    let mut monitor =
+        tinker_shared::transport::MonitorPorts::open(&id, &format!("{id}-monitor")).unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_tinker"))
+        .args(["run", "--realtime", "--seconds", "4", "--quiet", "--json"])
+        .args(["--robot", &id])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Kill it once it is in control: 50 of its commands seen (an event, not a sleep).
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut commands = 0;
+    let pid = loop {
+        monitor.drain_commands(|_| commands += 1).unwrap();
+        let pids = children_running(run.id(), "controller");
+        if commands >= 50 && !pids.is_empty() {
+            break pids[0];
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no controller in control within 20 s"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    drop(monitor);
+    // SAFETY: kill(2) on a pid just read as our child's child.
+    unsafe {
+        libc::kill(pid as libc::pid_t, libc::SIGKILL);
+    }
+    let out = run.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "stderr: {stderr}");
+    assert!(
+        stderr.contains("the controller was killed by signal 9 (SIGKILL)"),
+        "{stderr}"
+    );
+    // The report is still printed, and says so too.
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["controller_exit"], "killed by signal 9", "{v}");
+    assert_eq!(v["failure"]["which"], "controller", "{v}");
+    assert_eq!(v["final_servo_mode"], "Damping", "{v}");
+}

@@ -48,8 +48,9 @@ impl SimFiles {
     }
 }
 
-/// The given policy file, else the shipped one ([`default_asset`]); it must exist — for the
-/// commands that cannot run without the network.
+/// The given policy file, else the shipped one ([`default_asset`]); it must exist and load as
+/// a policy — for the commands that cannot run without the network, checked here, before any
+/// process is started, so a bad file is named instead of a child dying without a report.
 pub fn required_policy(
     given: &Option<PathBuf>,
     shipped: &str,
@@ -62,6 +63,7 @@ pub fn required_policy(
         network.to_uppercase(),
         path.display()
     );
+    tinker_controller::onnx::load_policy(&path)?;
     Ok(path)
 }
 

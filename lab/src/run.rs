@@ -8,7 +8,7 @@ use std::process::{ExitStatus, Stdio};
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use hdrhistogram::Histogram;
 use serde::Serialize;
 use tinker_controller::app::stop_flag;
@@ -21,7 +21,8 @@ use crate::SimFiles;
 use crate::options::check_seconds;
 use crate::record::{finish_rrd, tlog_for};
 use crate::supervisor::{
-    Argv, ControllerReport, Pacing, SimReport, describe, read_report, signal, terminate,
+    Argv, ChildFailed, ControllerReport, Pacing, SimReport, describe, read_report, signal,
+    terminate,
 };
 
 /// What to run.
@@ -103,6 +104,9 @@ pub struct RunReport {
     /// How each child ended ("ok", "exit code N", "killed by signal N").
     pub sim_exit: String,
     pub controller_exit: String,
+    /// A child that died unexpectedly (a kill asked for with `--kill-controller-after` is
+    /// expected) or left no report: the run failed, whatever its figures say.
+    pub failure: Option<ChildFailed>,
     /// iceoryx2 services of this run still present after it ended (should be none).
     pub leftover_services: Vec<String>,
     pub wall_s: f64,
@@ -164,6 +168,9 @@ pub fn supervise(
     for p in &options.push {
         crate::sim_process::parse_push(p)?;
     }
+    // Checked before anything is spawned, so a bad file is named, not a child's death.
+    options.sim.load_model()?;
+    options.sim.load_config()?;
     let stop = stop_flag().context("installing the signal handler")?;
     let supervisor_node = format!("tinker-run-{}", std::process::id());
     transport::cleanup_dead_nodes(&supervisor_node)?;
@@ -290,12 +297,17 @@ pub fn run(mut options: RunOptions) -> anyhow::Result<RunReport> {
     options.record = tlog.as_ref().map(|(p, _)| p.clone());
     let s = supervise(&options, &[], &[])?;
     let Some(sim) = s.sim_report else {
-        bail!(
-            "the simulator ended ({}) without a report",
-            describe(&s.sim_status)
-        );
+        return Err(ChildFailed::ended("simulator", &s.sim_status, None).into());
     };
     let controller = s.controller_report;
+    let kill_asked = options.kill_controller_after.is_some();
+    let failure = if !s.sim_status.success() {
+        Some(ChildFailed::ended("simulator", &s.sim_status, None))
+    } else if !kill_asked && (!s.controller_status.success() || controller.is_none()) {
+        Some(ChildFailed::ended("controller", &s.controller_status, None))
+    } else {
+        None
+    };
     let ctl = |pick: fn(&ControllerReport) -> u64| controller.as_ref().map(pick);
     let report = RunReport {
         mode: options.pacing().mode(),
@@ -313,6 +325,7 @@ pub fn run(mut options: RunOptions) -> anyhow::Result<RunReport> {
         fell: sim.fell,
         sim_exit: describe(&s.sim_status),
         controller_exit: describe(&s.controller_status),
+        failure,
         leftover_services: s.leftover_services,
         wall_s: s.wall_s,
         sim,

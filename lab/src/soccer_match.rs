@@ -11,7 +11,7 @@ use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, bail, ensure};
+use anyhow::{Context, ensure};
 use serde::Serialize;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, stop_flag};
 use tinker_shared::services::{match_robot_ids, validate_robot_id};
@@ -24,7 +24,8 @@ use crate::live_view::{Feed, LiveView, follow};
 use crate::options::{check_seconds, getup_retry, required_policy, rise_rule};
 use crate::record::{Recording, finish_rrd, tlog_for};
 use crate::supervisor::{
-    Argv, ControllerReport, Pacing, SimReport, SoccerReport, describe, read_report, terminate,
+    Argv, ChildFailed, ControllerReport, Pacing, SimReport, SoccerReport, describe, read_report,
+    terminate,
 };
 
 /// What match to play.
@@ -145,6 +146,8 @@ pub struct MatchReport {
     pub wall_s: f64,
     pub sim_exit: String,
     pub controller_exits: Vec<String>,
+    /// The first child that died unexpectedly or left no report: the match failed.
+    pub failure: Option<ChildFailed>,
     pub leftover_services: Vec<String>,
     pub robots: Vec<RobotInMatch>,
 }
@@ -296,12 +299,19 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
     let sim_report: Option<SoccerReport> = read_report(&mut sim, "simulator")?;
     let mut controller_reports: Vec<Option<ControllerReport>> = Vec::new();
     let mut controller_exits = Vec::new();
+    let mut failure =
+        (!sim_status.success()).then(|| ChildFailed::ended("simulator", &sim_status, None));
     for (i, c) in controllers.iter_mut().enumerate() {
-        controller_reports.push(read_report(c, "controller")?);
+        let report: Option<ControllerReport> = read_report(c, "controller")?;
         let status = match exited[i] {
             Some(s) => s,
             None => c.wait()?,
         };
+        if failure.is_none() && (report.is_none() || !status.success()) {
+            let which = format!("controller {}", ids[i]);
+            failure = Some(ChildFailed::ended(&which, &status, None));
+        }
+        controller_reports.push(report);
         controller_exits.push(describe(&status));
     }
     transport::cleanup_dead_nodes(&supervisor)?;
@@ -318,10 +328,7 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
         robots: links,
     }) = sim_report
     else {
-        bail!(
-            "the simulator ended ({}) without a report",
-            describe(&sim_status)
-        );
+        return Err(ChildFailed::ended("simulator", &sim_status, None).into());
     };
     if let Some((path, _)) = &tlog {
         // The goals are the referee's, which no controller saw: the recording gets them as an
@@ -373,6 +380,7 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
         wall_s,
         sim_exit: describe(&sim_status),
         controller_exits,
+        failure,
         leftover_services: leftover,
         robots,
     })

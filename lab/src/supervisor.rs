@@ -9,6 +9,7 @@ use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
+use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 pub use tinker_controller::app::ControllerReport;
@@ -142,6 +143,75 @@ pub fn describe(status: &ExitStatus) -> String {
     }
 }
 
+/// The exit code of a command whose child process died unexpectedly or left no report (1 is
+/// every other error, 2 a bad command line).
+pub const CHILD_FAILED_EXIT_CODE: u8 = 3;
+
+/// A child process that ended in a way nobody asked for, or left no report: which one, how it
+/// ended, and the last line it wrote on stderr (where that was kept).
+#[derive(Debug, Clone, PartialEq, Serialize, thiserror::Error)]
+#[error("the {which} {how}{}", last_words(.last_line))]
+pub struct ChildFailed {
+    /// "simulator", "controller 1", …
+    pub which: String,
+    /// "was killed by signal 9 (SIGKILL)", "exited with code 1", "left no report".
+    pub how: String,
+    pub last_line: Option<String>,
+}
+
+fn last_words(line: &Option<String>) -> String {
+    line.as_ref()
+        .map(|l| format!("; its last words: {l}"))
+        .unwrap_or_default()
+}
+
+impl ChildFailed {
+    /// A child that ended with `status` (not success) or, ending well, printed no report.
+    pub fn ended(which: &str, status: &ExitStatus, last_line: Option<String>) -> Self {
+        use std::os::unix::process::ExitStatusExt;
+        let how = if let Some(sig) = status.signal() {
+            format!("was killed by signal {sig} ({})", signal_name(sig))
+        } else if status.success() {
+            "ended without a report".into()
+        } else {
+            format!("exited with code {}", status.code().unwrap_or(-1))
+        };
+        Self {
+            which: which.into(),
+            how,
+            last_line,
+        }
+    }
+}
+
+/// The usual name of a signal number.
+pub fn signal_name(sig: i32) -> &'static str {
+    match sig {
+        libc::SIGHUP => "SIGHUP",
+        libc::SIGINT => "SIGINT",
+        libc::SIGQUIT => "SIGQUIT",
+        libc::SIGILL => "SIGILL",
+        libc::SIGABRT => "SIGABRT",
+        libc::SIGBUS => "SIGBUS",
+        libc::SIGFPE => "SIGFPE",
+        libc::SIGKILL => "SIGKILL",
+        libc::SIGSEGV => "SIGSEGV",
+        libc::SIGPIPE => "SIGPIPE",
+        libc::SIGTERM => "SIGTERM",
+        _ => "a signal",
+    }
+}
+
+/// The last non-empty line of a child's stderr log, if it wrote one.
+pub fn last_line_of(path: &std::path::Path) -> Option<String> {
+    let text = std::fs::read_to_string(path).ok()?;
+    text.lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| !l.is_empty())
+        .map(str::to_string)
+}
+
 /// Sends `signal` to a child.
 pub fn signal(child: &Child, signal: i32) {
     // SAFETY: plain kill(2) on our own child's pid.
@@ -176,25 +246,24 @@ pub fn read_report<T: DeserializeOwned>(
         .with_context(|| format!("the {which}'s report is not what it should print"))
 }
 
-/// Waits for a child to end (SIGTERM after `grace`), then reads its report.
+/// Waits for a child to end (SIGTERM after `grace`), then reads its report; also how it ended.
 pub fn finish<T: DeserializeOwned>(
     mut child: Child,
     grace: Duration,
     which: &str,
-) -> anyhow::Result<Option<T>> {
+) -> anyhow::Result<(Option<T>, ExitStatus)> {
     let end = Instant::now() + grace;
-    loop {
-        if child.try_wait()?.is_some() {
-            break;
+    let status = loop {
+        if let Some(status) = child.try_wait()? {
+            break status;
         }
         if Instant::now() > end {
             terminate(&child);
-            let _ = child.wait();
-            break;
+            break child.wait()?;
         }
         std::thread::sleep(Duration::from_millis(5));
-    }
-    read_report(&mut child, which)
+    };
+    Ok((read_report(&mut child, which)?, status))
 }
 
 #[cfg(test)]
@@ -250,5 +319,26 @@ mod tests {
         // A report missing a figure is refused, not read as zero.
         let cut = text.replace("\"nonfinite_commands\":2,", "");
         assert!(serde_json::from_str::<SimReport>(&cut).is_err());
+    }
+
+    #[test]
+    fn a_failed_child_is_named_with_how_it_ended_and_its_last_words() {
+        use std::os::unix::process::ExitStatusExt;
+        let killed = ChildFailed::ended("controller", &ExitStatus::from_raw(9), None);
+        assert_eq!(
+            killed.to_string(),
+            "the controller was killed by signal 9 (SIGKILL)"
+        );
+        let failed = ChildFailed::ended(
+            "simulator",
+            &ExitStatus::from_raw(1 << 8),
+            Some("error: cannot read policy x.onnx".into()),
+        );
+        assert_eq!(
+            failed.to_string(),
+            "the simulator exited with code 1; its last words: error: cannot read policy x.onnx"
+        );
+        let silent = ChildFailed::ended("simulator", &ExitStatus::from_raw(0), None);
+        assert_eq!(silent.to_string(), "the simulator ended without a report");
     }
 }

@@ -1,7 +1,6 @@
 //! `tinker run`: the simulator and the controller as two supervised processes
 //! (`tinker_lab::run`).
 
-use anyhow::bail;
 use tinker_lab::run::{self, RunOptions};
 use tinker_shared::services::DEFAULT_ROBOT_ID;
 
@@ -79,8 +78,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let json = args.json;
     let report = run::run(args.options())?;
     print_report(&report, json)?;
-    if report.sim_exit != "ok" {
-        bail!("the simulator failed ({})", report.sim_exit);
+    match report.failure {
+        Some(failure) => Err(failure.into()),
+        None => Ok(()),
     }
-    Ok(())
 }

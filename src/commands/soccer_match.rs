@@ -3,7 +3,6 @@
 
 use std::io::IsTerminal;
 
-use anyhow::bail;
 use tinker_lab::soccer_match::{self, MatchOptions};
 
 use super::{SimOptions, print_report};
@@ -97,10 +96,10 @@ impl Args {
 pub fn play(options: MatchOptions, json: bool) -> anyhow::Result<()> {
     let report = soccer_match::run(options)?;
     print_report(&report, json)?;
-    if report.sim_exit != "ok" {
-        bail!("the simulator failed ({})", report.sim_exit);
+    match report.failure {
+        Some(failure) => Err(failure.into()),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

@@ -152,11 +152,9 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
     let mut reports = Vec::with_capacity(played.len());
     for (seed, r) in played {
         let r = r.map_err(|e| e.context(format!("match seed {seed}")))?;
-        ensure!(
-            r.sim_exit == "ok",
-            "match seed {seed}: the simulator failed ({})",
-            r.sim_exit
-        );
+        if let Some(failure) = r.failure.clone() {
+            return Err(anyhow::Error::new(failure).context(format!("match seed {seed}")));
+        }
         reports.push(r);
     }
     Ok(aggregate(&args, &reports))

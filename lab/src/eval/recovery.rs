@@ -231,12 +231,15 @@ fn policy_or_shipped(
     shipped: &str,
     name: &str,
 ) -> anyhow::Result<Option<PathBuf>> {
+    // Loaded here, before any trial's controller starts, so a bad file is named.
     if let Some(f) = given {
         ensure!(f.exists(), "no policy at {}", f.display());
+        tinker_controller::onnx::load_policy(f)?;
         return Ok(Some(f.clone()));
     }
     let shipped = default_asset(shipped);
     if shipped.exists() {
+        tinker_controller::onnx::load_policy(&shipped)?;
         return Ok(Some(shipped));
     }
     eprintln!("warning: no {name} found: its slot runs the zero residual");
@@ -256,6 +259,8 @@ pub fn run(args: RecoveryOptions) -> anyhow::Result<RecoveryReport> {
         tinker_controller::posture::FALL_HEIGHT_M,
     )?;
     getup_retry(args.getup_retry_s)?;
+    args.sim.load_model()?;
+    args.sim.load_config()?;
     let mut args = args;
     args.frn = policy_or_shipped(&args.frn, tinker_controller::app::DEFAULT_FRN, "FRN")?;
     if !args.zero_stand {

@@ -13,7 +13,9 @@ use tinker_shared::clock::monotonic_ns;
 use tinker_shared::transport::MonitorPorts;
 
 use crate::record::Recording;
-use crate::supervisor::{Argv, ControllerReport, Pacing, SimReport, finish, signal};
+use crate::supervisor::{
+    Argv, ChildFailed, ControllerReport, Pacing, SimReport, finish, last_line_of, signal,
+};
 
 /// One scenario's outcome, in the documented shape.
 #[derive(Debug, Clone, Serialize, Default)]
@@ -78,7 +80,7 @@ impl<'r> Harness<'r> {
         Argv::sim(&self.robot, pacing, seconds)
             .opt("--fault-seed", self.seed)
             .args(extra.iter().copied())
-            .start(Stdio::null())
+            .start(self.stderr_log("simulator")?)
     }
 
     /// `tinker controller` for this robot.
@@ -86,12 +88,40 @@ impl<'r> Harness<'r> {
         Argv::controller(&self.robot, pacing)
             .args(extra.iter().copied())
             .args(self.recording.map(Recording::flags).into_iter().flatten())
-            .start(Stdio::null())
+            .start(self.stderr_log("controller")?)
+    }
+
+    /// Where a child's stderr goes: a file of this harness's, read back for the child's last
+    /// words when it leaves no report (the drills' children warn by design; nobody reads them
+    /// otherwise).
+    fn stderr_path(&self, which: &str) -> std::path::PathBuf {
+        std::env::temp_dir().join(format!("tinker-{}-{which}.stderr", self.robot))
+    }
+
+    fn stderr_log(&self, which: &str) -> anyhow::Result<Stdio> {
+        let path = self.stderr_path(which);
+        let file = std::fs::File::create(&path)
+            .with_context(|| format!("creating the {which}'s log {}", path.display()))?;
+        Ok(Stdio::from(file))
+    }
+
+    /// Waits for a child to end (SIGTERM after `grace`); its report is required: without
+    /// one, the error says how the child ended and what it last wrote.
+    fn finish_required<T: serde::de::DeserializeOwned>(
+        &self,
+        child: Child,
+        grace: Duration,
+        which: &str,
+    ) -> anyhow::Result<T> {
+        let (report, status) = finish(child, grace, which)?;
+        report.ok_or_else(|| {
+            ChildFailed::ended(which, &status, last_line_of(&self.stderr_path(which))).into()
+        })
     }
 
     /// Waits for the simulator to end (SIGTERM after `grace`); its report is required.
     pub fn finish_sim(&self, child: Child, grace: Duration) -> anyhow::Result<SimReport> {
-        finish(child, grace, "simulator")?.context("the simulator produced no report")
+        self.finish_required(child, grace, "simulator")
     }
 
     /// Waits for the controller to end (SIGTERM after `grace`); its report is required.
@@ -100,7 +130,7 @@ impl<'r> Harness<'r> {
         child: Child,
         grace: Duration,
     ) -> anyhow::Result<ControllerReport> {
-        finish(child, grace, "controller")?.context("the controller produced no report")
+        self.finish_required(child, grace, "controller")
     }
 
     /// Waits for a child that was killed to be gone; what it printed is not read.
@@ -133,6 +163,14 @@ impl<'r> Harness<'r> {
             states: Vec::new(),
             commands: Vec::new(),
         })
+    }
+}
+
+impl Drop for Harness<'_> {
+    fn drop(&mut self) {
+        for which in ["simulator", "controller"] {
+            let _ = std::fs::remove_file(self.stderr_path(which));
+        }
     }
 }
 
