@@ -1,7 +1,10 @@
 //! Synthetic states for tick tests.
 #![allow(dead_code)]
 
-use tinker_controller::{Controller, TickConfig, TickInput, ZeroPolicy};
+use tinker_controller::app::shipped_asset;
+use tinker_controller::onnx::{Runtime, load_policy};
+use tinker_controller::{Controller, Policy, TickConfig, TickInput, ZeroPolicy};
+use tinker_shared::joints::JOINTS;
 use tinker_shared::{JointCommand, RobotState};
 
 pub const PERIOD: u64 = 10_000_000;
@@ -12,6 +15,54 @@ pub fn controller() -> Controller {
         Box::new(ZeroPolicy),
         Box::new(ZeroPolicy),
     )
+}
+
+/// A shipped policy (`assets/policies/…`), which must load on the allocation-free MLP.
+pub fn shipped_policy(relative: &str) -> Box<dyn Policy> {
+    let path = shipped_asset(relative);
+    let (policy, runtime) = load_policy(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        runtime,
+        Runtime::FastMlp,
+        "{} must run on the allocation-free MLP",
+        path.display()
+    );
+    policy
+}
+
+/// The controller as a match runs it: walking, with the shipped BSKN and FRN.
+pub fn shipped_controller() -> Controller {
+    use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN};
+    Controller::new(
+        TickConfig::walking(),
+        shipped_policy(DEFAULT_BSKN),
+        shipped_policy(DEFAULT_FRN),
+    )
+}
+
+/// What may reach a motor: finite, inside the joint's limits, non-negative gains, a real mode.
+pub fn assert_safe(cmd: &JointCommand) {
+    assert!(cmd.joint_floats().all(f64::is_finite), "{cmd:?}");
+    assert!(cmd.blend.is_finite() && (0.0..=1.0).contains(&cmd.blend));
+    for (i, j) in JOINTS.iter().enumerate() {
+        assert!(
+            cmd.q_target[i] >= j.lower && cmd.q_target[i] <= j.upper,
+            "{}: {}",
+            j.name,
+            cmd.q_target[i]
+        );
+        assert!(cmd.kp[i] >= 0.0 && cmd.kd[i] >= 0.0);
+    }
+    assert!(tinker_shared::messages::WireServoMode::from_code(cmd.mode).is_some());
+}
+
+/// Cases per property over inputs from outside: `TINKER_FUZZ_CASES` if set (the long pass in
+/// BENCHMARKS), else `default` (the short pass CI runs).
+pub fn fuzz_cases(default: u32) -> u32 {
+    std::env::var("TINKER_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
 }
 
 /// An upright robot standing in the nominal pose, sample `seq` published at `seq` periods.

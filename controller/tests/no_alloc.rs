@@ -44,16 +44,18 @@ fn tick_allocates_nothing_in_steady_state() {
     }
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     let mut checksum = 0.0;
+    let mut planned_ticks = 0;
     for s in &states[200..] {
         let cmd = common::tick(&mut c, s);
         checksum += cmd.q_target[0];
+        planned_ticks += usize::from(c.last_plan().is_some());
     }
     let after = ALLOCATIONS.load(Ordering::Relaxed);
     assert!(checksum.is_finite());
     assert!(c.stats().posture_switches >= 4, "{:?}", c.stats());
     assert!(c.stats().damping_ticks > 0);
     assert!(c.stats().getup_retries > 0, "{:?}", c.stats());
-    assert!(c.last_plan().is_some(), "the plan ran");
+    assert!(planned_ticks > 0, "the plan ran");
     assert_eq!(
         after - before,
         0,

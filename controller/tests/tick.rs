@@ -2,11 +2,11 @@
 
 mod common;
 
-use common::{PERIOD, controller, standing, tick, tilted};
+use common::{PERIOD, assert_safe, controller, standing, tick, tilted};
 use proptest::prelude::*;
 use tinker_controller::TickInput;
 use tinker_shared::messages::{WirePolicy, WirePosture, WireServoMode};
-use tinker_shared::{JOINTS, NUM_JOINTS, RobotState};
+use tinker_shared::{NUM_JOINTS, RobotState};
 
 #[test]
 fn standing_robot_gets_the_nominal_pose_with_the_zero_policy() {
@@ -217,21 +217,6 @@ fn arb_state() -> impl Strategy<Value = RobotState> {
             s.publish_time_ns = seq.min(u64::MAX / 2);
             s
         })
-}
-
-fn assert_safe(cmd: &tinker_shared::JointCommand) {
-    assert!(cmd.joint_floats().all(f64::is_finite), "{cmd:?}");
-    assert!(cmd.blend.is_finite() && (0.0..=1.0).contains(&cmd.blend));
-    for (i, j) in JOINTS.iter().enumerate() {
-        assert!(
-            cmd.q_target[i] >= j.lower && cmd.q_target[i] <= j.upper,
-            "{}: {}",
-            j.name,
-            cmd.q_target[i]
-        );
-        assert!(cmd.kp[i] >= 0.0 && cmd.kd[i] >= 0.0);
-    }
-    assert!(tinker_shared::messages::WireServoMode::from_code(cmd.mode).is_some());
 }
 
 proptest! {
