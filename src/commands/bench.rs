@@ -74,6 +74,9 @@ pub struct LatencyArgs {
     /// Skip the baselines.
     #[arg(long)]
     no_baselines: bool,
+    /// Tick a BSKN instead of the zero residual: the shipped one, or the given ONNX file.
+    #[arg(long, value_name = "FILE", num_args = 0..=1)]
+    bskn: Option<Option<PathBuf>>,
     /// Write the latency CDF of every hop and baseline to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
@@ -103,6 +106,14 @@ pub fn run(bench: Bench) -> anyhow::Result<()> {
                 load: a.load,
                 round_trips: a.round_trips,
                 no_baselines: a.no_baselines,
+                bskn: match &a.bskn {
+                    None => None,
+                    Some(given) => Some(tinker_lab::options::required_policy(
+                        given,
+                        tinker_controller::app::DEFAULT_BSKN,
+                        "bskn",
+                    )?),
+                },
                 plot: a.plot,
                 markdown: a.markdown,
             })?;

@@ -29,6 +29,9 @@ pub struct LatencyOptions {
     /// Round trips per polling baseline (blocking ones get a quarter).
     pub round_trips: u64,
     pub no_baselines: bool,
+    /// The controller ticks this BSKN (checked before the loop starts) instead of the zero
+    /// residual, so `compute_us` is the cost of the real network's forward pass.
+    pub bskn: Option<PathBuf>,
     /// Write the latency CDF of every hop and baseline to this PNG.
     pub plot: Option<PathBuf>,
     /// Append a markdown table of the results to this file.
@@ -51,6 +54,8 @@ pub struct LatencyReport {
     pub rt: bool,
     pub spin: bool,
     pub load: bool,
+    /// The BSKN the controller ticked (None: the zero residual).
+    pub bskn: Option<String>,
     pub ticks: Option<u64>,
     pub missed_ticks: Option<u64>,
     pub hops: BTreeMap<String, Percentiles>,
@@ -136,6 +141,10 @@ pub fn run(args: LatencyOptions) -> anyhow::Result<LatencyReport> {
         "--hop-samples".into(),
     ];
     let mut extra_ctl: Vec<String> = Vec::new();
+    if let Some(path) = &args.bskn {
+        tinker_controller::onnx::load_policy(path)?;
+        extra_ctl.extend(["--bskn".into(), path.display().to_string()]);
+    }
     if args.rt {
         extra_sim.extend(["--rt".into(), "--cpu".into(), "0".into()]);
         extra_ctl.extend(["--cpu".into(), "1".into()]);
@@ -221,6 +230,7 @@ pub fn run(args: LatencyOptions) -> anyhow::Result<LatencyReport> {
         rt: args.rt,
         spin: args.spin,
         load: args.load,
+        bskn: args.bskn.as_ref().map(|p| p.display().to_string()),
         ticks: controller_report.as_ref().map(|c| c.ticks),
         missed_ticks: controller_report.as_ref().map(|c| c.missed_ticks),
         hops,
@@ -329,11 +339,15 @@ fn append_markdown(
     let mut s = String::new();
     writeln!(
         s,
-        "\n### `tinker bench latency --seconds {}{}{}{}`\n",
+        "\n### `tinker bench latency --seconds {}{}{}{}{}`\n",
         args.seconds,
         if args.rt { " --rt" } else { "" },
         if args.spin { " --spin" } else { "" },
-        if args.load { " --load" } else { "" }
+        if args.load { " --load" } else { "" },
+        match &args.bskn {
+            Some(p) => format!(" --bskn {}", p.display()),
+            None => String::new(),
+        }
     )?;
     writeln!(
         s,
