@@ -117,7 +117,9 @@ pub struct SimReport {
     pub stopped_by_signal: bool,
 }
 
-fn apply_wire_command(
+/// The simulator's intake of one wire command: the servo mode and commands to apply, or None
+/// (counted in `report`) if the command must not reach a servo.
+pub fn apply_wire_command(
     cmd: &JointCommand,
     report: &mut SimReport,
 ) -> Option<(ServoMode, [ServoCommand; NUM_JOINTS])> {
