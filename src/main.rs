@@ -48,6 +48,9 @@ enum Command {
     /// Train a policy with PPO over the in-process simulator.
     #[command(subcommand)]
     Train(commands::train::Train),
+    /// A long run or match (wall-clock minutes), sampling memory, open files and iceoryx2
+    /// files every few seconds: nothing may grow, nothing be lost, nothing be left behind.
+    Soak(commands::soak::Args),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(commands::bench::Bench),
@@ -101,6 +104,7 @@ fn main() -> ExitCode {
         Some(Command::Stand(args)) => commands::stand::run(args),
         Some(Command::Faults(args)) => commands::faults::run(args),
         Some(Command::Train(cmd)) => commands::train::run(cmd),
+        Some(Command::Soak(args)) => commands::soak::run(args),
         Some(Command::Bench(bench)) => commands::bench::run(bench),
         Some(Command::Replay(args)) => commands::replay::run(args),
         Some(Command::Falls(args)) => commands::falls::run(args),

@@ -17,6 +17,7 @@ pub mod record;
 pub mod rrd;
 pub mod run;
 pub mod sim_process;
+pub mod soak;
 pub mod soccer_match;
 pub mod stats;
 pub mod supervisor;

@@ -67,11 +67,14 @@ pub fn required_policy(
     Ok(path)
 }
 
-/// `--seconds` of a supervised run: finite, positive, at most a day.
+/// The longest simulated run a command accepts: a week of play.
+pub const MAX_SECONDS: f64 = 604_800.0;
+
+/// `--seconds` of a supervised run: finite, positive, at most [`MAX_SECONDS`].
 pub fn check_seconds(seconds: f64) -> anyhow::Result<()> {
     ensure!(
-        seconds.is_finite() && seconds > 0.0 && seconds <= 86_400.0,
-        "--seconds must be in (0, 86400], got {seconds}"
+        seconds.is_finite() && seconds > 0.0 && seconds <= MAX_SECONDS,
+        "--seconds must be in (0, {MAX_SECONDS}], got {seconds}"
     );
     Ok(())
 }

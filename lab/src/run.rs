@@ -51,6 +51,8 @@ pub struct RunOptions {
     pub rrd: Option<PathBuf>,
     /// No status lines on stderr.
     pub quiet: bool,
+    /// Stop both processes (as Ctrl-C does) after this many wall-clock seconds.
+    pub wall_limit_s: Option<f64>,
 }
 
 impl Default for RunOptions {
@@ -69,6 +71,7 @@ impl Default for RunOptions {
             record: None,
             rrd: None,
             quiet: false,
+            wall_limit_s: None,
         }
     }
 }
@@ -234,7 +237,7 @@ pub fn supervise(
             signal(&controller, libc::SIGKILL);
             killed = true;
         }
-        if stop.load(Ordering::Relaxed) {
+        if stop.load(Ordering::Relaxed) || past(started, options.wall_limit_s) {
             terminate(&sim);
             terminate(&controller);
         }
@@ -288,6 +291,11 @@ pub fn supervise(
         leftover_services: transport::services_of(&options.robot),
         wall_s: started.elapsed().as_secs_f64(),
     })
+}
+
+/// Whether a wall-clock limit started at `started` has passed.
+pub fn past(started: Instant, limit_s: Option<f64>) -> bool {
+    limit_s.is_some_and(|l| started.elapsed().as_secs_f64() >= l)
 }
 
 /// Runs the two processes and reports; an error if the simulator left no report (a report

@@ -239,8 +239,10 @@ pub fn parse_push(text: &str) -> anyhow::Result<(f64, [f64; 3])> {
 pub fn run(args: SimProcessOptions) -> anyhow::Result<SimProcessReport> {
     let max_steps = match args.seconds {
         None => None,
-        Some(s) if s.is_finite() && s > 0.0 && s <= 86_400.0 => Some(s),
-        Some(s) => bail!("--seconds must be in (0, 86400], got {s}"),
+        Some(s) => {
+            crate::options::check_seconds(s)?;
+            Some(s)
+        }
     };
     ensure!(
         args.startup_timeout.is_finite() && args.startup_timeout > 0.0,

@@ -59,6 +59,8 @@ pub struct MatchOptions {
     pub quiet: bool,
     /// Draw the match in the terminal (ratatui) instead of status lines.
     pub live_view: bool,
+    /// Stop the match (as Ctrl-C does) after this many wall-clock seconds.
+    pub wall_limit_s: Option<f64>,
 }
 
 impl Default for MatchOptions {
@@ -82,6 +84,7 @@ impl Default for MatchOptions {
             no_plan: false,
             quiet: false,
             live_view: false,
+            wall_limit_s: None,
         }
     }
 }
@@ -95,6 +98,7 @@ pub struct ControllerCounts {
     pub posture_switches: u64,
     pub nonfinite_actions: u64,
     pub getup_retries: u64,
+    pub missed_ticks: u64,
 }
 
 impl From<&ControllerReport> for ControllerCounts {
@@ -106,6 +110,7 @@ impl From<&ControllerReport> for ControllerCounts {
             posture_switches: c.posture_switches,
             nonfinite_actions: c.nonfinite_actions,
             getup_retries: c.getup_retries,
+            missed_ticks: c.missed_ticks,
         }
     }
 }
@@ -284,7 +289,7 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
                 stop.store(true, Ordering::Relaxed);
             }
         }
-        if stop.load(Ordering::Relaxed) {
+        if stop.load(Ordering::Relaxed) || crate::run::past(started, args.wall_limit_s) {
             terminate(&sim);
             controllers.iter().for_each(terminate);
         }

@@ -471,6 +471,46 @@ pub fn services_of(robot_id: &str) -> Vec<String> {
     found
 }
 
+/// How many files iceoryx2 holds on this machine now: shared-memory segments in `/dev/shm`
+/// (its file prefix) and entries under its root directory (service and node records). A
+/// process that leaks services or nodes makes these grow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct IpcFiles {
+    pub shm: u64,
+    pub root: u64,
+}
+
+impl IpcFiles {
+    pub fn now() -> Self {
+        let global = &Config::global_config().global;
+        let prefix = global.prefix.to_string();
+        let shm = std::fs::read_dir(SHM_DIR)
+            .map(|d| {
+                d.flatten()
+                    .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+                    .count() as u64
+            })
+            .unwrap_or(0);
+        Self {
+            shm,
+            root: count_files(std::path::Path::new(&global.root_path().to_string())),
+        }
+    }
+}
+
+fn count_files(dir: &std::path::Path) -> u64 {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    entries
+        .flatten()
+        .map(|e| match e.file_type() {
+            Ok(t) if t.is_dir() => count_files(&e.path()),
+            _ => 1,
+        })
+        .sum()
+}
+
 /// Names of the iceoryx2 nodes on this machine whose process died without cleaning up.
 pub fn dead_node_names() -> Vec<String> {
     use iceoryx2::node::{NodeState, NodeView};

@@ -10,6 +10,7 @@ pub mod model;
 pub mod replay;
 pub mod run;
 pub mod sim;
+pub mod soak;
 pub mod soccer_match;
 pub mod stand;
 pub mod train;

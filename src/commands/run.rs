@@ -70,6 +70,7 @@ impl Args {
             record: self.record,
             rrd: self.rrd,
             quiet: self.quiet,
+            wall_limit_s: None,
         }
     }
 }

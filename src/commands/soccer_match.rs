@@ -88,6 +88,7 @@ impl Args {
             quiet: self.quiet,
             // In a terminal the match is drawn; otherwise a status line per second.
             live_view: !self.json && std::io::stdout().is_terminal(),
+            wall_limit_s: None,
         }
     }
 }

@@ -1,6 +1,5 @@
 //! `tinker stand`: the servos hold the nominal crouch in the simulator, in-process, no controller.
 
-use anyhow::ensure;
 use tinker_sim::{SimWorld, stand};
 
 use super::{SimOptions, print_json};
@@ -18,11 +17,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    ensure!(
-        args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 86_400.0,
-        "--seconds must be in (0, 86400], got {}",
-        args.seconds
-    );
+    tinker_lab::options::check_seconds(args.seconds)?;
     let model = args.sim.load_model()?;
     let config = args.sim.load_config()?;
     let mut world = SimWorld::new(&model, &config)?;
