@@ -103,6 +103,37 @@ fn a_match_run_from_elsewhere_still_has_both_networks() {
 }
 
 #[test]
+fn a_real_time_match_under_load_reports_each_controllers_lateness() {
+    let v = tinker(&[
+        "match",
+        "--seconds",
+        "3",
+        "--load",
+        "--quiet",
+        "--json",
+        "--robot",
+        "soccer-load",
+    ]);
+    let robots = v["robots"].as_array().expect("robots");
+    assert_eq!(robots.len(), 2);
+    for r in robots {
+        let c = &r["controller"];
+        let late = &c["wake_lateness_us"];
+        assert!(late["count"].as_u64().unwrap() >= 250, "{v}");
+        let (p99, p999) = (
+            late["p99"].as_f64().unwrap(),
+            late["p999"].as_f64().unwrap(),
+        );
+        assert!(
+            p99 <= p999 && p999 <= late["max"].as_f64().unwrap(),
+            "{late}"
+        );
+        assert!(c["missed_ticks"].as_u64().is_some());
+    }
+    assert_eq!(v["leftover_services"].as_array().unwrap().len(), 0);
+}
+
+#[test]
 fn eval_corners_prints_the_documented_json_and_draws_the_paths() {
     let dir = scratch("corners-plot");
     let png = dir.join("corners.png");

@@ -201,6 +201,8 @@ pub struct ControllerReport {
     /// Get-ups the FRN was stopped and restarted on (`retry`).
     pub getup_retries: u64,
     pub max_lateness_us: f64,
+    /// Wake-up lateness against each deadline, µs (real time only; None in lockstep).
+    pub wake_lateness_us: Option<Lateness>,
     /// Tick indices of the first posture switches.
     pub posture_switch_ticks: Vec<u64>,
     /// Rejections by reason.
@@ -216,6 +218,32 @@ pub struct ControllerReport {
     pub dropped_records: u64,
     pub stopped_by_signal: bool,
 }
+
+/// Percentiles of the wake-up lateness, µs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, serde::Deserialize)]
+pub struct Lateness {
+    pub p50: f64,
+    pub p99: f64,
+    pub p999: f64,
+    pub max: f64,
+    pub count: u64,
+}
+
+impl Lateness {
+    fn of(h: &hdrhistogram::Histogram<u64>) -> Option<Self> {
+        let us = |q: f64| h.value_at_quantile(q) as f64 / 1e3;
+        (!h.is_empty()).then(|| Self {
+            p50: us(0.5),
+            p99: us(0.99),
+            p999: us(0.999),
+            max: h.max() as f64 / 1e3,
+            count: h.len(),
+        })
+    }
+}
+
+/// The highest lateness the histogram resolves, ns (a later wake is counted at this value).
+const LATENESS_CAP_NS: u64 = 10_000_000_000;
 
 impl ControllerReport {
     fn new(r: &RunReport, realtime: Vec<String>, cleaned_dead_nodes: u64) -> Self {
@@ -233,6 +261,7 @@ impl ControllerReport {
             rate_limited_targets: r.tick.rate_limited,
             getup_retries: r.tick.getup_retries,
             max_lateness_us: r.max_lateness_ns as f64 / 1e3,
+            wake_lateness_us: None,
             posture_switch_ticks: r.posture_switch_ticks[..n].to_vec(),
             rejected: r.tick.rejected,
             cleaned_dead_nodes,
@@ -353,12 +382,19 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
         max_ticks,
         first_state_timeout: Duration::from_secs_f64(args.idle_timeout.max(5.0)),
     };
+    // Sized once here: recording a value inside its bounds does not allocate.
+    let mut lateness = hdrhistogram::Histogram::<u64>::new_with_bounds(1, LATENESS_CAP_NS, 3)
+        .expect("valid histogram bounds");
     let report = runner::run(&mut controller, &mut ports, pacing, limits, &stop, |t| {
         if let Some(r) = recorder.as_mut() {
             r.push(TickRecord::of(t));
         }
+        if !args.lockstep {
+            let _ = lateness.record(t.sent.wake_lateness_ns.min(LATENESS_CAP_NS));
+        }
     })?;
     let mut r = ControllerReport::new(&report, realtime, ports.cleaned_dead_nodes);
+    r.wake_lateness_us = Lateness::of(&lateness);
     r.policies = policies;
     if let Some(rec) = recorder {
         let end = rec.finish()?;

@@ -9,6 +9,7 @@ pub mod eval;
 pub mod falls;
 pub mod faults;
 pub mod live_view;
+pub mod load;
 pub mod machine;
 pub mod options;
 pub mod plot;

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, ensure};
 use serde::Serialize;
-use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, stop_flag};
+use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, Lateness, stop_flag};
 use tinker_shared::services::{match_robot_ids, validate_robot_id};
 use tinker_shared::transport;
 use tinker_sim::soccer::falls::FallTracker;
@@ -21,6 +21,7 @@ use tinker_sim::soccer::referee::Goal;
 
 use crate::SimFiles;
 use crate::live_view::{Feed, LiveView, follow};
+use crate::load::CpuLoad;
 use crate::options::{check_seconds, getup_retry, required_policy, rise_rule};
 use crate::record::{Recording, finish_rrd, tlog_for};
 use crate::supervisor::{
@@ -61,6 +62,8 @@ pub struct MatchOptions {
     pub live_view: bool,
     /// Stop the match (as Ctrl-C does) after this many wall-clock seconds.
     pub wall_limit_s: Option<f64>,
+    /// Run a CPU-load generator (one busy thread per core) for the whole match.
+    pub load: bool,
 }
 
 impl Default for MatchOptions {
@@ -85,6 +88,7 @@ impl Default for MatchOptions {
             quiet: false,
             live_view: false,
             wall_limit_s: None,
+            load: false,
         }
     }
 }
@@ -99,6 +103,8 @@ pub struct ControllerCounts {
     pub nonfinite_actions: u64,
     pub getup_retries: u64,
     pub missed_ticks: u64,
+    /// Real time only.
+    pub wake_lateness_us: Option<Lateness>,
 }
 
 impl From<&ControllerReport> for ControllerCounts {
@@ -111,6 +117,7 @@ impl From<&ControllerReport> for ControllerCounts {
             nonfinite_actions: c.nonfinite_actions,
             getup_retries: c.getup_retries,
             missed_ticks: c.missed_ticks,
+            wake_lateness_us: c.wake_lateness_us,
         }
     }
 }
@@ -169,7 +176,19 @@ impl fmt::Display for MatchReport {
             self.unrecovered_falls,
             self.falls_pending,
             self.real_time_factor
-        )
+        )?;
+        for (i, r) in self.robots.iter().enumerate() {
+            if let Some(c) = &r.controller
+                && let Some(l) = &c.wake_lateness_us
+            {
+                write!(
+                    f,
+                    "; controller {i}: {} missed ticks, wake-up lateness p99 {:.0} µs, p99.9 {:.0} µs",
+                    c.missed_ticks, l.p99, l.p999
+                )?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -237,6 +256,7 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
             )
     };
 
+    let load = args.load.then(CpuLoad::start);
     let started = Instant::now();
     let feed = Arc::new(Mutex::new(Feed::default()));
     let start = |argv: &Argv| -> anyhow::Result<Child> {
@@ -296,6 +316,9 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
         std::thread::sleep(Duration::from_millis(10));
     };
     drop(view);
+    if let Some(l) = load {
+        l.stop();
+    }
     for (i, c) in controllers.iter().enumerate() {
         if exited[i].is_none() {
             terminate(c);

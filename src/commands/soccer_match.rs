@@ -59,6 +59,10 @@ pub struct Args {
     /// Both controllers show their BSKN the real ball, not the planned approach.
     #[arg(long)]
     pub no_plan: bool,
+    /// Run a CPU-load generator, one busy thread per core, for the whole match (real time
+    /// under load: each controller's missed ticks and wake-up lateness are in the report).
+    #[arg(long)]
+    pub load: bool,
     /// No status lines.
     #[arg(long)]
     pub quiet: bool,
@@ -89,6 +93,7 @@ impl Args {
             // In a terminal the match is drawn; otherwise a status line per second.
             live_view: !self.json && std::io::stdout().is_terminal(),
             wall_limit_s: None,
+            load: self.load,
         }
     }
 }

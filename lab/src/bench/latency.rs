@@ -3,8 +3,6 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, ensure};
 use hdrhistogram::Histogram;
@@ -12,6 +10,7 @@ use serde::Serialize;
 use tinker_sim::process::hops::Percentiles;
 
 use super::pingpong::{self, Transport};
+use crate::load::CpuLoad;
 use crate::machine::Machine;
 use crate::run::{self, RunOptions, Supervised};
 
@@ -65,42 +64,6 @@ pub struct LatencyReport {
     pub machine: LatencyMachine,
 }
 
-struct Load {
-    stop: Arc<AtomicBool>,
-    threads: Vec<std::thread::JoinHandle<()>>,
-}
-
-impl Load {
-    fn start() -> Self {
-        let stop = Arc::new(AtomicBool::new(false));
-        let n = std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(2);
-        let threads = (0..n)
-            .map(|_| {
-                let stop = Arc::clone(&stop);
-                std::thread::spawn(move || {
-                    let mut x = 0u64;
-                    while !stop.load(Ordering::Relaxed) {
-                        for i in 0..10_000u64 {
-                            x = x.wrapping_mul(6364136223846793005).wrapping_add(i);
-                        }
-                        std::hint::black_box(x);
-                    }
-                })
-            })
-            .collect();
-        Self { stop, threads }
-    }
-
-    fn stop(self) {
-        self.stop.store(true, Ordering::Relaxed);
-        for t in self.threads {
-            let _ = t.join();
-        }
-    }
-}
-
 /// Rebuilds a histogram from the sim's (value ns, count) pairs.
 fn histogram_from_pairs(pairs: &[[u64; 2]]) -> Histogram<u64> {
     let mut h = Histogram::<u64>::new_with_bounds(1, 60_000_000_000, 3).expect("valid bounds");
@@ -121,7 +84,7 @@ pub fn run(args: LatencyOptions) -> anyhow::Result<LatencyReport> {
         args.round_trips >= 100,
         "--round-trips must be at least 100"
     );
-    let load = args.load.then(Load::start);
+    let load = args.load.then(CpuLoad::start);
 
     // 1. The real loop.
     let robot = format!("bench{}", std::process::id());
