@@ -285,21 +285,27 @@ fn sample(started: Instant) -> Sample {
     }
 }
 
-/// Samples on a thread of its own until stopped; returns the samples taken.
+/// Samples are taken until this long before the wall-clock limit: after it the children are
+/// being stopped, and a process closing its ports is not a leak.
+const SAMPLING_ENDS_BEFORE_LIMIT: Duration = Duration::from_secs(1);
+
+/// Samples on a thread of its own until stopped, or until the run's end is near; returns the
+/// samples taken.
 struct Sampler {
     stop: Arc<AtomicBool>,
     thread: std::thread::JoinHandle<Vec<Sample>>,
 }
 
 impl Sampler {
-    fn start(every: Duration) -> Self {
+    fn start(every: Duration, limit: Duration) -> Self {
+        let until = limit.saturating_sub(SAMPLING_ENDS_BEFORE_LIMIT);
         let stop = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&stop);
         let thread = std::thread::spawn(move || {
             let started = Instant::now();
             let mut samples = Vec::new();
             let mut next = started + every;
-            while !flag.load(Ordering::Relaxed) {
+            while !flag.load(Ordering::Relaxed) && started.elapsed() < until {
                 if Instant::now() >= next {
                     let s = sample(started);
                     // Before the children are up, or after they ended, there is nothing to see.
@@ -433,7 +439,10 @@ pub fn run(options: SoakOptions) -> anyhow::Result<SoakReport> {
         "--sample-every-s must be at least 0.5 and at most the soak's length, got {}",
         options.sample_every_s
     );
-    let sampler = Sampler::start(Duration::from_secs_f64(options.sample_every_s));
+    let sampler = Sampler::start(
+        Duration::from_secs_f64(options.sample_every_s),
+        Duration::from_secs_f64(options.minutes * 60.0),
+    );
     let outcome = play(&options, options.minutes * 60.0);
     let samples = sampler.finish();
     let outcome = outcome?;
