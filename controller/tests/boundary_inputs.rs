@@ -6,11 +6,11 @@ mod common;
 
 use std::path::Path;
 
-use common::{assert_safe, fuzz_cases, shipped_controller, standing};
+use common::{feed_safely, fuzz_cases, shipped_controller, standing};
 use proptest::prelude::*;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, shipped_asset};
 use tinker_controller::onnx::load_policy_bytes;
-use tinker_controller::{Controller, TickConfig, TickInput, ZeroPolicy};
+use tinker_controller::{Controller, TickConfig, ZeroPolicy};
 use tinker_shared::RobotState;
 use tinker_shared::messages::state_flags;
 
@@ -29,18 +29,6 @@ fn on_the_field(seq: u64) -> RobotState {
     s.target_goal = [3.0, 0.0];
     s.own_goal = [-3.0, 0.0];
     s
-}
-
-fn feed(c: &mut Controller, states: &[RobotState]) {
-    for (k, s) in states.iter().enumerate() {
-        let cmd = c.tick(&TickInput {
-            state: Some(s),
-            now_ns: s.publish_time_ns.saturating_add(1_000_000),
-            tick: k as u64 + 2,
-            missed_ticks: 0,
-        });
-        assert_safe(&cmd);
-    }
 }
 
 /// Flips, overwrites or truncates bytes of `valid` at the given (position, value) pairs.
@@ -80,9 +68,9 @@ proptest! {
             proptest::collection::vec(any::<u8>(), STATE_BYTES), 1..20),
     ) {
         let mut c = shipped_controller();
-        feed(&mut c, &[on_the_field(1)]);
+        feed_safely(&mut c, &[on_the_field(1)]);
         let states: Vec<RobotState> = raw.iter().map(|b| state_from(b)).collect();
-        feed(&mut c, &states);
+        feed_safely(&mut c, &states);
     }
 
     #[test]
@@ -103,7 +91,7 @@ proptest! {
                 state_from(&bytes)
             })
             .collect();
-        feed(&mut c, &states);
+        feed_safely(&mut c, &states);
     }
 
     #[test]
@@ -122,7 +110,7 @@ proptest! {
         if let Ok((policy, _)) = load_policy_bytes(Path::new("mutated.onnx"), &bytes) {
             let mut c = Controller::new(TickConfig::walking(), policy, Box::new(ZeroPolicy));
             let states: Vec<RobotState> = (1..=30).map(on_the_field).collect();
-            feed(&mut c, &states);
+            feed_safely(&mut c, &states);
         }
     }
 }

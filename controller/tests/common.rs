@@ -56,6 +56,30 @@ pub fn assert_safe(cmd: &JointCommand) {
     assert!(tinker_shared::messages::WireServoMode::from_code(cmd.mode).is_some());
 }
 
+/// Ticks on each of `states` (whatever they hold) and checks every command is safe.
+pub fn feed_safely(c: &mut Controller, states: &[RobotState]) {
+    for (k, s) in states.iter().enumerate() {
+        let cmd = c.tick(&TickInput {
+            state: Some(s),
+            now_ns: s.publish_time_ns.saturating_add(1_000_000),
+            tick: k as u64 + 2,
+            missed_ticks: 0,
+        });
+        assert_safe(&cmd);
+    }
+}
+
+/// `s` with the ball seen 1.5 m away, at a bearing that turns with `k`, and both goals known:
+/// every phase of the planned approach comes up as `k` runs.
+pub fn with_ball(mut s: RobotState, k: u64) -> RobotState {
+    let a = k as f64 * 0.37;
+    s.flags |= tinker_shared::messages::state_flags::BALL_VALID;
+    s.ball_position = [1.5 * a.cos(), 1.5 * a.sin()];
+    s.target_goal = [3.0, 0.5];
+    s.own_goal = [-3.0, 0.5];
+    s
+}
+
 /// Cases per property over inputs from outside: `TINKER_FUZZ_CASES` if set (the long pass in
 /// BENCHMARKS), else `default` (the short pass CI runs).
 pub fn fuzz_cases(default: u32) -> u32 {

@@ -9,15 +9,6 @@ use common::ALLOCATIONS;
 #[global_allocator]
 static GLOBAL: common::Counting = common::Counting;
 
-fn with_ball(mut s: tinker_shared::RobotState, k: u64) -> tinker_shared::RobotState {
-    let a = k as f64 * 0.37;
-    s.flags |= tinker_shared::messages::state_flags::BALL_VALID;
-    s.ball_position = [1.5 * a.cos(), 1.5 * a.sin()];
-    s.target_goal = [3.0, 0.5];
-    s.own_goal = [-3.0, 0.5];
-    s
-}
-
 #[test]
 fn tick_allocates_nothing_in_steady_state() {
     let mut c = common::controller();
@@ -29,7 +20,7 @@ fn tick_allocates_nothing_in_steady_state() {
             _ if k > 3000 => common::tilted(k, 90.0),
             0 => common::standing(k),
             // The ball seen, all round the robot: every phase of the planned approach.
-            4 => with_ball(common::standing(k), k),
+            4 => common::with_ball(common::standing(k), k),
             1 | 2 => common::tilted(k, 60.0),
             _ => {
                 let mut s = common::standing(k);

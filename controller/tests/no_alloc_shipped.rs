@@ -50,15 +50,6 @@ fn shipped(relative: &str) -> (Counted, Arc<AtomicU64>, Arc<AtomicU64>) {
     (counted, calls, nonzero)
 }
 
-fn with_ball(mut s: tinker_shared::RobotState, k: u64) -> tinker_shared::RobotState {
-    let a = k as f64 * 0.37;
-    s.flags |= tinker_shared::messages::state_flags::BALL_VALID;
-    s.ball_position = [1.5 * a.cos(), 1.5 * a.sin()];
-    s.target_goal = [3.0, 0.5];
-    s.own_goal = [-3.0, 0.5];
-    s
-}
-
 #[test]
 fn the_shipped_policies_tick_without_allocating_through_a_fall_and_a_rise() {
     let (bskn, bskn_calls, bskn_nonzero) = shipped(DEFAULT_BSKN);
@@ -69,7 +60,7 @@ fn the_shipped_policies_tick_without_allocating_through_a_fall_and_a_rise() {
     let mut states = Vec::new();
     for k in 1..=2000u64 {
         let s = match (k / 250) % 4 {
-            0 | 2 => with_ball(common::standing(k), k),
+            0 | 2 => common::with_ball(common::standing(k), k),
             _ => common::tilted(k, 90.0),
         };
         states.push(s);

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{PERIOD, assert_safe, controller, standing, tick, tilted};
+use common::{PERIOD, controller, feed_safely, standing, tick, tilted};
 use proptest::prelude::*;
 use tinker_controller::TickInput;
 use tinker_shared::messages::{WirePolicy, WirePosture, WireServoMode};
@@ -228,15 +228,7 @@ proptest! {
         let mut c = controller();
         // Start from a good state so the tick has a pose to hold, then feed anything.
         tick(&mut c, &standing(1));
-        for (k, s) in states.iter().enumerate() {
-            let cmd = c.tick(&TickInput {
-                state: Some(s),
-                now_ns: s.publish_time_ns.saturating_add(1_000_000),
-                tick: k as u64 + 2,
-                missed_ticks: 0,
-            });
-            assert_safe(&cmd);
-        }
+        feed_safely(&mut c, &states);
     }
 }
 
