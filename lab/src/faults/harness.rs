@@ -198,6 +198,24 @@ pub struct Finished {
 }
 
 impl Drill<'_, '_> {
+    /// Watches until `seen` holds for what the monitor has seen, or `timeout` passes: a drill
+    /// waits on the event it needs, not on a guess of how long a loaded machine takes to get
+    /// there. True if it held.
+    pub fn watch_until(
+        &mut self,
+        timeout: Duration,
+        seen: impl Fn(&[SeenState], &[SeenCommand]) -> bool,
+    ) -> anyhow::Result<bool> {
+        let end = Instant::now() + timeout;
+        while Instant::now() < end {
+            self.watch(Duration::from_millis(10))?;
+            if seen(&self.states, &self.commands) {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
     /// Drains the monitor for `duration`, keeping what it sees.
     pub fn watch(&mut self, duration: Duration) -> anyhow::Result<()> {
         let end = Instant::now() + duration;

@@ -77,18 +77,21 @@ fn degraded(s: &SeenState) -> bool {
 
 fn kill_controller(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
-    let mut drill = h.start(Pacing::Realtime, 4.0, &[])?;
+    // The simulator's run is only an upper bound: the drill stops it once it has seen what it
+    // needs, however long the new controller took to start on a loaded machine.
+    let mut drill = h.start(Pacing::Realtime, 60.0, &[])?;
     drill.watch(Duration::from_millis(1200))?;
     let killed_at = drill.kill_controller();
     drill.watch(Duration::from_millis(1000))?;
     let restarted_at = drill.restart_controller(Pacing::Realtime)?;
+    drill.watch_until(GRACE, |_, cmds| cmds.iter().any(|c| c.at_ns > restarted_at))?;
     drill.watch(Duration::from_millis(1500))?;
     let Finished {
         sim: sim_report,
         controller: ctl_report,
         states,
         commands: cmds,
-    } = drill.finish(GRACE, Duration::from_millis(200))?;
+    } = drill.finish(Duration::ZERO, Duration::from_millis(200))?;
     counts(&mut r, &sim_report, &ctl_report);
 
     // Detection: silent periods between the last command and the watchdog's trip. A state
