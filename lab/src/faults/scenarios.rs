@@ -339,10 +339,13 @@ fn corrupt_states(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let injected = sim.injected.corrupted_rejectable;
     let jumps = sim.injected.seq_jumps;
     let rejected = ctl.rejected_states;
-    let missing = ctl.rejected.missing;
+    let c = &ctl.rejected;
+    // The rejections a corruption can cause; "missing" (before the first state) and "stale"
+    // (a state read late on a loaded machine) are counted, but are not the injection's.
+    let for_corruption = c.layout + c.non_finite + c.out_of_range + c.seq_rewind;
     let skipped = ctl.states_skipped;
     r.notes.push(format!(
-        "injected {injected} rejectable (NaN {}, Inf {}, huge {}, layout {}, rewind {}) + {jumps} seq jumps; controller rejected {rejected} (layout {}, non-finite {}, range {}, rewind {}), saw {skipped} seqs skipped",
+        "injected {injected} rejectable (NaN {}, Inf {}, huge {}, layout {}, rewind {}) + {jumps} seq jumps; controller rejected {rejected} (layout {}, non-finite {}, range {}, rewind {}, stale {}, before the first state {}), saw {skipped} seqs skipped",
         sim.injected.nan,
         sim.injected.infinity,
         sim.injected.huge,
@@ -352,13 +355,15 @@ fn corrupt_states(h: &Harness) -> anyhow::Result<ScenarioResult> {
         ctl.rejected.non_finite,
         ctl.rejected.out_of_range,
         ctl.rejected.seq_rewind,
+        ctl.rejected.stale,
+        ctl.rejected.missing,
     ));
     r.detected_after_ticks = Some(0);
     r.safe_action = "bad samples rejected; last targets held, Damping after 3 in a row".into();
     r.recovered = !sim.fell;
-    // Every rejectable corruption is rejected (the very first "missing" tick before data is not
-    // a corruption), and every seq jump shows up as a counted gap.
-    r.passed = safe(&r) && rejected - missing == injected && skipped >= jumps * 999 && r.recovered;
+    // Every rejectable corruption is rejected as one, and every seq jump shows up as a counted
+    // gap.
+    r.passed = safe(&r) && for_corruption == injected && skipped >= jumps * 999 && r.recovered;
     Ok(r)
 }
 
