@@ -4,7 +4,7 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Busy threads, one per core, at normal priority and with no CPU affinity, until stopped.
+/// Busy threads, one per core, at normal priority and with no CPU affinity, until dropped.
 pub struct CpuLoad {
     stop: Arc<AtomicBool>,
     threads: Vec<std::thread::JoinHandle<()>>,
@@ -32,16 +32,9 @@ impl CpuLoad {
             .collect();
         Self { stop, threads }
     }
-
-    /// The number of busy threads.
-    pub fn threads(&self) -> usize {
-        self.threads.len()
-    }
-
-    /// Stops and joins the threads (as dropping it does, on every path out).
-    pub fn stop(self) {}
 }
 
+/// Dropping the load stops and joins its threads, on every path out.
 impl Drop for CpuLoad {
     fn drop(&mut self) {
         self.stop.store(true, Ordering::Relaxed);

@@ -316,9 +316,7 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
         std::thread::sleep(Duration::from_millis(10));
     };
     drop(view);
-    if let Some(l) = load {
-        l.stop();
-    }
+    drop(load);
     for (i, c) in controllers.iter().enumerate() {
         if exited[i].is_none() {
             terminate(c);

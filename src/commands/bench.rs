@@ -106,14 +106,12 @@ pub fn run(bench: Bench) -> anyhow::Result<()> {
                 load: a.load,
                 round_trips: a.round_trips,
                 no_baselines: a.no_baselines,
-                bskn: match &a.bskn {
-                    None => None,
-                    Some(given) => Some(tinker_lab::options::required_policy(
-                        given,
-                        tinker_controller::app::DEFAULT_BSKN,
-                        "bskn",
-                    )?),
-                },
+                // `--bskn` alone: the shipped network (checked by the benchmark).
+                bskn: a.bskn.map(|given| {
+                    given.unwrap_or_else(|| {
+                        tinker_lab::options::default_asset(tinker_controller::app::DEFAULT_BSKN)
+                    })
+                }),
                 plot: a.plot,
                 markdown: a.markdown,
             })?;

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, ensure};
 use hdrhistogram::Histogram;
 use serde::Serialize;
+use tinker_controller::app::DEFAULT_BSKN;
 use tinker_sim::process::hops::Percentiles;
 
 use super::pingpong::{self, Transport};
@@ -28,8 +29,8 @@ pub struct LatencyOptions {
     /// Round trips per polling baseline (blocking ones get a quarter).
     pub round_trips: u64,
     pub no_baselines: bool,
-    /// The controller ticks this BSKN (checked before the loop starts) instead of the zero
-    /// residual, so `compute_us` is the cost of the real network's forward pass.
+    /// The controller ticks this BSKN (loaded and checked here, before the loop starts)
+    /// instead of the zero residual, so `compute_us` is the cost of the real network.
     pub bskn: Option<PathBuf>,
     /// Write the latency CDF of every hop and baseline to this PNG.
     pub plot: Option<PathBuf>,
@@ -105,7 +106,7 @@ pub fn run(args: LatencyOptions) -> anyhow::Result<LatencyReport> {
     ];
     let mut extra_ctl: Vec<String> = Vec::new();
     if let Some(path) = &args.bskn {
-        tinker_controller::onnx::load_policy(path)?;
+        crate::options::required_policy(&Some(path.clone()), DEFAULT_BSKN, "bskn")?;
         extra_ctl.extend(["--bskn".into(), path.display().to_string()]);
     }
     if args.rt {
@@ -147,9 +148,7 @@ pub fn run(args: LatencyOptions) -> anyhow::Result<LatencyReport> {
             baselines.insert(t.key(), h);
         }
     }
-    if let Some(l) = load {
-        l.stop();
-    }
+    drop(load);
 
     let hops: BTreeMap<String, Percentiles> = hop_hists
         .iter()
