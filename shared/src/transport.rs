@@ -389,6 +389,7 @@ pub struct MonitorPorts {
     command_name: String,
     states: Subscriber<Ipc, RobotState, ()>,
     commands: Subscriber<Ipc, JointCommand, ()>,
+    state_service: PortFactory<Ipc, RobotState, ()>,
     pub state_seq: SeqTracker,
     pub command_seq: SeqTracker,
 }
@@ -404,9 +405,20 @@ impl MonitorPorts {
             command_name: s.command_name,
             states,
             commands,
+            state_service: s.states,
             state_seq: SeqTracker::default(),
             command_seq: SeqTracker::default(),
         })
+    }
+
+    /// Subscribers of the robot's states besides this monitor: a controller that has come up
+    /// (its subscriber exists once it is ready to read).
+    pub fn other_state_readers(&self) -> usize {
+        use iceoryx2::service::port_factory::PortFactory as _;
+        self.state_service
+            .dynamic_config()
+            .number_of_subscribers()
+            .saturating_sub(1)
     }
 
     /// Calls `f` for every state received since the last call.

@@ -143,8 +143,8 @@ impl<'r> Harness<'r> {
         let _ = child.wait();
     }
 
-    /// The start every drill shares: a monitor on both services, the controller, a moment for
-    /// its services to come up, then the simulator for `seconds` with `sim_flags`.
+    /// The start every drill shares: a monitor on both services, the controller, a wait until
+    /// its state subscriber exists, then the simulator for `seconds` with `sim_flags`.
     pub fn start(
         &self,
         pacing: Pacing,
@@ -152,8 +152,8 @@ impl<'r> Harness<'r> {
         sim_flags: &[&str],
     ) -> anyhow::Result<Drill<'_, 'r>> {
         let monitor = MonitorPorts::open(&self.robot, &format!("{}-monitor", self.robot))?;
-        let controller = self.controller(pacing, &[])?;
-        settle();
+        let mut controller = self.controller(pacing, &[])?;
+        wait_for_controller(&monitor, &mut controller)?;
         let sim = self.sim(pacing, seconds, sim_flags)?;
         Ok(Drill {
             harness: self,
@@ -174,9 +174,26 @@ impl Drop for Harness<'_> {
     }
 }
 
-/// Lets the controller's services come up before the simulator starts publishing.
-fn settle() {
-    std::thread::sleep(Duration::from_millis(150));
+/// How long a controller may take to open its services before the drill gives up on it.
+const CONTROLLER_START_LIMIT: Duration = Duration::from_secs(20);
+
+/// Waits until the controller reads the state service, so the simulator's first states are
+/// not published to nobody; an error if it exits or does not get there in time.
+fn wait_for_controller(monitor: &MonitorPorts, controller: &mut Child) -> anyhow::Result<()> {
+    let end = Instant::now() + CONTROLLER_START_LIMIT;
+    while monitor.other_state_readers() == 0 {
+        if let Some(status) = controller.try_wait()? {
+            anyhow::bail!("the controller exited before it opened its services ({status})");
+        }
+        if Instant::now() > end {
+            anyhow::bail!(
+                "the controller did not open its services within {} s",
+                CONTROLLER_START_LIMIT.as_secs()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    Ok(())
 }
 
 /// One drill under way: its two processes and what the monitor has seen of them.

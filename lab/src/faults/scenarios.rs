@@ -75,17 +75,31 @@ fn degraded(s: &SeenState) -> bool {
     s.flags & state_flags::SERVOS_DEGRADED != 0
 }
 
+/// The loop has run for a second: a hundred commands seen. Drills wait on this, not on a
+/// guess of how long a loaded machine takes to get there.
+fn loop_running(_: &[SeenState], commands: &[SeenCommand]) -> bool {
+    commands.len() >= 100
+}
+
 fn kill_controller(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
     // The simulator's run is only an upper bound: the drill stops it once it has seen what it
     // needs, however long the new controller took to start on a loaded machine.
     let mut drill = h.start(Pacing::Realtime, 60.0, &[])?;
-    drill.watch(Duration::from_millis(1200))?;
+    drill.watch_until(GRACE, loop_running)?;
     let killed_at = drill.kill_controller();
+    // The outage: a second without a controller.
     drill.watch(Duration::from_millis(1000))?;
     let restarted_at = drill.restart_controller(Pacing::Realtime)?;
-    drill.watch_until(GRACE, |_, cmds| cmds.iter().any(|c| c.at_ns > restarted_at))?;
-    drill.watch(Duration::from_millis(1500))?;
+    drill.watch_until(GRACE, |states, cmds| {
+        cmds.iter()
+            .find(|c| c.at_ns > restarted_at)
+            .is_some_and(|first| {
+                states
+                    .iter()
+                    .any(|s| s.at_ns >= first.at_ns && !degraded(s) && s.servo_mode == ACTIVE)
+            })
+    })?;
     let Finished {
         sim: sim_report,
         controller: ctl_report,
@@ -145,12 +159,16 @@ fn kill_controller(h: &Harness) -> anyhow::Result<ScenarioResult> {
 fn kill_sim(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
     let mut drill = h.start(Pacing::Realtime, 30.0, &[])?;
-    drill.watch(Duration::from_millis(1200))?;
+    drill.watch_until(GRACE, loop_running)?;
     let killed_at = drill.kill_sim();
+    // The outage: a second without a simulator.
     drill.watch(Duration::from_millis(1000))?;
     let alive = drill.controller_alive()?;
     let restarted_at = drill.restart_sim(Pacing::Realtime, 1.5)?;
-    drill.watch(Duration::from_millis(1800))?;
+    drill.watch_until(GRACE, |_, cmds| {
+        cmds.iter()
+            .any(|c| c.at_ns >= restarted_at && c.mode == ACTIVE)
+    })?;
     let Finished {
         sim: sim_report,
         controller: ctl_report,
@@ -222,7 +240,8 @@ fn kill_sim(h: &Harness) -> anyhow::Result<ScenarioResult> {
 fn stale_shm(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
     let mut drill = h.start(Pacing::Realtime, 30.0, &[])?;
-    drill.watch(Duration::from_millis(800))?;
+    // Both nodes up and the loop closed: the controller's commands are coming.
+    drill.watch_until(Duration::from_secs(20), |_, commands| commands.len() >= 20)?;
     let (sim_pid, controller_pid) = drill.pids();
     let ours = [format!("-{sim_pid}"), format!("-{controller_pid}")];
     let is_ours = |name: &String| ours.iter().any(|suffix| name.ends_with(suffix.as_str()));
@@ -471,7 +490,7 @@ fn pushes(h: &Harness) -> anyhow::Result<ScenarioResult> {
 fn rogue_publisher(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
     let mut drill = h.start(Pacing::Realtime, 2.0, &[])?;
-    drill.watch(Duration::from_millis(500))?;
+    drill.watch_until(GRACE, |_, cmds| cmds.len() >= 50)?;
     let rogue = Argv::controller(&h.robot, Pacing::Realtime)
         .opt("--seconds", 1)
         .command()?
@@ -508,12 +527,20 @@ fn rogue_publisher(h: &Harness) -> anyhow::Result<ScenarioResult> {
 fn controller_stall(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
     let mut drill = h.start(Pacing::Realtime, 3.0, &[])?;
-    drill.watch(Duration::from_millis(1200))?;
+    // A second of commands before the stall, then the stall itself (50 ms, the fault), then a
+    // second of commands after it (the simulator runs 3 s: 300 ticks).
+    drill.watch_until(GRACE, loop_running)?;
     drill.signal_controller(libc::SIGSTOP);
     let stopped_at = monotonic_ns();
     std::thread::sleep(Duration::from_millis(50));
     drill.signal_controller(libc::SIGCONT);
-    drill.watch(Duration::from_millis(1300))?;
+    drill.watch_until(GRACE, |_, commands| {
+        commands
+            .iter()
+            .filter(|c| c.publish_time_ns > stopped_at)
+            .count()
+            >= 100
+    })?;
     let Finished {
         sim: sim_report,
         controller: ctl_report,
