@@ -3,9 +3,12 @@
 //! command that starts them, and their final reports read back as the typed structs they
 //! printed ([`read_report`]) — a missing report is `None`, never a row of zeros.
 
+use std::collections::HashMap;
 use std::fmt::Display;
 use std::io::Read;
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::{Child, ChildStdout, Command, ExitStatus, Stdio};
+use std::sync::Mutex;
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
@@ -114,12 +117,9 @@ impl Argv {
     /// Starts this binary with these arguments: stdin closed, stdout piped (the report),
     /// stderr as given.
     pub fn start(&self, stderr: Stdio) -> anyhow::Result<Child> {
-        self.command()?
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(stderr)
-            .spawn()
-            .with_context(|| format!("starting tinker {}", self.0.join(" ")))
+        let mut command = self.command()?;
+        command.stdin(Stdio::null()).stderr(stderr);
+        start_reporting(command).with_context(|| format!("starting tinker {}", self.0.join(" ")))
     }
 
     /// This binary with these arguments, not started.
@@ -225,6 +225,31 @@ pub fn terminate(child: &Child) {
     signal(child, libc::SIGTERM);
 }
 
+/// Readers of the reports of the children [`start_reporting`] started, by process id.
+static REPORTS: Mutex<Option<HashMap<u32, JoinHandle<std::io::Result<String>>>>> = Mutex::new(None);
+
+/// Starts `command` with its stdout piped to a thread that reads it to the end as it comes: a
+/// report larger than the pipe's buffer (64 kB; an hour-long match's is more) must not block
+/// the child while its supervisor waits for it to exit. [`read_report`] collects it.
+pub fn start_reporting(mut command: Command) -> std::io::Result<Child> {
+    let mut child = command.stdout(Stdio::piped()).spawn()?;
+    if let Some(out) = child.stdout.take() {
+        let reader = std::thread::spawn(move || read_all(out));
+        REPORTS
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+            .get_or_insert_with(HashMap::new)
+            .insert(child.id(), reader);
+    }
+    Ok(child)
+}
+
+fn read_all(mut out: ChildStdout) -> std::io::Result<String> {
+    let mut text = String::new();
+    out.read_to_string(&mut text)?;
+    Ok(text)
+}
+
 /// The report a child printed on stdout, read to its end: `None` if it printed nothing (it was
 /// killed, or failed before reporting); an error naming `which` if it printed something that
 /// is not a `T`.
@@ -232,11 +257,19 @@ pub fn read_report<T: DeserializeOwned>(
     child: &mut Child,
     which: &str,
 ) -> anyhow::Result<Option<T>> {
-    let mut text = String::new();
-    if let Some(out) = child.stdout.as_mut() {
-        out.read_to_string(&mut text)
-            .with_context(|| format!("reading the {which}'s report"))?;
+    let reader = REPORTS
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+        .as_mut()
+        .and_then(|readers| readers.remove(&child.id()));
+    let text = match (reader, child.stdout.take()) {
+        (Some(reader), _) => reader
+            .join()
+            .map_err(|_| anyhow::anyhow!("the reader of the {which}'s report panicked"))?,
+        (None, Some(out)) => read_all(out),
+        (None, None) => Ok(String::new()),
     }
+    .with_context(|| format!("reading the {which}'s report"))?;
     let text = text.trim();
     if text.is_empty() {
         return Ok(None);
@@ -340,5 +373,33 @@ mod tests {
         );
         let silent = ChildFailed::ended("simulator", &ExitStatus::from_raw(0), None);
         assert_eq!(silent.to_string(), "the simulator ended without a report");
+    }
+
+    /// A report larger than a pipe's buffer: the child exits without anyone waiting on its
+    /// stdout, and the report arrives whole.
+    #[test]
+    fn a_report_larger_than_the_pipe_does_not_block_the_child() {
+        let mut command = Command::new("sh");
+        command.args([
+            "-c",
+            "printf '\"'; head -c 300000 /dev/zero | tr '\\0' a; printf '\"'",
+        ]);
+        let mut child = start_reporting(command).expect("sh starts");
+        let end = Instant::now() + Duration::from_secs(20);
+        let status = loop {
+            if let Some(status) = child.try_wait().expect("try_wait") {
+                break Some(status);
+            }
+            if Instant::now() > end {
+                break None;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        assert!(
+            status.is_some_and(|s| s.success()),
+            "the child did not exit: {status:?}"
+        );
+        let report: Option<String> = read_report(&mut child, "child").expect("a JSON string");
+        assert_eq!(report.map(|r| r.len()), Some(300_000));
     }
 }
