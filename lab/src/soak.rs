@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::ensure;
 use serde::Serialize;
-use tinker_shared::transport::IpcFiles;
+use tinker_shared::transport::{self, IpcFiles};
 
 use crate::SimFiles;
 use crate::run::{self, RunOptions};
@@ -69,6 +69,10 @@ pub struct Sample {
     pub shm_files: u64,
     /// Entries under iceoryx2's root directory (service and node records).
     pub service_files: u64,
+    /// iceoryx2 nodes on the machine that are not this soak's (not named after its pid or a
+    /// child's): another iceoryx2 program. The file counts are machine-wide, so they judge the
+    /// soak only while this stays constant.
+    pub other_nodes: u64,
 }
 
 /// A figure over the soak: at the first sample at or after one minute (the last sample if the
@@ -265,7 +269,7 @@ fn fd_count(pid: u32) -> Option<u64> {
 }
 
 fn sample(started: Instant) -> Sample {
-    let processes = children()
+    let processes: Vec<ProcessSample> = children()
         .into_iter()
         .filter_map(|(pid, role)| {
             Some(ProcessSample {
@@ -277,11 +281,22 @@ fn sample(started: Instant) -> Sample {
         })
         .collect();
     let files = IpcFiles::now();
+    let ours: Vec<String> = processes
+        .iter()
+        .map(|p| p.pid)
+        .chain(std::iter::once(std::process::id()))
+        .map(|pid| format!("-{pid}"))
+        .collect();
+    let other_nodes = transport::node_names()
+        .iter()
+        .filter(|name| !ours.iter().any(|suffix| name.ends_with(suffix.as_str())))
+        .count() as u64;
     Sample {
         wall_s: started.elapsed().as_secs_f64(),
         processes,
         shm_files: files.shm,
         service_files: files.root,
+        other_nodes,
     }
 }
 
@@ -474,11 +489,20 @@ pub fn run(options: SoakOptions) -> anyhow::Result<SoakReport> {
             problems.push(format!("{role}: open files changed after the first minute"));
         }
     }
-    if !Over::constant_after_1min(&shm) {
-        problems.push("iceoryx2 files in /dev/shm changed after the first minute".into());
-    }
-    if !Over::constant_after_1min(&service) {
-        problems.push("iceoryx2 service records changed after the first minute".into());
+    let others: Vec<(f64, u64)> = samples.iter().map(|s| (s.wall_s, s.other_nodes)).collect();
+    if !Over::constant_after_1min(&others) {
+        let (min, max) = Over::of(&others).map_or((0, 0), |o| (o.min, o.max));
+        problems.push(format!(
+            "the iceoryx2 file counts could not be judged: other iceoryx2 programs came and went \
+             during the soak ({min}–{max} nodes not the soak's); run it on an otherwise idle machine"
+        ));
+    } else {
+        if !Over::constant_after_1min(&shm) {
+            problems.push("iceoryx2 files in /dev/shm changed after the first minute".into());
+        }
+        if !Over::constant_after_1min(&service) {
+            problems.push("iceoryx2 service records changed after the first minute".into());
+        }
     }
     if outcome.lost > 0 {
         problems.push(format!("{} samples lost", outcome.lost));

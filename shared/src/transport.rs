@@ -523,6 +523,23 @@ fn count_files(dir: &std::path::Path) -> u64 {
         .sum()
 }
 
+/// Names of every iceoryx2 node on this machine, alive or dead (a node whose details cannot be
+/// read is listed as an empty name).
+pub fn node_names() -> Vec<String> {
+    use iceoryx2::node::{NodeState, NodeView};
+    let mut names = Vec::new();
+    let _ = Node::<Ipc>::list(Config::global_config(), |state| {
+        let name = match &state {
+            NodeState::Alive(view) => view.details().as_ref().map(|d| d.name().to_string()),
+            NodeState::Dead(view) => view.details().as_ref().map(|d| d.name().to_string()),
+            _ => None,
+        };
+        names.push(name.unwrap_or_default());
+        CallbackProgression::Continue
+    });
+    names
+}
+
 /// Names of the iceoryx2 nodes on this machine whose process died without cleaning up.
 pub fn dead_node_names() -> Vec<String> {
     use iceoryx2::node::{NodeState, NodeView};
