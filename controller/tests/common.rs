@@ -117,22 +117,41 @@ pub fn tick(c: &mut Controller, state: &RobotState) -> JointCommand {
     })
 }
 
-/// A global allocator that counts allocations (declare it with `#[global_allocator]` in a test
-/// binary of its own: the count is process-wide).
+/// A global allocator that counts the allocations of the threads that asked for it
+/// ([`count_this_thread`]; declare it with `#[global_allocator]` in a test binary of its own).
+/// Only those threads: the test harness's own threads allocate when they like, and counting
+/// them made the tests fail now and then (2–5 of 20 runs) with allocations the tick never made.
 pub struct Counting;
 
 pub static ALLOCATIONS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
+thread_local! {
+    static COUNTED_THREAD: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// From now on, the calling thread's allocations are counted in [`ALLOCATIONS`].
+pub fn count_this_thread() {
+    COUNTED_THREAD.with(|c| c.set(true));
+}
+
+fn counted() -> bool {
+    COUNTED_THREAD.try_with(|c| c.get()).unwrap_or(false)
+}
+
 unsafe impl std::alloc::GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        if counted() {
+            ALLOCATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
         unsafe { std::alloc::System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
         unsafe { std::alloc::System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        if counted() {
+            ALLOCATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
         unsafe { std::alloc::System.realloc(ptr, layout, new_size) }
     }
 }

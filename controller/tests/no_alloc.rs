@@ -11,6 +11,7 @@ static GLOBAL: common::Counting = common::Counting;
 
 #[test]
 fn tick_allocates_nothing_in_steady_state() {
+    common::count_this_thread();
     let mut c = common::controller();
     // Pre-build the inputs: standing, falling, fallen, bad, back up, and down long enough for
     // a get-up retry — every path of the tick.

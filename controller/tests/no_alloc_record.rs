@@ -17,6 +17,7 @@ static GLOBAL: common::Counting = common::Counting;
 
 #[test]
 fn recording_a_tick_allocates_nothing() {
+    common::count_this_thread();
     let path = std::env::temp_dir().join(format!("tinker-noalloc-{}.tlog", std::process::id()));
     let header = StreamHeader {
         robot: "test".into(),

@@ -52,6 +52,7 @@ fn shipped(relative: &str) -> (Counted, Arc<AtomicU64>, Arc<AtomicU64>) {
 
 #[test]
 fn the_shipped_policies_tick_without_allocating_through_a_fall_and_a_rise() {
+    common::count_this_thread();
     let (bskn, bskn_calls, bskn_nonzero) = shipped(DEFAULT_BSKN);
     let (frn, frn_calls, frn_nonzero) = shipped(DEFAULT_FRN);
     let mut c = Controller::new(TickConfig::walking(), Box::new(bskn), Box::new(frn));
