@@ -366,7 +366,7 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
     let policies = vec![format!("bskn: {}", bskn.name), format!("frn: {}", frn.name)];
     let mut controller = Controller::new(config, bskn.policy, frn.policy);
     controller.set_session(session);
-    let node_name = format!("tinker-controller-{}", std::process::id());
+    let node_name = tinker_shared::transport::process_node_name("controller");
     let mut ports = ControllerPorts::open(&args.robot, &node_name)?;
     let pacing = if args.lockstep {
         Pacing::Lockstep {

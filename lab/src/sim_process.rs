@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use anyhow::{Context, bail, ensure};
 use tinker_controller::app::stop_flag;
-use tinker_shared::transport::RobotPorts;
+use tinker_shared::transport::{self, RobotPorts};
 use tinker_sim::process::faults::{SensorFaults, WireFaultPlan};
 use tinker_sim::process::{self, SimPacing, SimRun};
 use tinker_sim::soccer::match_hook::{MatchHook, SoccerReport};
@@ -298,7 +298,7 @@ pub fn run(args: SimProcessOptions) -> anyhow::Result<SimProcessReport> {
             }
         }
     }
-    let node = format!("tinker-sim-{}", std::process::id());
+    let node = transport::process_node_name("sim");
     let run = SimRun {
         pacing: if args.lockstep {
             SimPacing::Lockstep

@@ -281,15 +281,14 @@ fn sample(started: Instant) -> Sample {
         })
         .collect();
     let files = IpcFiles::now();
-    let ours: Vec<String> = processes
+    let ours: Vec<u32> = processes
         .iter()
         .map(|p| p.pid)
         .chain(std::iter::once(std::process::id()))
-        .map(|pid| format!("-{pid}"))
         .collect();
     let other_nodes = transport::node_names()
         .iter()
-        .filter(|name| !ours.iter().any(|suffix| name.ends_with(suffix.as_str())))
+        .filter(|name| !ours.iter().any(|&pid| transport::is_node_of(name, pid)))
         .count() as u64;
     Sample {
         wall_s: started.elapsed().as_secs_f64(),

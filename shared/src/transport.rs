@@ -523,35 +523,40 @@ fn count_files(dir: &std::path::Path) -> u64 {
         .sum()
 }
 
+/// The node name of this process in `role` ("controller", "sim"): named after its pid, so a
+/// supervisor can tell its children's nodes from others' ([`is_node_of`]).
+pub fn process_node_name(role: &str) -> String {
+    format!("tinker-{role}-{}", std::process::id())
+}
+
+/// Whether a node named `name` belongs to process `pid` ([`process_node_name`]'s convention).
+pub fn is_node_of(name: &str, pid: u32) -> bool {
+    name.strip_suffix(&pid.to_string())
+        .is_some_and(|rest| rest.ends_with('-'))
+}
+
 /// Names of every iceoryx2 node on this machine, alive or dead (a node whose details cannot be
 /// read is listed as an empty name).
 pub fn node_names() -> Vec<String> {
-    use iceoryx2::node::{NodeState, NodeView};
-    let mut names = Vec::new();
-    let _ = Node::<Ipc>::list(Config::global_config(), |state| {
-        let name = match &state {
-            NodeState::Alive(view) => view.details().as_ref().map(|d| d.name().to_string()),
-            NodeState::Dead(view) => view.details().as_ref().map(|d| d.name().to_string()),
-            _ => None,
-        };
-        names.push(name.unwrap_or_default());
-        CallbackProgression::Continue
-    });
-    names
+    list_node_names(false)
 }
 
 /// Names of the iceoryx2 nodes on this machine whose process died without cleaning up.
 pub fn dead_node_names() -> Vec<String> {
+    list_node_names(true)
+}
+
+fn list_node_names(dead_only: bool) -> Vec<String> {
     use iceoryx2::node::{NodeState, NodeView};
     let mut names = Vec::new();
     let _ = Node::<Ipc>::list(Config::global_config(), |state| {
-        if let NodeState::Dead(view) = state {
-            let name = view
-                .details()
-                .as_ref()
-                .map(|d| d.name().to_string())
-                .unwrap_or_default();
-            names.push(name);
+        let (dead, details) = match &state {
+            NodeState::Alive(view) => (false, view.details().as_ref()),
+            NodeState::Dead(view) => (true, view.details().as_ref()),
+            _ => (false, None),
+        };
+        if dead || !dead_only {
+            names.push(details.map(|d| d.name().to_string()).unwrap_or_default());
         }
         CallbackProgression::Continue
     });
@@ -567,6 +572,16 @@ pub fn cleanup_dead_nodes(node_name: &str) -> Result<u64, TransportError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_node_belongs_to_the_process_it_is_named_after() {
+        let me = std::process::id();
+        assert!(is_node_of(&process_node_name("sim"), me));
+        assert!(is_node_of("tinker-controller-123", 123));
+        assert!(!is_node_of("tinker-controller-1123", 123));
+        assert!(!is_node_of("tinker-controller123", 123));
+        assert!(!is_node_of("", 123));
+    }
 
     #[test]
     fn a_missing_shared_memory_directory_is_named_with_what_to_do() {

@@ -243,8 +243,9 @@ fn stale_shm(h: &Harness) -> anyhow::Result<ScenarioResult> {
     // Both nodes up and the loop closed: the controller's commands are coming.
     drill.watch_until(Duration::from_secs(20), |_, commands| commands.len() >= 20)?;
     let (sim_pid, controller_pid) = drill.pids();
-    let ours = [format!("-{sim_pid}"), format!("-{controller_pid}")];
-    let is_ours = |name: &String| ours.iter().any(|suffix| name.ends_with(suffix.as_str()));
+    let is_ours = |name: &String| {
+        transport::is_node_of(name, sim_pid) || transport::is_node_of(name, controller_pid)
+    };
     drill.kill_sim();
     drill.kill_controller();
     let stale = transport::dead_node_names()
