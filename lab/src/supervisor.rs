@@ -3,7 +3,7 @@
 //! command that starts them, and their final reports read back as the typed structs they
 //! printed ([`read_report`]) — a missing report is `None`, never a row of zeros.
 
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 use std::fmt::Display;
 use std::io::Read;
 use std::process::{Child, ChildStdout, Command, ExitStatus, Stdio};
@@ -226,7 +226,15 @@ pub fn terminate(child: &Child) {
 }
 
 /// Readers of the reports of the children [`start_reporting`] started, by process id.
-static REPORTS: Mutex<Option<HashMap<u32, JoinHandle<std::io::Result<String>>>>> = Mutex::new(None);
+static REPORTS: Mutex<BTreeMap<u32, Reader>> = Mutex::new(BTreeMap::new());
+
+type Reader = JoinHandle<std::io::Result<String>>;
+
+fn reports() -> std::sync::MutexGuard<'static, BTreeMap<u32, Reader>> {
+    REPORTS
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
 
 /// Starts `command` with its stdout piped to a thread that reads it to the end as it comes: a
 /// report larger than the pipe's buffer (64 kB; an hour-long match's is more) must not block
@@ -235,13 +243,15 @@ pub fn start_reporting(mut command: Command) -> std::io::Result<Child> {
     let mut child = command.stdout(Stdio::piped()).spawn()?;
     if let Some(out) = child.stdout.take() {
         let reader = std::thread::spawn(move || read_all(out));
-        REPORTS
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
-            .get_or_insert_with(HashMap::new)
-            .insert(child.id(), reader);
+        reports().insert(child.id(), reader);
     }
     Ok(child)
+}
+
+/// Gives up a child's report (it was killed and its report is not wanted): its reader is let go
+/// and ends when the child's stdout closes.
+pub fn forget_report(child: &Child) {
+    reports().remove(&child.id());
 }
 
 fn read_all(mut out: ChildStdout) -> std::io::Result<String> {
@@ -257,11 +267,7 @@ pub fn read_report<T: DeserializeOwned>(
     child: &mut Child,
     which: &str,
 ) -> anyhow::Result<Option<T>> {
-    let reader = REPORTS
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner())
-        .as_mut()
-        .and_then(|readers| readers.remove(&child.id()));
+    let reader = reports().remove(&child.id());
     let text = match (reader, child.stdout.take()) {
         (Some(reader), _) => reader
             .join()

@@ -141,6 +141,7 @@ impl<'r> Harness<'r> {
         }
         crate::supervisor::terminate(&child);
         let _ = child.wait();
+        crate::supervisor::forget_report(&child);
     }
 
     /// The start every drill shares: a monitor on both services, the controller, a wait until
