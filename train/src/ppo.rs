@@ -12,7 +12,6 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::observation::OBS_DIM;
 
-use crate::dense::Work;
 use crate::env::{Env, Sampler, Task, Transition};
 use crate::net::{ActorCritic, RunningNorm};
 use crate::profile::{self, Phase, PhaseTimes};
@@ -128,8 +127,6 @@ struct Buffers {
     rollouts: Vec<Vec<Transition>>,
     columns: Batch,
     values: Vec<f32>,
-    /// The second thread's scratch for the values pass.
-    values_work: Work,
     raw: Vec<[f32; OBS_DIM]>,
     minibatch: Batch,
     ids: Vec<u32>,
@@ -288,32 +285,8 @@ impl<T: Task> Trainer<T> {
             c.actions.extend_from_slice(&t.action);
             c.old_logp.push(t.logp);
         }
-        let tv = Instant::now();
-        let split = cfg.threads >= 2 && n >= 2;
-        if split {
-            // The rows split between two threads (a row's value does not depend on the others).
-            let half = n / 2;
-            b.values.clear();
-            b.values.resize(n, 0.0);
-            let (obs_a, obs_b) = c.obs.split_at(half * OBS_DIM);
-            let (out_a, out_b) = b.values.split_at_mut(half);
-            let (critic, learner, spare) = (
-                &self.net.critic,
-                &mut self.critic_learner,
-                &mut b.values_work,
-            );
-            std::thread::scope(|scope| {
-                let other = scope.spawn(move || {
-                    out_b.copy_from_slice(critic.forward(obs_b, n - half, spare));
-                });
-                learner.values_into(critic, obs_a, out_a);
-                other.join().expect("values thread");
-            });
-        } else {
-            self.critic_learner
-                .values(&self.net.critic, &c.obs, n, &mut b.values);
-        }
-        let values_s = tv.elapsed().as_secs_f64();
+        self.critic_learner
+            .values(&self.net.critic, &c.obs, n, &mut b.values);
         let values = &b.values;
 
         // GAE per environment. Truncations and the rollout's end bootstrap with the value of
@@ -364,15 +337,7 @@ impl<T: Task> Trainer<T> {
         b.ids.clear();
         b.ids.extend(0..n as u32);
         let mb = n / cfg.minibatches.max(1);
-        let gae_s = t1.elapsed().as_secs_f64() - values_s;
-        self.charge(Phase::Gae, gae_s);
-        if split {
-            self.profile.add(Phase::Gae, 2.0 * values_s);
-            let others = cfg.threads.max(2) - 2;
-            self.profile.add(Phase::Idle, values_s * others as f64);
-        } else {
-            self.charge(Phase::Gae, values_s);
-        }
+        self.charge(Phase::Gae, t1.elapsed().as_secs_f64());
         let settings = ActorSettings {
             clip: cfg.clip,
             entropy_coef: cfg.entropy_coef,

@@ -192,11 +192,6 @@ impl CriticLearner {
         out.extend_from_slice(net.forward(obs, batch, &mut self.work));
     }
 
-    /// `net`'s values of the rows of `obs` into `out` (one per row).
-    pub fn values_into(&mut self, net: &Net, obs: &[f32], out: &mut [f32]) {
-        out.copy_from_slice(net.forward(obs, out.len(), &mut self.work));
-    }
-
     /// One step of `net` on `value_coef` · mean((V − return)²).
     pub fn step(&mut self, net: &mut Net, mb: &Batch, value_coef: f32, max_grad_norm: f32) {
         self.gradients(net, mb, value_coef, max_grad_norm);
