@@ -1,10 +1,9 @@
 //! The trainer's networks: tanh MLPs on flat f32 buffers, with a batched forward that keeps its
-//! activations and the backward pass into gradient buffers, both over `matrixmultiply`'s sgemm.
+//! activations and the backward pass into gradient buffers, both over the `gemm` crate's
+//! f32 kernels (single-threaded: the trainer runs its two networks' steps side by side).
 //! Why not a tensor library: on 128-wide layers and 3 200-sample minibatches the PPO update
 //! is a dozen small products per step, and a general autograd spent more time in per-op
 //! overhead, temporaries and a scalar tanh than in the products themselves.
-
-use matrixmultiply::sgemm;
 
 /// One dense layer, weights row-major `[outputs][inputs]` (as the runtime and the ONNX export).
 #[derive(Debug, Clone, PartialEq)]
@@ -131,12 +130,7 @@ impl Net {
                 0.0,
                 (&mut g.weight, layer.inputs as isize),
             );
-            g.bias.fill(0.0);
-            for row in delta.chunks_exact(layer.outputs) {
-                for (b, d) in g.bias.iter_mut().zip(row) {
-                    *b += d;
-                }
-            }
+            wide(|| sum_rows(delta, &mut g.bias));
             if k == 0 {
                 break;
             }
@@ -150,9 +144,7 @@ impl Net {
                 0.0,
                 (d_in, layer.inputs as isize),
             );
-            for (d, h) in d_in.iter_mut().zip(input) {
-                *d *= 1.0 - h * h;
-            }
+            wide(|| through_tanh(d_in, input));
             std::mem::swap(&mut work.delta, &mut work.delta_in);
         }
     }
@@ -213,31 +205,80 @@ fn gemm(
     assert!(reach(m, n, rsc, 1) as usize <= c.len(), "gemm: c too short");
     // SAFETY: the strides are positive and the asserts above keep every element the kernel
     // touches inside its slice; `c` is borrowed mutably, so it aliases neither `a` nor `b`.
+    // gemm's arguments: dst, then its column and row strides, whether to read it, lhs and rhs
+    // likewise (column stride first), then the scales of dst and of the product.
     unsafe {
-        sgemm(
+        gemm::gemm(
             m,
-            k,
             n,
-            1.0,
-            a.as_ptr(),
-            rsa,
-            csa,
-            b.as_ptr(),
-            rsb,
-            csb,
-            beta,
+            k,
             c.as_mut_ptr(),
-            rsc,
             1,
+            rsc,
+            beta != 0.0,
+            a.as_ptr(),
+            csa,
+            rsa,
+            b.as_ptr(),
+            csb,
+            rsb,
+            beta,
+            1.0,
+            false,
+            false,
+            false,
+            gemm::Parallelism::None,
         );
     }
 }
 
 /// tanh of every element, [`fast_tanh`]: a loop the compiler vectorises.
 pub fn tanh_in_place(xs: &mut [f32]) {
-    for x in xs {
-        *x = fast_tanh(*x);
+    wide(|| {
+        for x in xs.iter_mut() {
+            *x = fast_tanh(*x);
+        }
+    });
+}
+
+/// `sums[j] = Σ_rows rows[r][j]`, rows of `sums.len()` (a layer's bias gradient).
+#[inline(always)]
+fn sum_rows(rows: &[f32], sums: &mut [f32]) {
+    sums.fill(0.0);
+    for row in rows.chunks_exact(sums.len()) {
+        for (s, d) in sums.iter_mut().zip(row) {
+            *s += d;
+        }
     }
+}
+
+/// `d[i] ×= 1 − h[i]²`: a gradient back through the tanh whose outputs are `h`.
+#[inline(always)]
+fn through_tanh(d: &mut [f32], h: &[f32]) {
+    for (d, h) in d.iter_mut().zip(h) {
+        *d *= 1.0 - h * h;
+    }
+}
+
+/// Runs `f` — element-wise loops inlined into it — compiled for 256-bit vectors where the CPU
+/// has AVX2 (checked once at run time), else as built. The loops' lanes are independent and
+/// every element sees the same float operations in the same order either way (no fused
+/// multiply-adds: AVX2 alone is enabled), so both give the same bits; the wide one does it in
+/// half the instructions of the baseline build's 128-bit SSE.
+#[inline(always)]
+fn wide<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        fn avx2<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU was just seen to support AVX2.
+            return unsafe { avx2(f) };
+        }
+    }
+    f()
 }
 
 /// tanh within ~2e-7 of the exact value (measured in the tests), branch-free:
@@ -283,6 +324,38 @@ mod tests {
         for (x, y) in [(100.0f32, 1.0f32), (-100.0, -1.0), (f32::MAX, 1.0)] {
             assert!((fast_tanh(x) - y).abs() <= f32::EPSILON, "tanh({x})");
         }
+    }
+
+    /// The wide (AVX2) loops give the bits of the scalar function, element by element.
+    #[test]
+    fn the_wide_tanh_is_the_scalar_one_bit_for_bit() {
+        let xs: Vec<f32> = (0..100_003)
+            .map(|i| (i as f32 - 50_000.0) * 2.3e-4)
+            .collect();
+        let mut tanhs = xs.clone();
+        tanh_in_place(&mut tanhs);
+        for (x, y) in xs.iter().zip(&tanhs) {
+            assert_eq!(fast_tanh(*x).to_bits(), y.to_bits(), "tanh({x})");
+        }
+        let h: Vec<f32> = xs.iter().map(|x| fast_tanh(*x)).collect();
+        let mut d = xs.clone();
+        wide(|| through_tanh(&mut d, &h));
+        let mut sums = vec![0.0; 7];
+        wide_sum_rows(&xs[..7 * 1000], &mut sums);
+        for (i, (d, (x, h))) in d.iter().zip(xs.iter().zip(&h)).enumerate() {
+            assert_eq!(d.to_bits(), (x * (1.0 - h * h)).to_bits(), "element {i}");
+        }
+        for (j, s) in sums.iter().enumerate() {
+            let mut plain = 0.0f32;
+            for r in 0..1000 {
+                plain += xs[r * 7 + j];
+            }
+            assert_eq!(s.to_bits(), plain.to_bits(), "column {j}");
+        }
+    }
+
+    fn wide_sum_rows(rows: &[f32], sums: &mut [f32]) {
+        wide(|| sum_rows(rows, sums));
     }
 
     /// A small net's backward pass against central differences of a scalar loss.
