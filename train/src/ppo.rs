@@ -1,5 +1,6 @@
 //! PPO over the vectorised environment: rollouts across the cores (threads pull environments
-//! until all have run their horizon, the actor frozen for the rollout), GAE, advantage
+//! until all have run their horizon, the actor frozen for the rollout, each valuing what it
+//! stepped), GAE, advantage
 //! normalisation, minibatches, the actor's and the critic's steps side by side (`update.rs`),
 //! a linear learning-rate schedule, and the observation normaliser.
 
@@ -12,6 +13,7 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::observation::OBS_DIM;
 
+use crate::dense::Work;
 use crate::env::{Env, Sampler, Task, Transition};
 use crate::net::{ActorCritic, RunningNorm};
 use crate::profile::{self, Phase, PhaseTimes};
@@ -121,10 +123,19 @@ pub struct Trainer<T: Task> {
     buffers: Buffers,
 }
 
+/// One environment, and where a rollout thread puts its steps and their values.
+struct EnvSlot<'a, T: Task> {
+    env: &'a mut Env<T>,
+    steps: &'a mut Vec<Transition>,
+    values: &'a mut Vec<f32>,
+}
+
 /// The rollout and update buffers, reused.
 #[derive(Default)]
 struct Buffers {
     rollouts: Vec<Vec<Transition>>,
+    /// The critic's value of every observation of `rollouts`, per environment.
+    env_values: Vec<Vec<f32>>,
     columns: Batch,
     values: Vec<f32>,
     raw: Vec<[f32; OBS_DIM]>,
@@ -205,20 +216,26 @@ impl<T: Task> Trainer<T> {
         Ok(())
     }
 
-    /// Collects `horizon` steps from every environment into `self.buffers.rollouts`: the
-    /// threads pull environments in order (the costly ones, with an opponent, come first) so
-    /// none waits long for the last; charges the threads' time to the profile.
+    /// Collects `horizon` steps from every environment into `self.buffers.rollouts`, and the
+    /// critic's values of their observations into `self.buffers.env_values`: the threads pull
+    /// environments in order (the costly ones, with an opponent, come first) so none waits
+    /// long for the last, and each values the environment it just stepped (the critic is
+    /// frozen until the update), so that pass runs on every thread instead of one; charges
+    /// the threads' time to the profile.
     fn rollout(&mut self) {
         let horizon = self.config.horizon;
         let threads = self.config.threads.max(1);
         let n_envs = self.envs.len();
         let mut rollouts = std::mem::take(&mut self.buffers.rollouts);
         rollouts.resize_with(n_envs, Vec::new);
-        let slots: Vec<Mutex<(&mut Env<T>, &mut Vec<Transition>)>> = self
+        let mut env_values = std::mem::take(&mut self.buffers.env_values);
+        env_values.resize_with(n_envs, Vec::new);
+        let critic = &self.net.critic;
+        let slots: Vec<Mutex<EnvSlot<'_, T>>> = self
             .envs
             .iter_mut()
-            .zip(rollouts.iter_mut())
-            .map(Mutex::new)
+            .zip(rollouts.iter_mut().zip(env_values.iter_mut()))
+            .map(|(env, (steps, values))| Mutex::new(EnvSlot { env, steps, values }))
             .collect();
         let next = AtomicUsize::new(0);
         let start = Instant::now();
@@ -227,15 +244,24 @@ impl<T: Task> Trainer<T> {
                 .map(|_| {
                     scope.spawn(|| {
                         let t = Instant::now();
+                        let (mut work, mut obs, mut values_s) = (Work::default(), Vec::new(), 0.0);
                         loop {
                             let i = next.fetch_add(1, Ordering::Relaxed);
                             let Some(slot) = slots.get(i) else { break };
                             let mut slot = slot.lock().expect("rollout slot");
-                            let (env, out) = &mut *slot;
-                            out.clear();
-                            out.extend((0..horizon).map(|_| env.step()));
+                            let EnvSlot { env, steps, values } = &mut *slot;
+                            steps.clear();
+                            steps.extend((0..horizon).map(|_| env.step()));
+                            let tv = Instant::now();
+                            obs.clear();
+                            obs.extend(steps.iter().flat_map(|t| t.obs));
+                            values.clear();
+                            values.extend_from_slice(critic.forward(&obs, steps.len(), &mut work));
+                            values_s += tv.elapsed().as_secs_f64();
                         }
-                        profile::take_rollout(t.elapsed().as_secs_f64())
+                        let mut times = profile::take_rollout(t.elapsed().as_secs_f64() - values_s);
+                        times.add(Phase::Gae, values_s);
+                        times
                     })
                 })
                 .collect();
@@ -246,6 +272,7 @@ impl<T: Task> Trainer<T> {
         });
         drop(slots);
         self.buffers.rollouts = rollouts;
+        self.buffers.env_values = env_values;
         let wall = start.elapsed().as_secs_f64();
         // Every slot is there for the whole rollout: the part it did not work it waited.
         for slot in 0..threads {
@@ -274,7 +301,7 @@ impl<T: Task> Trainer<T> {
         let cfg = self.config.clone();
         let mut b = std::mem::take(&mut self.buffers);
 
-        // The rollout as columns, and the values of every observation in one batched pass.
+        // The rollout as columns, the values (the rollout threads') beside them.
         let n: usize = b.rollouts.iter().map(Vec::len).sum();
         let c = &mut b.columns;
         c.obs.clear();
@@ -285,8 +312,8 @@ impl<T: Task> Trainer<T> {
             c.actions.extend_from_slice(&t.action);
             c.old_logp.push(t.logp);
         }
-        self.critic_learner
-            .values(&self.net.critic, &c.obs, n, &mut b.values);
+        b.values.clear();
+        b.values.extend(b.env_values.iter().flatten());
         let values = &b.values;
 
         // GAE per environment. Truncations and the rollout's end bootstrap with the value of
