@@ -33,6 +33,9 @@ pub struct TrainBenchArgs {
     /// Start from this trained policy (plain-MLP ONNX) instead of fresh weights.
     #[arg(long)]
     init_policy: Option<PathBuf>,
+    /// Passes over each rollout in the PPO update (default: the trainer's, 4).
+    #[arg(long)]
+    epochs: Option<usize>,
     /// Print one JSON object instead of a summary.
     #[arg(long)]
     json: bool,
@@ -51,6 +54,7 @@ pub fn run(args: TrainBenchArgs) -> anyhow::Result<()> {
     let common = RunOptions {
         envs: args.envs,
         init_policy: args.init_policy.clone(),
+        epochs: args.epochs,
         ..RunOptions::new(args.sim.load_model()?, args.sim.load_config()?)
     };
     let options = BenchOptions {

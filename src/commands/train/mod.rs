@@ -93,6 +93,10 @@ pub struct CommonArgs {
     /// critic at a fresh run's rate (docs/experiments.md "A torso-height term").
     #[arg(long)]
     critic_lr: Option<f64>,
+    /// Passes over each rollout in the PPO update (default 4; a resumed run: the checkpoint's).
+    /// The update's cost per env step is proportional to it.
+    #[arg(long)]
+    epochs: Option<usize>,
     /// Write the ONNX, the curve and the checkpoint every this many iterations.
     #[arg(long, default_value_t = 10)]
     save_every: usize,
@@ -117,6 +121,7 @@ impl CommonArgs {
             critic_warmup: self.critic_warmup,
             lr: self.lr,
             critic_lr: self.critic_lr,
+            epochs: self.epochs,
             save_every: self.save_every,
             ..RunOptions::new(self.sim.load_model()?, self.sim.load_config()?)
         })

@@ -117,6 +117,9 @@ pub struct RunOptions {
     pub lr: Option<f64>,
     /// The critic's rate (None: `lr`'s; a resumed run: the checkpoint's).
     pub critic_lr: Option<f64>,
+    /// Passes over each rollout in the update (default: [`PpoConfig`]'s; a resumed run: the
+    /// checkpoint's).
+    pub epochs: Option<usize>,
     /// Write the ONNX, the curve and the checkpoint every this many iterations.
     pub save_every: usize,
     /// Stop after this much wall time even if `steps` are not reached (the bench's limit).
@@ -144,6 +147,7 @@ impl RunOptions {
             critic_warmup: None,
             lr: None,
             critic_lr: None,
+            epochs: None,
             save_every: 10,
             wall_limit: None,
         }
@@ -197,6 +201,7 @@ const STARTED_FROM: &str = "started_from";
 const LR: &str = "lr";
 const CRITIC_LR: &str = "critic_lr";
 const CRITIC_WARMUP: &str = "critic_warmup";
+const EPOCHS: &str = "epochs";
 
 /// Whether `a` and `b` name one file (false when either does not exist yet).
 fn same_file(a: &Path, b: &Path) -> bool {
@@ -262,6 +267,11 @@ pub(crate) fn trainer<T: Task>(
             })?;
         }
     }
+    if let Some(epochs) = common.epochs {
+        ensure((1..=32).contains(&epochs), || {
+            format!("--epochs must be in [1, 32], got {epochs}")
+        })?;
+    }
     let mut ppo = PpoConfig {
         envs: common.envs,
         lr: common.lr.unwrap_or(DEFAULT_LR),
@@ -279,6 +289,9 @@ pub(crate) fn trainer<T: Task>(
         max_std: common.max_std,
         ..PpoConfig::default()
     };
+    if let Some(epochs) = common.epochs {
+        ppo.epochs = epochs;
+    }
     if steps < (ppo.envs * ppo.horizon) as u64 {
         // Smoke runs: one short iteration.
         ppo.horizon = (steps as usize / ppo.envs).max(8);
@@ -427,6 +440,9 @@ pub(crate) fn train_loop<T: Task, R: Run<T>>(
         if let (None, Some(w)) = (common.critic_warmup, state[CRITIC_WARMUP].as_u64()) {
             trainer.config.critic_warmup = w as usize;
         }
+        if let (None, Some(e)) = (common.epochs, state[EPOCHS].as_u64()) {
+            trainer.config.epochs = e as usize;
+        }
         progress.note(&format!(
             "resumed {} at {} env steps, iteration {}",
             files.ckpt.display(),
@@ -463,6 +479,7 @@ pub(crate) fn train_loop<T: Task, R: Run<T>>(
         state[LR] = serde_json::json!(trainer.config.lr);
         state[CRITIC_LR] = serde_json::json!(trainer.config.critic_lr);
         state[CRITIC_WARMUP] = serde_json::json!(trainer.config.critic_warmup);
+        state[EPOCHS] = serde_json::json!(trainer.config.epochs);
         let bytes = mlp_to_onnx(&layers, &trainer.norm.mean_f32(), &trainer.norm.std(), &doc);
         std::fs::write(out, bytes).map_err(io(out))?;
         trainer
