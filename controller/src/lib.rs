@@ -20,6 +20,7 @@ pub mod runner;
 pub mod safety;
 pub mod tick;
 pub mod tlog;
+pub mod wide;
 
 pub use policy::{Policy, ZeroPolicy};
 pub use tick::{Controller, TickConfig, TickInput, TickStats};

@@ -7,8 +7,8 @@
 //! The forward pass runs [`LANES`] output rows at once from a copy of the weights laid out
 //! lane by lane (`Lanes`): each lane still adds its products in input order, one rounding per
 //! multiply and per add, exactly as the plain row-by-row loop — the same bits — but the lanes'
-//! sums are independent, so the compiler vectorises them and they no longer wait on one
-//! another's latency.
+//! sums are independent, so the compiler vectorises them (with AVX2 where the CPU has it,
+//! [`crate::wide`]) and they no longer wait on one another's latency.
 
 use crate::observation::OBS_DIM;
 use crate::policy::Policy;
@@ -76,8 +76,9 @@ pub enum MlpError {
     NonFinite,
 }
 
-/// Output rows the forward pass computes together.
-pub const LANES: usize = 16;
+/// Output rows the forward pass computes together: four 256-bit sums (eight 128-bit), enough
+/// independent additions in flight to cover an addition's latency.
+pub const LANES: usize = 32;
 
 /// One layer's weights lane by lane: for each block of [`LANES`] output rows, for each input,
 /// the rows' weights side by side (rows past the layer's outputs are zero), then the block's
@@ -111,7 +112,7 @@ impl Lanes {
     }
 
     /// `dst[o] = bias[o] + Σ_i w[o][i] · src[i]`, the sum in input order.
-    #[inline]
+    #[inline(always)]
     fn apply(&self, src: &[f32], dst: &mut [f32]) {
         let src = &src[..self.inputs];
         for (block, bias) in self.bias.iter().enumerate() {
@@ -250,6 +251,16 @@ impl Mlp {
     /// vectorised tanh) and wants its rollout to act on the same numbers. The runtime uses
     /// [`Mlp::forward`].
     pub fn forward_with(
+        &mut self,
+        obs: &[f32; OBS_DIM],
+        out: &mut [f32; NUM_JOINTS],
+        hidden: impl Fn(f32) -> f32,
+    ) {
+        crate::wide::wide(|| self.forward_inline(obs, out, hidden));
+    }
+
+    #[inline(always)]
+    fn forward_inline(
         &mut self,
         obs: &[f32; OBS_DIM],
         out: &mut [f32; NUM_JOINTS],

@@ -5,6 +5,8 @@
 //! is a dozen small products per step, and a general autograd spent more time in per-op
 //! overhead, temporaries and a scalar tanh than in the products themselves.
 
+use tinker_controller::wide::wide;
+
 /// One dense layer, weights row-major `[outputs][inputs]` (as the runtime and the ONNX export).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layer {
@@ -258,27 +260,6 @@ fn through_tanh(d: &mut [f32], h: &[f32]) {
     for (d, h) in d.iter_mut().zip(h) {
         *d *= 1.0 - h * h;
     }
-}
-
-/// Runs `f` — element-wise loops inlined into it — compiled for 256-bit vectors where the CPU
-/// has AVX2 (checked once at run time), else as built. The loops' lanes are independent and
-/// every element sees the same float operations in the same order either way (no fused
-/// multiply-adds: AVX2 alone is enabled), so both give the same bits; the wide one does it in
-/// half the instructions of the baseline build's 128-bit SSE.
-#[inline(always)]
-fn wide<R>(f: impl FnOnce() -> R) -> R {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx2")]
-        fn avx2<R>(f: impl FnOnce() -> R) -> R {
-            f()
-        }
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU was just seen to support AVX2.
-            return unsafe { avx2(f) };
-        }
-    }
-    f()
 }
 
 /// tanh within ~2e-7 of the exact value (measured in the tests), branch-free:
