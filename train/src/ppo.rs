@@ -139,8 +139,12 @@ struct Buffers {
     columns: Batch,
     values: Vec<f32>,
     raw: Vec<[f32; OBS_DIM]>,
+    /// The actor's minibatch and the critic's, each gathered on its network's thread.
     minibatch: Batch,
+    critic_minibatch: Batch,
     ids: Vec<u32>,
+    /// The rows of each epoch in its shuffled order.
+    epoch_ids: Vec<Vec<u32>>,
 }
 
 impl<T: Task> Trainer<T> {
@@ -361,8 +365,15 @@ impl<T: Task> Trainer<T> {
         self.actor_learner.opt.lr = cfg.lr * frac;
         self.critic_learner.opt.lr = cfg.critic_lr() * frac;
 
+        // Every epoch's minibatch order, drawn up front (each epoch shuffles the last one's),
+        // so the two networks can walk them apart.
         b.ids.clear();
         b.ids.extend(0..n as u32);
+        b.epoch_ids.resize_with(cfg.epochs, Vec::new);
+        for ids in &mut b.epoch_ids[..cfg.epochs] {
+            b.ids.shuffle(&mut self.rng);
+            ids.clone_from(&b.ids);
+        }
         let mb = n / cfg.minibatches.max(1);
         self.charge(Phase::Gae, t1.elapsed().as_secs_f64());
         let settings = ActorSettings {
@@ -372,61 +383,57 @@ impl<T: Task> Trainer<T> {
         };
         let train_actor = self.iteration >= cfg.critic_warmup;
         let side_by_side = cfg.threads >= 2 && train_actor;
-        let (mut actor_s, mut critic_s) = (0.0, 0.0);
-        for _ in 0..cfg.epochs {
-            b.ids.shuffle(&mut self.rng);
-            for m in 0..cfg.minibatches {
-                // One gather serves both networks' steps (on the main thread, the other
-                // slot idle; counted with the critic, which needs the returns it copies too).
-                let t = Instant::now();
-                b.minibatch.gather(&b.ids[m * mb..(m + 1) * mb], &b.columns);
-                self.charge(Phase::CriticUpdate, t.elapsed().as_secs_f64());
-                let minibatch = &b.minibatch;
-                let (actor, log_std, critic) = (
-                    &mut self.net.actor,
-                    &mut self.net.log_std,
-                    &mut self.net.critic,
-                );
-                let (actor_learner, critic_learner) =
-                    (&mut self.actor_learner, &mut self.critic_learner);
-                let mut actor_step = move || {
-                    let t = Instant::now();
-                    actor_learner.step(actor, log_std, minibatch, settings);
-                    t.elapsed().as_secs_f64()
-                };
-                let mut critic_step = move || {
-                    let t = Instant::now();
-                    critic_learner.step(critic, minibatch, cfg.value_coef, cfg.max_grad_norm);
-                    t.elapsed().as_secs_f64()
-                };
-                if side_by_side {
-                    // The two networks share nothing: their steps run on two threads.
-                    let t = Instant::now();
-                    let (a, c) = std::thread::scope(|scope| {
-                        let critic = scope.spawn(critic_step);
-                        let a = actor_step();
-                        (a, critic.join().expect("critic step"))
-                    });
-                    let wall = t.elapsed().as_secs_f64();
-                    actor_s += a;
-                    critic_s += c;
-                    // The faster of the two waits for the slower.
-                    self.profile.add(Phase::Idle, 2.0 * wall - a - c);
-                } else {
-                    if train_actor {
-                        actor_s += actor_step();
-                    }
-                    critic_s += critic_step();
-                }
+        // The minibatches in order: each network's steps gather their own rows.
+        let order = &b.epoch_ids[..cfg.epochs];
+        let minibatches = move || {
+            order
+                .iter()
+                .flat_map(move |ids| (0..cfg.minibatches).map(move |m| &ids[m * mb..(m + 1) * mb]))
+        };
+        let columns = &b.columns;
+        let (actor, log_std, critic) = (
+            &mut self.net.actor,
+            &mut self.net.log_std,
+            &mut self.net.critic,
+        );
+        let (actor_learner, critic_learner) = (&mut self.actor_learner, &mut self.critic_learner);
+        let (actor_batch, critic_batch) = (&mut b.minibatch, &mut b.critic_minibatch);
+        let mut actor_steps = move || {
+            let t = Instant::now();
+            for rows in minibatches() {
+                actor_batch.gather(rows, columns);
+                actor_learner.step(actor, log_std, actor_batch, settings);
             }
-        }
+            t.elapsed().as_secs_f64()
+        };
+        let mut critic_steps = move || {
+            let t = Instant::now();
+            for rows in minibatches() {
+                critic_batch.gather(rows, columns);
+                critic_learner.step(critic, critic_batch, cfg.value_coef, cfg.max_grad_norm);
+            }
+            t.elapsed().as_secs_f64()
+        };
         if side_by_side {
+            // The two networks share nothing: each runs all its steps on its own thread.
+            let t = Instant::now();
+            let (actor_s, critic_s) = std::thread::scope(|scope| {
+                let critic = scope.spawn(critic_steps);
+                let a = actor_steps();
+                (a, critic.join().expect("critic steps"))
+            });
+            let wall = t.elapsed().as_secs_f64();
             self.profile.add(Phase::ActorUpdate, actor_s);
             self.profile.add(Phase::CriticUpdate, critic_s);
+            // The faster of the two waits for the slower; further slots wait throughout.
             let others = cfg.threads.max(2) - 2;
-            self.profile
-                .add(Phase::Idle, (actor_s.max(critic_s)) * others as f64);
+            self.profile.add(
+                Phase::Idle,
+                2.0 * wall - actor_s - critic_s + wall * others as f64,
+            );
         } else {
+            let actor_s = if train_actor { actor_steps() } else { 0.0 };
+            let critic_s = critic_steps();
             self.charge(Phase::ActorUpdate, actor_s);
             self.charge(Phase::CriticUpdate, critic_s);
         }
