@@ -322,7 +322,7 @@ mod tests {
         let mut d = xs.clone();
         wide(|| through_tanh(&mut d, &h));
         let mut sums = vec![0.0; 7];
-        wide_sum_rows(&xs[..7 * 1000], &mut sums);
+        wide(|| sum_rows(&xs[..7 * 1000], &mut sums));
         for (i, (d, (x, h))) in d.iter().zip(xs.iter().zip(&h)).enumerate() {
             assert_eq!(d.to_bits(), (x * (1.0 - h * h)).to_bits(), "element {i}");
         }
@@ -333,10 +333,6 @@ mod tests {
             }
             assert_eq!(s.to_bits(), plain.to_bits(), "column {j}");
         }
-    }
-
-    fn wide_sum_rows(rows: &[f32], sums: &mut [f32]) {
-        wide(|| sum_rows(rows, sums));
     }
 
     /// A small net's backward pass against central differences of a scalar loss.

@@ -186,12 +186,6 @@ impl CriticLearner {
         }
     }
 
-    /// `net`'s values of `batch` rows of `obs` into `out`.
-    pub fn values(&mut self, net: &Net, obs: &[f32], batch: usize, out: &mut Vec<f32>) {
-        out.clear();
-        out.extend_from_slice(net.forward(obs, batch, &mut self.work));
-    }
-
     /// One step of `net` on `value_coef` · mean((V − return)²).
     pub fn step(&mut self, net: &mut Net, mb: &Batch, value_coef: f32, max_grad_norm: f32) {
         self.gradients(net, mb, value_coef, max_grad_norm);

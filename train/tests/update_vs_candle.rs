@@ -288,10 +288,10 @@ fn actor_and_critic_steps_match_the_candle_update() {
     let critic_c = CandleNet::from(&net.critic, "critic");
     let v = critic_c.forward(&o).squeeze(1).unwrap();
     let candle_v = v.to_vec1::<f32>().unwrap();
-    let mut values = Vec::new();
+    let mut values_work = tinker_train::dense::Work::default();
+    let values = net.critic.forward(&mb.obs, BATCH, &mut values_work);
+    assert!(max_diff(values, &candle_v) < TOLERANCE, "critic forward");
     let mut critic = CriticLearner::new(&net.critic, LR);
-    critic.values(&net.critic, &mb.obs, BATCH, &mut values);
-    assert!(max_diff(&values, &candle_v) < TOLERANCE, "critic forward");
     let value_loss =
         (v.sub(&rt).unwrap().sqr().unwrap().mean_all().unwrap() * VALUE_COEF as f64).unwrap();
     let mut grads = value_loss.backward().unwrap();

@@ -267,11 +267,6 @@ pub(crate) fn trainer<T: Task>(
             })?;
         }
     }
-    if let Some(epochs) = common.epochs {
-        ensure((1..=32).contains(&epochs), || {
-            format!("--epochs must be in [1, 32], got {epochs}")
-        })?;
-    }
     let mut ppo = PpoConfig {
         envs: common.envs,
         lr: common.lr.unwrap_or(DEFAULT_LR),
@@ -290,6 +285,9 @@ pub(crate) fn trainer<T: Task>(
         ..PpoConfig::default()
     };
     if let Some(epochs) = common.epochs {
+        ensure((1..=32).contains(&epochs), || {
+            format!("--epochs must be in [1, 32], got {epochs}")
+        })?;
         ppo.epochs = epochs;
     }
     if steps < (ppo.envs * ppo.horizon) as u64 {
