@@ -358,6 +358,7 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
                 args.lockstep,
                 &config,
                 &[bskn.source("bskn"), frn.source("frn")],
+                bskn.policy.layout(),
             );
             Some(Recorder::create(path, header, blobs)?)
         }

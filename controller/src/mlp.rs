@@ -10,7 +10,7 @@
 //! sums are independent, so the compiler vectorises them (with AVX2 where the CPU has it,
 //! [`crate::wide`]) and they no longer wait on one another's latency.
 
-use crate::observation::OBS_DIM;
+use crate::observation::{BASE_OBS_DIM, OBS_DIM, ObservationLayout};
 use crate::policy::Policy;
 use tinker_shared::NUM_JOINTS;
 
@@ -67,11 +67,11 @@ pub enum MlpError {
         expected: usize,
     },
     #[error(
-        "the network maps [1, {inputs}] to [1, {outputs}]; a policy must map [1, {OBS_DIM}] to [1, {NUM_JOINTS}]"
+        "the network maps [1, {inputs}] to [1, {outputs}]; a policy must map [1, {BASE_OBS_DIM}] or [1, {OBS_DIM}] to [1, {NUM_JOINTS}]"
     )]
     Shape { inputs: usize, outputs: usize },
-    #[error("normalisation has {found} values, expected {OBS_DIM}")]
-    Normalisation { found: usize },
+    #[error("normalisation has {found} values, expected {expected} (the network's inputs)")]
+    Normalisation { found: usize, expected: usize },
     #[error("the network has a non-finite parameter")]
     NonFinite,
 }
@@ -146,7 +146,7 @@ pub struct Mlp {
 }
 
 impl Mlp {
-    /// Checks shapes (must be [1, 58] → [1, 10]) and finiteness.
+    /// Checks shapes (must be [1, 58] or [1, 68] → [1, 10]) and finiteness.
     pub fn new(
         layers: Vec<Dense>,
         activation: Activation,
@@ -176,15 +176,18 @@ impl Mlp {
             }
             width = l.outputs;
         }
-        if first_inputs != OBS_DIM || width != NUM_JOINTS {
+        if ObservationLayout::of_inputs(first_inputs).is_none() || width != NUM_JOINTS {
             return Err(MlpError::Shape {
                 inputs: first_inputs,
                 outputs: width,
             });
         }
         for v in [&mean, &std] {
-            if v.len() != OBS_DIM {
-                return Err(MlpError::Normalisation { found: v.len() });
+            if v.len() != first_inputs {
+                return Err(MlpError::Normalisation {
+                    found: v.len(),
+                    expected: first_inputs,
+                });
             }
         }
         let finite = layers
@@ -216,6 +219,16 @@ impl Mlp {
 
     pub fn layers(&self) -> &[Dense] {
         &self.layers
+    }
+
+    /// Inputs read: 58 or 68.
+    pub fn inputs(&self) -> usize {
+        self.mean.len()
+    }
+
+    /// The observation it reads.
+    pub fn layout(&self) -> ObservationLayout {
+        ObservationLayout::of_inputs(self.inputs()).expect("checked at construction")
     }
 
     pub fn activation(&self) -> Activation {
@@ -266,8 +279,8 @@ impl Mlp {
         out: &mut [f32; NUM_JOINTS],
         hidden: impl Fn(f32) -> f32,
     ) {
-        for i in 0..OBS_DIM {
-            self.a[i] = ((obs[i] - self.mean[i]) * self.inv_std[i]).clamp(-self.clip, self.clip);
+        for (i, (m, s)) in self.mean.iter().zip(&self.inv_std).enumerate() {
+            self.a[i] = ((obs[i] - m) * s).clamp(-self.clip, self.clip);
         }
         let n = self.lanes.len();
         for (k, layer) in self.lanes.iter().enumerate() {
@@ -311,6 +324,10 @@ impl Policy for MlpPolicy {
 
     fn act(&mut self, observation: &[f32; OBS_DIM], action: &mut [f32; NUM_JOINTS]) {
         self.mlp.forward(observation, action);
+    }
+
+    fn layout(&self) -> ObservationLayout {
+        self.mlp.layout()
     }
 }
 
@@ -368,7 +385,7 @@ mod tests {
 
     /// The plain row-by-row forward pass the lane layout must reproduce bit for bit.
     fn plain_forward(m: &Mlp, obs: &[f32; OBS_DIM]) -> Vec<f32> {
-        let mut x: Vec<f32> = (0..OBS_DIM)
+        let mut x: Vec<f32> = (0..m.inputs())
             .map(|i| ((obs[i] - m.mean[i]) * m.inv_std[i]).clamp(-m.clip, m.clip))
             .collect();
         for (k, l) in m.layers.iter().enumerate() {
@@ -391,9 +408,12 @@ mod tests {
 
     #[test]
     fn the_lane_layout_gives_the_plain_loops_bits() {
-        // Widths that fill no block exactly, and the shipped 128-wide shape.
-        for hidden in [7usize, 33, 128] {
-            let mut seed = hidden as u32;
+        // Widths that fill no block exactly, and the shipped 128-wide shape; both inputs.
+        for (hidden, inputs) in [7usize, 33, 128]
+            .into_iter()
+            .flat_map(|h| [(h, BASE_OBS_DIM), (h, OBS_DIM)])
+        {
+            let mut seed = (hidden * inputs) as u32;
             let mut next = move || {
                 seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
                 (seed >> 8) as f32 / (1u32 << 24) as f32 - 0.5
@@ -405,12 +425,12 @@ mod tests {
                 bias: (0..outputs).map(|_| next()).collect(),
             };
             let layers = vec![
-                dense(OBS_DIM, hidden, &mut next),
+                dense(inputs, hidden, &mut next),
                 dense(hidden, hidden, &mut next),
                 dense(hidden, NUM_JOINTS, &mut next),
             ];
-            let mean: Vec<f32> = (0..OBS_DIM).map(|_| next()).collect();
-            let std: Vec<f32> = (0..OBS_DIM).map(|_| next().abs() + 0.1).collect();
+            let mean: Vec<f32> = (0..inputs).map(|_| next()).collect();
+            let std: Vec<f32> = (0..inputs).map(|_| next().abs() + 0.1).collect();
             let mut m = Mlp::new(layers, Activation::Tanh, mean, std, 5.0, None).unwrap();
             for _ in 0..20 {
                 let obs: [f32; OBS_DIM] = std::array::from_fn(|_| next() * 6.0);
@@ -443,7 +463,7 @@ mod tests {
         .unwrap_err();
         assert_eq!(
             err.to_string(),
-            "the network maps [1, 34] to [1, 10]; a policy must map [1, 58] to [1, 10]"
+            "the network maps [1, 34] to [1, 10]; a policy must map [1, 58] or [1, 68] to [1, 10]"
         );
     }
 }

@@ -1,4 +1,5 @@
-//! The 58-value observation, built by one function used by the runtime and by training alike.
+//! The observation, built by one function used by the runtime and by training alike: the
+//! paper's 58 values, then the plan block a BSKN trained on the planned approach reads.
 //!
 //! | range | content |
 //! |---|---|
@@ -19,17 +20,69 @@
 //! | 54 | ball distance, m |
 //! | 55–56 | ball bearing sin, cos |
 //! | 57 | opponent valid (1 / 0) |
+//! | 58–59 | plan: the point to walk to now (approach point, side point, or the ball), heading frame, m |
+//! | 60–61 | plan: the approach point behind the ball, heading frame, m |
+//! | 62–63 | plan: the kick direction, heading frame, unit |
+//! | 64–66 | plan: phase kick, approach, go-around (one-hot) |
+//! | 67 | plan valid (1 / 0) |
 //!
-//! Proprioception first, exteroception last: FRN sees the same vector with 41..58 zeroed.
+//! Proprioception first, exteroception last: FRN sees the same vector with 41.. zeroed.
 //! Exteroceptive values are zero whenever their valid flag is clear.
+//!
+//! A network reads the first [`ObservationLayout::dim`] values for its input width: 58 (the
+//! FRN, and a BSKN trained before the plan block) or 68.
 
+use serde::{Deserialize, Serialize};
 use tinker_shared::messages::state_flags;
 use tinker_shared::{NUM_JOINTS, RobotState};
 
-/// Observation length.
-pub const OBS_DIM: usize = 58;
+use crate::plan::{Phase, Plan};
+
+/// The paper's observation: proprioception and exteroception (the FRN's input).
+pub const BASE_OBS_DIM: usize = 58;
+/// The plan block's length.
+pub const PLAN_DIM: usize = 10;
+/// The whole observation: the base, then the plan block.
+pub const OBS_DIM: usize = BASE_OBS_DIM + PLAN_DIM;
 /// First exteroceptive index.
 pub const EXTERO_START: usize = 41;
+
+/// Which observation a network reads, told by its input width.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ObservationLayout {
+    /// The first 58 values: the FRN, and a BSKN trained before the plan block (which the tick
+    /// shows the plan by putting its target in place of the ball).
+    Base,
+    /// All 68: the ball as it is, and the plan block.
+    Planned,
+}
+
+impl ObservationLayout {
+    /// The layout a network with `inputs` inputs reads, if any.
+    pub fn of_inputs(inputs: usize) -> Option<Self> {
+        match inputs {
+            BASE_OBS_DIM => Some(Self::Base),
+            OBS_DIM => Some(Self::Planned),
+            _ => None,
+        }
+    }
+
+    /// Values read.
+    pub fn dim(self) -> usize {
+        match self {
+            Self::Base => BASE_OBS_DIM,
+            Self::Planned => OBS_DIM,
+        }
+    }
+
+    /// The version a recording carries for it (1: the 58 values of the first recordings).
+    pub fn version(self) -> u32 {
+        match self {
+            Self::Base => 1,
+            Self::Planned => 2,
+        }
+    }
+}
 
 /// Gravity direction (world −z) in the torso frame, from a unit quaternion `[w, x, y, z]`.
 pub fn gravity_in_body(q: [f64; 4]) -> [f64; 3] {
@@ -64,13 +117,15 @@ pub fn rotate_to_body(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
     ]
 }
 
-/// Builds the observation. `u` is the previous filtered action, `phase` the encoding.
-/// `proprio_only` zeroes the exteroceptive block (the FRN view).
+/// Builds the observation. `u` is the previous filtered action, `phase` the encoding, `plan`
+/// this tick's plan (None: the block is zero, its valid flag clear). `proprio_only` zeroes the
+/// exteroceptive values and the plan block (the FRN view).
 pub fn build(
     state: &RobotState,
     nominal: &[f64; NUM_JOINTS],
     u: &[f64; NUM_JOINTS],
     phase: [f64; 2],
+    plan: Option<&Plan>,
     proprio_only: bool,
     out: &mut [f32; OBS_DIM],
 ) {
@@ -129,6 +184,21 @@ pub fn build(
     put(gate(ball, s));
     put(gate(ball, c));
     put(gate(opponent, 1.0));
+    let plan = plan.filter(|_| !proprio_only);
+    let valid = plan.is_some();
+    let p = plan.copied().unwrap_or(Plan {
+        phase: Phase::Kick,
+        kick_dir: [0.0; 2],
+        approach: [0.0; 2],
+        target: [0.0; 2],
+    });
+    for v in p.target.iter().chain(&p.approach).chain(&p.kick_dir) {
+        put(gate(valid, *v));
+    }
+    for phase in [Phase::Kick, Phase::Approach, Phase::GoAround] {
+        put(gate(valid, if p.phase == phase { 1.0 } else { 0.0 }));
+    }
+    put(gate(valid, 1.0));
     debug_assert_eq!(i, OBS_DIM);
 }
 
@@ -147,6 +217,7 @@ mod tests {
             &[0.0; NUM_JOINTS],
             &[0.0; NUM_JOINTS],
             [0.0, 1.0],
+            None,
             false,
             &mut out,
         );
@@ -159,10 +230,60 @@ mod tests {
             &[0.0; NUM_JOINTS],
             &[0.0; NUM_JOINTS],
             [0.0, 1.0],
+            None,
             true,
             &mut out,
         );
         assert!(out[EXTERO_START..].iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn the_plan_block_follows_the_base_and_the_frn_never_sees_it() {
+        let mut s = RobotState::zeroed();
+        s.flags = state_flags::BALL_VALID;
+        s.ball_position = [1.0, 0.5];
+        let p = Plan {
+            phase: Phase::GoAround,
+            kick_dir: [0.6, 0.8],
+            approach: [0.82, 0.26],
+            target: [1.1, 0.9],
+        };
+        let mut out = [0.0f32; OBS_DIM];
+        let (nominal, u) = ([0.0; NUM_JOINTS], [0.0; NUM_JOINTS]);
+        build(&s, &nominal, &u, [0.0, 1.0], None, false, &mut out);
+        let base = out;
+        assert!(
+            out[BASE_OBS_DIM..].iter().all(|&v| v == 0.0),
+            "no plan: zeros"
+        );
+        build(&s, &nominal, &u, [0.0, 1.0], Some(&p), false, &mut out);
+        assert_eq!(
+            out[..BASE_OBS_DIM],
+            base[..BASE_OBS_DIM],
+            "the base is the ball's"
+        );
+        assert_eq!(
+            out[BASE_OBS_DIM..],
+            [1.1, 0.9, 0.82, 0.26, 0.6, 0.8, 0.0, 0.0, 1.0, 1.0]
+        );
+        build(&s, &nominal, &u, [0.0, 1.0], Some(&p), true, &mut out);
+        assert!(out[EXTERO_START..].iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn a_layout_is_told_by_the_input_width() {
+        assert_eq!(
+            ObservationLayout::of_inputs(58),
+            Some(ObservationLayout::Base)
+        );
+        assert_eq!(
+            ObservationLayout::of_inputs(68),
+            Some(ObservationLayout::Planned)
+        );
+        assert_eq!(ObservationLayout::of_inputs(57), None);
+        for l in [ObservationLayout::Base, ObservationLayout::Planned] {
+            assert_eq!(ObservationLayout::of_inputs(l.dim()), Some(l));
+        }
     }
 
     #[test]

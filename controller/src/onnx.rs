@@ -3,7 +3,8 @@
 //! Plain MLP graphs — optional observation normalisation (Sub, Div, Clip), then Gemm (or MatMul
 //! and Add) layers with Tanh / Elu / Relu between — become an allocation-free [`Mlp`]: the
 //! real-time path. Any other graph runs through tract-onnx, with a warning, because tract
-//! allocates on every run (docs/sources.md §7). Shapes are checked at load: [1, 58] → [1, 10].
+//! allocates on every run (docs/sources.md §7). Shapes are checked at load: [1, 58] or [1, 68]
+//! (the observation with the plan block) → [1, 10].
 //! ML-Agents exports are accepted too: input `obs_0`, output `deterministic_continuous_actions`
 //! (preferred) or `continuous_actions`, actions clamp(x, −3, 3)/3.
 
@@ -15,7 +16,7 @@ use tract_onnx::pb;
 use tract_onnx::prelude::*;
 
 use crate::mlp::{Activation, Dense, Mlp, MlpError, MlpPolicy};
-use crate::observation::OBS_DIM;
+use crate::observation::{BASE_OBS_DIM, OBS_DIM, ObservationLayout};
 use crate::policy::Policy;
 use tinker_shared::NUM_JOINTS;
 
@@ -37,7 +38,9 @@ pub enum PolicyError {
         #[source]
         source: MlpError,
     },
-    #[error("policy {path} maps {found} but a policy must map [1, {OBS_DIM}] to [1, {NUM_JOINTS}]")]
+    #[error(
+        "policy {path} maps {found} but a policy must map [1, {BASE_OBS_DIM}] or [1, {OBS_DIM}] to [1, {NUM_JOINTS}]"
+    )]
     Shape { path: PathBuf, found: String },
     #[error("policy {path}: tract cannot run it: {message}")]
     Tract { path: PathBuf, message: String },
@@ -102,8 +105,8 @@ fn mlp_from_graph(g: &pb::GraphProto) -> Option<Mlp> {
         .find(|i| !init.contains_key(i.name.as_str()))?
         .name
         .clone();
-    let mut mean = vec![0.0f32; OBS_DIM];
-    let mut std = vec![1.0f32; OBS_DIM];
+    let mut mean = Vec::new();
+    let mut std = Vec::new();
     let mut clip = f32::INFINITY;
     let mut layers: Vec<Dense> = Vec::new();
     let mut activation: Option<Activation> = None;
@@ -187,6 +190,14 @@ fn mlp_from_graph(g: &pb::GraphProto) -> Option<Mlp> {
     if clip.is_infinite() {
         clip = f32::MAX;
     }
+    // No normalisation nodes: the identity, as wide as the first layer.
+    let inputs = layers.first()?.inputs;
+    if mean.is_empty() {
+        mean = vec![0.0; inputs];
+    }
+    if std.is_empty() {
+        std = vec![1.0; inputs];
+    }
     Mlp::new(
         layers,
         activation.unwrap_or(Activation::Tanh),
@@ -214,6 +225,7 @@ pub struct TractPolicy {
     plan: std::sync::Arc<TypedSimplePlan>,
     output: usize,
     ml_agents: bool,
+    layout: ObservationLayout,
 }
 
 impl Policy for TractPolicy {
@@ -223,7 +235,8 @@ impl Policy for TractPolicy {
 
     fn act(&mut self, observation: &[f32; OBS_DIM], action: &mut [f32; NUM_JOINTS]) {
         action.fill(0.0);
-        let Ok(input) = tract_ndarray::Array2::from_shape_vec((1, OBS_DIM), observation.to_vec())
+        let n = self.layout.dim();
+        let Ok(input) = tract_ndarray::Array2::from_shape_vec((1, n), observation[..n].to_vec())
         else {
             return;
         };
@@ -242,6 +255,31 @@ impl Policy for TractPolicy {
             }
         }
     }
+
+    fn layout(&self) -> ObservationLayout {
+        self.layout
+    }
+}
+
+/// The observation a graph declares as its input's second dimension; the base one when it
+/// declares none (or one no network here reads: the shape check then names it).
+fn declared_layout(g: &pb::GraphProto) -> ObservationLayout {
+    let dim = g
+        .input
+        .iter()
+        .find(|i| !g.initializer.iter().any(|t| t.name == i.name))
+        .and_then(|i| i.r#type.as_ref())
+        .and_then(|t| match &t.value {
+            Some(pb::type_proto::Value::TensorType(tt)) => tt.shape.as_ref(),
+            _ => None,
+        })
+        .and_then(|s| s.dim.get(1))
+        .and_then(|d| match d.value {
+            Some(pb::tensor_shape_proto::dimension::Value::DimValue(v)) => usize::try_from(v).ok(),
+            _ => None,
+        });
+    dim.and_then(ObservationLayout::of_inputs)
+        .unwrap_or(ObservationLayout::Base)
 }
 
 /// Reads and decodes an ONNX file.
@@ -295,6 +333,8 @@ fn load_tract_unguarded(path: &Path, bytes: &[u8]) -> Result<TractPolicy, Policy
         path: path.to_path_buf(),
         message: "no outputs".into(),
     })?;
+    let layout = declared_layout(graph);
+    let inputs = layout.dim();
     let terr = |e: TractError| PolicyError::Tract {
         path: path.to_path_buf(),
         message: format!("{e:#}"),
@@ -302,7 +342,7 @@ fn load_tract_unguarded(path: &Path, bytes: &[u8]) -> Result<TractPolicy, Policy
     let model = tract_onnx::onnx()
         .model_for_read(&mut &bytes[..])
         .map_err(terr)?
-        .with_input_fact(0, f32::fact([1, OBS_DIM]).into())
+        .with_input_fact(0, f32::fact([1, inputs]).into())
         .map_err(terr)?;
     let output = model
         .output_outlets()
@@ -319,7 +359,7 @@ fn load_tract_unguarded(path: &Path, bytes: &[u8]) -> Result<TractPolicy, Policy
     if shape != ["1".to_string(), NUM_JOINTS.to_string()] {
         return Err(PolicyError::Shape {
             path: path.to_path_buf(),
-            found: format!("[1, {OBS_DIM}] to [{}]", shape.join(", ")),
+            found: format!("[1, {inputs}] to [{}]", shape.join(", ")),
         });
     }
     let plan = typed.into_runnable().map_err(terr)?;
@@ -328,6 +368,7 @@ fn load_tract_unguarded(path: &Path, bytes: &[u8]) -> Result<TractPolicy, Policy
         plan,
         output,
         ml_agents,
+        layout,
     })
 }
 

@@ -86,6 +86,16 @@ pub fn controller_for(
             })
     };
     let mut controller = Controller::new(header.tick_config.clone(), slot("bskn")?, slot("frn")?);
+    let built = controller.observation_layout().version();
+    if built != header.observation {
+        return Err(ReplayError::Stream {
+            stream,
+            what: format!(
+                "recorded with observation layout version {}; this build reads the recorded BSKN with version {built}, so its ticks cannot be replayed",
+                header.observation
+            ),
+        });
+    }
     controller.set_session(header.session);
     Ok(controller)
 }

@@ -10,7 +10,7 @@
 use tinker_shared::messages::{WirePolicy, WirePosture, WireServoMode, state_flags};
 use tinker_shared::{JOINTS, JointCommand, LAYOUT_VERSION, NUM_JOINTS, RobotState};
 
-use crate::observation::{self, OBS_DIM};
+use crate::observation::{self, OBS_DIM, ObservationLayout};
 use crate::oscillator::{self, OscillatorMode};
 use crate::plan::{self, PlanConfig};
 use crate::policy::Policy;
@@ -220,6 +220,11 @@ impl Controller {
         &self.config
     }
 
+    /// The observation the BSKN slot reads.
+    pub fn observation_layout(&self) -> ObservationLayout {
+        self.bskn.layout()
+    }
+
     fn policy_for(posture: Posture) -> WirePolicy {
         match posture {
             Posture::Standing => WirePolicy::Bskn,
@@ -285,12 +290,17 @@ impl Controller {
         let need_frn = active == WirePolicy::Frn || blending;
         self.last_plan = None;
         if need_bskn {
-            let shown = self.planned_view(&state);
+            self.last_plan = self.plan_of(&state);
+            let (shown, block) = match self.bskn.layout() {
+                ObservationLayout::Base => (planned_view(&state, self.last_plan.as_ref()), None),
+                ObservationLayout::Planned => (state, self.last_plan.as_ref()),
+            };
             observation::build(
                 &shown,
                 &self.nominal,
                 &self.u,
                 phase.encoding,
+                block,
                 false,
                 &mut self.obs_full,
             );
@@ -301,6 +311,7 @@ impl Controller {
                 &self.nominal,
                 &self.u,
                 phase.encoding,
+                None,
                 true,
                 &mut self.obs_proprio,
             );
@@ -387,23 +398,11 @@ impl Controller {
         }
     }
 
-    /// The state as the BSKN sees it: with the plan on and the ball seen, the ball replaced by
-    /// the plan's target (at rest) until the robot is lined up behind it.
-    fn planned_view(&mut self, state: &RobotState) -> RobotState {
-        let mut shown = *state;
-        let Some(cfg) = &self.config.plan else {
-            return shown;
-        };
-        if state.flags & state_flags::BALL_VALID == 0 {
-            return shown;
-        }
-        let p = plan::plan(state.ball_position, state.target_goal, state.own_goal, cfg);
-        self.last_plan = Some(p);
-        if p.phase != plan::Phase::Kick {
-            shown.ball_position = p.target;
-            shown.ball_velocity = [0.0, 0.0];
-        }
-        shown
+    /// This tick's plan: with the plan on and the ball seen.
+    fn plan_of(&self, state: &RobotState) -> Option<plan::Plan> {
+        let cfg = self.config.plan.as_ref()?;
+        (state.flags & state_flags::BALL_VALID != 0)
+            .then(|| plan::plan(state.ball_position, state.target_goal, state.own_goal, cfg))
     }
 
     /// The plan of the last tick, if that tick built the BSKN's observation with one (the plan
@@ -530,4 +529,17 @@ fn sanitize(a: f32, nonfinite: &mut u64) -> f64 {
         *nonfinite += 1;
         0.0
     }
+}
+
+/// The state as a [`ObservationLayout::Base`] BSKN is shown the plan: the ball replaced by the
+/// plan's target (at rest) until the robot is lined up behind it.
+fn planned_view(state: &RobotState, plan: Option<&plan::Plan>) -> RobotState {
+    let mut shown = *state;
+    if let Some(p) = plan
+        && p.phase != plan::Phase::Kick
+    {
+        shown.ball_position = p.target;
+        shown.ball_velocity = [0.0, 0.0];
+    }
+    shown
 }

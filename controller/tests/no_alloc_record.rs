@@ -26,6 +26,7 @@ fn recording_a_tick_allocates_nothing() {
         tick_config: TickConfig::default(),
         policies: Vec::new(),
         command_line: Vec::new(),
+        observation: 1,
     };
     let mut rec = Recorder::create(&path, header, Vec::new()).unwrap();
     let mut c = common::controller();

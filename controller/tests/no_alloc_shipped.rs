@@ -37,6 +37,9 @@ impl Policy for Counted {
     fn reset(&mut self) {
         self.inner.reset();
     }
+    fn layout(&self) -> tinker_controller::observation::ObservationLayout {
+        self.inner.layout()
+    }
 }
 
 fn shipped(relative: &str) -> (Counted, Arc<AtomicU64>, Arc<AtomicU64>) {

@@ -333,3 +333,76 @@ fn a_get_up_that_does_not_come_is_retried_from_the_crouch() {
     }
     assert_eq!(c.stats().getup_retries, 0);
 }
+
+/// A BSKN that keeps the last observation it was shown and reads `layout`.
+struct Seeing {
+    layout: tinker_controller::observation::ObservationLayout,
+    seen: std::sync::Arc<std::sync::Mutex<Vec<f32>>>,
+}
+
+impl tinker_controller::Policy for Seeing {
+    fn name(&self) -> &str {
+        "seeing"
+    }
+    fn act(
+        &mut self,
+        obs: &[f32; tinker_controller::observation::OBS_DIM],
+        a: &mut [f32; NUM_JOINTS],
+    ) {
+        *self.seen.lock().unwrap() = obs.to_vec();
+        a.fill(0.0);
+    }
+    fn layout(&self) -> tinker_controller::observation::ObservationLayout {
+        self.layout
+    }
+}
+
+#[test]
+fn a_planned_bskn_sees_the_ball_and_the_plan_block_an_older_one_the_target_for_the_ball() {
+    use tinker_controller::observation::{BASE_OBS_DIM, ObservationLayout};
+    use tinker_controller::plan::Phase;
+    use tinker_controller::{Controller, TickConfig, ZeroPolicy};
+    use tinker_shared::messages::state_flags;
+    // The ball 1 m ahead, the attacked goal behind the robot: the robot is on the wrong side.
+    let scene = |k| {
+        let mut s = standing(k);
+        s.flags |= state_flags::BALL_VALID;
+        s.ball_position = [1.0, 0.0];
+        s.ball_velocity = [0.2, 0.0];
+        s.target_goal = [-2.0, 0.0];
+        s.own_goal = [4.0, 0.0];
+        s
+    };
+    let run = |layout| {
+        let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        let bskn = Seeing {
+            layout,
+            seen: seen.clone(),
+        };
+        let mut c = Controller::new(TickConfig::default(), Box::new(bskn), Box::new(ZeroPolicy));
+        for k in 1..=5 {
+            tick(&mut c, &scene(k));
+        }
+        let plan = c.last_plan().expect("the plan is on and the ball seen");
+        let obs = seen.lock().unwrap().clone();
+        (plan, obs)
+    };
+    let (plan, planned) = run(ObservationLayout::Planned);
+    assert_eq!(plan.phase, Phase::GoAround);
+    assert_eq!(planned[41..43], [1.0, 0.0], "the ball where it is");
+    assert_eq!(planned[43], 0.2f32, "moving as it moves");
+    let block = &planned[BASE_OBS_DIM..];
+    assert_eq!(block[0..2], [plan.target[0] as f32, plan.target[1] as f32]);
+    assert_eq!(
+        block[4..6],
+        [plan.kick_dir[0] as f32, plan.kick_dir[1] as f32]
+    );
+    assert_eq!(block[6..10], [0.0, 0.0, 1.0, 1.0], "go-around, valid");
+    let (_, older) = run(ObservationLayout::Base);
+    assert_eq!(
+        older[41..45],
+        [plan.target[0] as f32, plan.target[1] as f32, 0.0, 0.0],
+        "the target at rest in place of the ball"
+    );
+    assert!(older[BASE_OBS_DIM..].iter().all(|v| *v == 0.0));
+}

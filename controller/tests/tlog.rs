@@ -27,6 +27,7 @@ fn stream() -> StreamHeader {
         session: 7,
         lockstep: true,
         tick_config: TickConfig::default(),
+        observation: 1,
         policies: vec![
             PolicyRecord {
                 slot: "bskn".into(),
@@ -240,4 +241,28 @@ fn a_configuration_recorded_before_the_rise_rule_replays_with_the_papers_rule() 
         RiseRule::PAPER,
         "the default is stricter"
     );
+}
+
+#[test]
+fn a_stream_header_from_before_the_observation_version_reads_as_the_58_values() {
+    let mut v = serde_json::to_value(stream()).unwrap();
+    v.as_object_mut().unwrap().remove("observation");
+    let old: StreamHeader = serde_json::from_value(v).expect("an old header still reads");
+    assert_eq!(old.observation, 1);
+}
+
+#[test]
+fn a_recording_of_another_observation_layout_is_refused_by_its_version() {
+    use tinker_controller::replay::controller_for;
+    // The zero residual reads the 58 values (version 1); a header claiming version 2 (a BSKN
+    // reading the plan block) cannot be replayed with it.
+    let mut header = stream();
+    header.observation = 2;
+    let err = match controller_for(0, &header, &[]) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("a version mismatch must be refused"),
+    };
+    assert!(err.contains("observation layout version 2"), "{err}");
+    assert!(err.contains("version 1"), "{err}");
+    assert!(controller_for(0, &stream(), &[]).is_ok());
 }

@@ -5,7 +5,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use tinker_controller::observation::OBS_DIM;
+use tinker_controller::observation::BASE_OBS_DIM;
 use tinker_shared::NUM_JOINTS;
 use tinker_train::net::ActorCritic;
 use tinker_train::update::{ActorLearner, ActorSettings, Batch, CriticLearner};
@@ -20,7 +20,8 @@ fn minibatch() -> Batch {
         (seed >> 8) as f32 / (1u32 << 24) as f32 - 0.5
     };
     Batch {
-        obs: (0..ROWS * OBS_DIM).map(|_| next() * 2.0).collect(),
+        inputs: BASE_OBS_DIM,
+        obs: (0..ROWS * BASE_OBS_DIM).map(|_| next() * 2.0).collect(),
         actions: (0..ROWS * NUM_JOINTS).map(|_| next()).collect(),
         old_logp: (0..ROWS).map(|_| next() - 9.0).collect(),
         advantages: (0..ROWS).map(|_| next()).collect(),
@@ -30,7 +31,7 @@ fn minibatch() -> Batch {
 
 fn update(c: &mut Criterion) {
     let mb = minibatch();
-    let mut net = ActorCritic::new(128, 0.0, 1);
+    let mut net = ActorCritic::new(BASE_OBS_DIM, 128, 0.0, 1);
     let settings = ActorSettings {
         clip: 0.2,
         entropy_coef: 0.005,

@@ -76,7 +76,7 @@ fn main() -> Result<(), String> {
             let log_std = noise_std.map_or(0.0, f32::ln);
             let mut s = Sampler::new(
                 mlp.clone(),
-                RunningNorm::default(),
+                RunningNorm::new(mlp.inputs()),
                 [log_std; NUM_JOINTS],
                 i as u64,
             );

@@ -12,7 +12,6 @@ use std::path::Path;
 
 use safetensors::{Dtype, SafeTensors, tensor::TensorView};
 use serde::{Deserialize, Serialize};
-use tinker_controller::observation::OBS_DIM;
 use tinker_shared::NUM_JOINTS;
 
 use crate::env::Task;
@@ -140,8 +139,17 @@ impl<T: Task> Trainer<T> {
         };
         check("hidden size", state.hidden, self.net.hidden)?;
         check("log-std", state.log_std.len(), NUM_JOINTS)?;
-        check("normaliser mean", state.norm_mean.len(), OBS_DIM)?;
-        check("normaliser variance", state.norm_var.len(), OBS_DIM)?;
+        let inputs = self.net.inputs();
+        check(
+            "observation (normaliser mean)",
+            state.norm_mean.len(),
+            inputs,
+        )?;
+        check(
+            "observation (normaliser variance)",
+            state.norm_var.len(),
+            inputs,
+        )?;
         self.net = load_weights(&dir.join("weights.safetensors"), &self.net)?;
         self.net.log_std.copy_from_slice(&state.log_std);
         self.norm.mean = state.norm_mean;

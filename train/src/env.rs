@@ -9,7 +9,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use tinker_controller::mlp::Mlp;
-use tinker_controller::observation::OBS_DIM;
+use tinker_controller::observation::{OBS_DIM, ObservationLayout};
 use tinker_controller::oscillator;
 use tinker_controller::plan::PlanConfig;
 use tinker_controller::posture::is_fallen_raw;
@@ -81,6 +81,10 @@ impl Policy for SamplingPolicy {
 
     fn act(&mut self, observation: &[f32; OBS_DIM], action: &mut [f32; NUM_JOINTS]) {
         profile::timed(Timed::ActionSampling, || self.draw(observation, action));
+    }
+
+    fn layout(&self) -> ObservationLayout {
+        self.0.lock().expect("sampler lock").mlp.layout()
     }
 }
 

@@ -5,7 +5,7 @@
 //! network with libm's tanh ([`tinker_controller::mlp::MlpPolicy`]).
 
 use tinker_controller::mlp::Mlp;
-use tinker_controller::observation::OBS_DIM;
+use tinker_controller::observation::{OBS_DIM, ObservationLayout};
 use tinker_controller::policy::Policy;
 use tinker_shared::NUM_JOINTS;
 
@@ -34,5 +34,9 @@ impl Policy for FrozenPolicy {
 
     fn act(&mut self, observation: &[f32; OBS_DIM], action: &mut [f32; NUM_JOINTS]) {
         self.mlp.forward_with(observation, action, fast_tanh);
+    }
+
+    fn layout(&self) -> ObservationLayout {
+        self.mlp.layout()
     }
 }

@@ -18,23 +18,27 @@ pub struct RunningNorm {
     pub count: f64,
 }
 
-impl Default for RunningNorm {
-    fn default() -> Self {
+impl RunningNorm {
+    /// Nothing seen yet, for the first `inputs` values of the observation.
+    pub fn new(inputs: usize) -> Self {
         Self {
-            mean: vec![0.0; OBS_DIM],
-            var: vec![1.0; OBS_DIM],
+            mean: vec![0.0; inputs],
+            var: vec![1.0; inputs],
             count: 1e-4,
         }
     }
-}
 
-impl RunningNorm {
+    /// Values normalised (the network's inputs).
+    pub fn inputs(&self) -> usize {
+        self.mean.len()
+    }
+
     pub fn update(&mut self, batch: &[[f32; OBS_DIM]]) {
         if batch.is_empty() {
             return;
         }
         let n = batch.len() as f64;
-        for i in 0..OBS_DIM {
+        for i in 0..self.inputs() {
             let m = batch.iter().map(|x| x[i] as f64).sum::<f64>() / n;
             let v = batch.iter().map(|x| (x[i] as f64 - m).powi(2)).sum::<f64>() / n;
             let delta = m - self.mean[i];
@@ -66,9 +70,10 @@ impl RunningNorm {
         self.mean.iter().map(|m| *m as f32).collect()
     }
 
+    /// The first [`Self::inputs`] values normalised, the rest zero.
     pub fn normalise(&self, x: &[f32; OBS_DIM]) -> [f32; OBS_DIM] {
         let mut out = [0.0; OBS_DIM];
-        for i in 0..OBS_DIM {
+        for i in 0..self.inputs() {
             let s = (self.var[i].max(1e-8)).sqrt() as f32;
             out[i] = ((x[i] - self.mean[i] as f32) / s.max(1e-6)).clamp(-OBS_CLIP, OBS_CLIP);
         }
@@ -93,14 +98,14 @@ impl ActorCritic {
     /// weights (ReLU gain) and biases uniform in ±1/√fan_in — the first trainer's (candle's)
     /// defaults for a linear layer, drawn from `seed` — and the actor's last layer scaled by
     /// 0.01, so the first actions are small and the oscillator prior leads.
-    pub fn new(hidden: usize, init_log_std: f32, seed: u64) -> Self {
+    pub fn new(inputs: usize, hidden: usize, init_log_std: f32, seed: u64) -> Self {
         use rand::SeedableRng;
         use rand_distr::{Distribution, Normal, Uniform};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         // Its own stream of the seed: the trainer's minibatch shuffle draws from stream 0.
         rng.set_stream(1);
         let mut draw = |outputs: usize| -> Net {
-            let mut net = Net::zeros(&[OBS_DIM, hidden, hidden, outputs]);
+            let mut net = Net::zeros(&[inputs, hidden, hidden, outputs]);
             for l in &mut net.layers {
                 let fan_in = l.inputs as f32;
                 let normal = Normal::new(0.0f32, (2.0 / fan_in).sqrt()).expect("a finite std");
@@ -129,6 +134,11 @@ impl ActorCritic {
     }
 
     /// The actor's layers as the runtime holds them.
+    /// Observation values the two networks read.
+    pub fn inputs(&self) -> usize {
+        self.actor.layers[0].inputs
+    }
+
     pub fn actor_dense(&self) -> Vec<Dense> {
         self.actor
             .layers

@@ -11,7 +11,7 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
-use tinker_controller::observation::OBS_DIM;
+use tinker_controller::observation::{OBS_DIM, ObservationLayout};
 
 use crate::dense::Work;
 use crate::env::{Env, Sampler, Task, Transition};
@@ -51,6 +51,8 @@ pub struct PpoConfig {
     /// ([`Trainer::warm_start`]), whose fresh critic would otherwise steer the trained actor
     /// with noise.
     pub critic_warmup: usize,
+    /// The observation the networks read (their input width).
+    pub observation: ObservationLayout,
 }
 
 impl PpoConfig {
@@ -84,6 +86,7 @@ impl Default for PpoConfig {
                 .unwrap_or(2),
             seed: 1,
             critic_warmup: 0,
+            observation: ObservationLayout::Base,
         }
     }
 }
@@ -153,8 +156,9 @@ impl<T: Task> Trainer<T> {
         config: PpoConfig,
         mut make_env: impl FnMut(usize, Arc<Mutex<Sampler>>) -> Env<T>,
     ) -> Result<Self, String> {
-        let net = ActorCritic::new(config.hidden, config.init_log_std, config.seed);
-        let norm = RunningNorm::default();
+        let inputs = config.observation.dim();
+        let net = ActorCritic::new(inputs, config.hidden, config.init_log_std, config.seed);
+        let norm = RunningNorm::new(inputs);
         let mlp = net.runtime_mlp(&norm).map_err(|e| e.to_string())?;
         let envs = (0..config.envs)
             .map(|i| {
@@ -235,6 +239,7 @@ impl<T: Task> Trainer<T> {
         let mut env_values = std::mem::take(&mut self.buffers.env_values);
         env_values.resize_with(n_envs, Vec::new);
         let critic = &self.net.critic;
+        let inputs = self.net.inputs();
         let slots: Vec<Mutex<EnvSlot<'_, T>>> = self
             .envs
             .iter_mut()
@@ -258,7 +263,7 @@ impl<T: Task> Trainer<T> {
                             steps.extend((0..horizon).map(|_| env.step()));
                             let tv = Instant::now();
                             obs.clear();
-                            obs.extend(steps.iter().flat_map(|t| t.obs));
+                            obs.extend(steps.iter().flat_map(|t| &t.obs[..inputs]));
                             values.clear();
                             values.extend_from_slice(critic.forward(&obs, steps.len(), &mut work));
                             values_s += tv.elapsed().as_secs_f64();
@@ -307,12 +312,14 @@ impl<T: Task> Trainer<T> {
 
         // The rollout as columns, the values (the rollout threads') beside them.
         let n: usize = b.rollouts.iter().map(Vec::len).sum();
+        let inputs = self.net.inputs();
         let c = &mut b.columns;
+        c.inputs = inputs;
         c.obs.clear();
         c.actions.clear();
         c.old_logp.clear();
         for t in b.rollouts.iter().flatten() {
-            c.obs.extend_from_slice(&t.obs);
+            c.obs.extend_from_slice(&t.obs[..inputs]);
             c.actions.extend_from_slice(&t.action);
             c.old_logp.push(t.logp);
         }

@@ -3,7 +3,6 @@
 //! gradient clipped to a global norm, then an Adam step. The two are independent — separate
 //! parameters, separate optimisers — so the trainer runs them side by side on two threads.
 
-use tinker_controller::observation::OBS_DIM;
 use tinker_shared::NUM_JOINTS;
 
 use crate::adam::{Adam, clip_grad_norm};
@@ -12,7 +11,9 @@ use crate::dense::{Grads, Net, Work};
 /// Transitions as columns, row-major: the whole rollout, or a minibatch gathered from it.
 #[derive(Debug, Default)]
 pub struct Batch {
-    /// Normalised observations, `[len][OBS_DIM]`.
+    /// Observation values per row (the networks' inputs).
+    pub inputs: usize,
+    /// Normalised observations, `[len][inputs]`.
     pub obs: Vec<f32>,
     /// Actions drawn, `[len][NUM_JOINTS]`.
     pub actions: Vec<f32>,
@@ -41,10 +42,11 @@ impl Batch {
         self.old_logp.clear();
         self.advantages.clear();
         self.returns.clear();
+        let w = from.inputs;
+        self.inputs = w;
         for &i in ids {
             let i = i as usize;
-            self.obs
-                .extend_from_slice(&from.obs[i * OBS_DIM..(i + 1) * OBS_DIM]);
+            self.obs.extend_from_slice(&from.obs[i * w..(i + 1) * w]);
             self.actions
                 .extend_from_slice(&from.actions[i * NUM_JOINTS..(i + 1) * NUM_JOINTS]);
             self.old_logp.push(from.old_logp[i]);

@@ -30,7 +30,7 @@ fn getup_starts_reward_nothing_until_the_frn_hands_over() {
     let bskn = load_mlp(&asset("assets/policies/bskn.onnx"))
         .unwrap()
         .unwrap();
-    let mut sampler = Sampler::new(bskn, RunningNorm::default(), [-1.0; 10], 5);
+    let mut sampler = Sampler::new(bskn.clone(), RunningNorm::new(bskn.inputs()), [-1.0; 10], 5);
     sampler.deterministic = true;
     let sampler = Arc::new(Mutex::new(sampler));
     let mut task = BsknTask::new(field);

@@ -7,6 +7,7 @@ mod common;
 
 use std::sync::{Arc, Mutex};
 
+use tinker_controller::observation::BASE_OBS_DIM;
 use tinker_controller::onnx::load_mlp;
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::{FieldSpec, SimConfig, SimWorld};
@@ -35,8 +36,8 @@ fn with_the_walking_network_taking_over_the_accounting_holds_too() {
 }
 
 fn check_accounting(world: SimWorld, task: FrnTask) {
-    let net = ActorCritic::new(32, 0.0, 1);
-    let norm = RunningNorm::default();
+    let net = ActorCritic::new(BASE_OBS_DIM, 32, 0.0, 1);
+    let norm = RunningNorm::new(BASE_OBS_DIM);
     let sampler = Arc::new(Mutex::new(Sampler::new(
         net.runtime_mlp(&norm).unwrap(),
         norm,

@@ -9,7 +9,7 @@ use candle_core::{DType, Device, Module, Tensor, Var};
 use candle_nn::{AdamW, Linear, Optimizer, ParamsAdamW, VarBuilder, VarMap, linear};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use tinker_controller::observation::OBS_DIM;
+use tinker_controller::observation::BASE_OBS_DIM;
 use tinker_shared::NUM_JOINTS;
 use tinker_train::dense::Net;
 use tinker_train::net::{ActorCritic, LAYERS};
@@ -144,7 +144,7 @@ fn max_diff(a: &[f32], b: &[f32]) -> f32 {
 /// outside the clip range), advantages normalised.
 fn minibatch(net: &ActorCritic, seed: u64) -> Batch {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let obs: Vec<f32> = (0..BATCH * OBS_DIM)
+    let obs: Vec<f32> = (0..BATCH * BASE_OBS_DIM)
         .map(|_| rng.random_range(-2.0..2.0))
         .collect();
     let mut work = tinker_train::dense::Work::default();
@@ -163,6 +163,7 @@ fn minibatch(net: &ActorCritic, seed: u64) -> Batch {
         old_logp.push(logp + rng.random_range(-0.4..0.4));
     }
     let columns = Batch {
+        inputs: BASE_OBS_DIM,
         obs,
         actions,
         old_logp,
@@ -177,14 +178,14 @@ fn minibatch(net: &ActorCritic, seed: u64) -> Batch {
 
 #[test]
 fn actor_and_critic_steps_match_the_candle_update() {
-    let mut net = ActorCritic::new(HIDDEN, -0.5, 3);
+    let mut net = ActorCritic::new(BASE_OBS_DIM, HIDDEN, -0.5, 3);
     // Larger last-layer weights than a fresh actor's, so the surrogate is not flat.
     for w in &mut net.actor.layers[LAYERS - 1].weight {
         *w *= 30.0;
     }
     let mb = minibatch(&net, 4);
     let dev = Device::Cpu;
-    let o = Tensor::from_slice(&mb.obs, (BATCH, OBS_DIM), &dev).unwrap();
+    let o = Tensor::from_slice(&mb.obs, (BATCH, BASE_OBS_DIM), &dev).unwrap();
     let a = Tensor::from_slice(&mb.actions, (BATCH, NUM_JOINTS), &dev).unwrap();
     let olp = Tensor::from_slice(&mb.old_logp, BATCH, &dev).unwrap();
     let ad = Tensor::from_slice(&mb.advantages, BATCH, &dev).unwrap();

@@ -33,6 +33,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::observation::ObservationLayout;
 use crate::tick::TickConfig;
 
 pub const MAGIC: &[u8; 8] = b"TINKTLOG";
@@ -76,6 +77,14 @@ pub struct StreamHeader {
     pub policies: Vec<PolicyRecord>,
     /// The controller's command line, for the curious.
     pub command_line: Vec<String>,
+    /// The BSKN's observation layout version ([`ObservationLayout::version`]; files from before
+    /// the field have 1, the 58 values).
+    #[serde(default = "first_observation")]
+    pub observation: u32,
+}
+
+fn first_observation() -> u32 {
+    ObservationLayout::Base.version()
 }
 
 /// A policy slot to record: its slot name ("bskn", "frn"), what was loaded, and the file (path
@@ -89,13 +98,14 @@ pub struct PolicySource<'a> {
 
 impl StreamHeader {
     /// The header of one controller run and the blobs it names (the policy files, in slot
-    /// order); the command line is this process's.
+    /// order), the BSKN reading `observation`; the command line is this process's.
     pub fn new(
         robot: &str,
         session: u32,
         lockstep: bool,
         tick_config: &TickConfig,
         policies: &[PolicySource<'_>],
+        observation: ObservationLayout,
     ) -> (Self, Vec<Vec<u8>>) {
         let mut blobs = Vec::new();
         let policies = policies
@@ -117,6 +127,7 @@ impl StreamHeader {
             tick_config: tick_config.clone(),
             policies,
             command_line: std::env::args().collect(),
+            observation: observation.version(),
         };
         (header, blobs)
     }

@@ -245,6 +245,7 @@ pub fn run(args: CornersOptions) -> anyhow::Result<CornersReport> {
                                 file: Some((&frn_path, &frn_bytes)),
                             },
                         ],
+                        controller.observation_layout(),
                     );
                     Some(Recorder::create(&r.part(), header, blobs)?)
                 }

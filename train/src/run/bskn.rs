@@ -18,6 +18,7 @@ use crate::env::Env;
 use crate::opponent::Opponent;
 use crate::ppo::{IterationStats, Trainer};
 use crate::randomize::{Randomization, Randomizer};
+use tinker_controller::observation::ObservationLayout;
 use tinker_controller::plan::PlanConfig;
 
 /// The BSKN run's options (`tinker train bskn`).
@@ -214,43 +215,55 @@ pub fn train_bskn(
     };
     let plan = args.plan.then(PlanConfig::default);
     // std 0.61, as the reference walk and ball-pushing probes.
-    let (trainer, steps) = trainer(common, 30_000_000, -0.5, progress, |i, sampler| {
-        // The first environments have the opponent: robot 1 of a two-robot scene.
-        let opponent = opponent
-            .as_ref()
-            .filter(|_| i < with_opponent)
-            .map(|(bskn, frn)| {
-                let config = TickConfig {
-                    rise: common.rise,
-                    ..TickConfig::walking()
-                };
-                Opponent::new(bskn.clone(), frn.clone(), config, plan)
-            });
-        let robots = if opponent.is_some() { 2 } else { 1 };
-        let scene = Scene {
-            robots: vec![Placement::default(); robots],
-            field: Some(field),
-        };
-        let world = SimWorld::build(&common.model, &common.config, &scene)
-            .expect("world builds from a validated model");
-        let mut task = BsknTask::new(field);
-        task.corner_share = args.corner_share;
-        task.attacked_corner_share = args.attacked_corner_share;
-        task.wall_start_share = args.wall_start_share;
-        task.seek_clearance = args.seek_clearance;
-        task.rise = common.rise;
-        task.weights = weights;
-        task.opponent = opponent;
-        task.getup = getup_frn.clone().map(|frn| (frn, args.getup_share));
-        task.plan = plan;
-        task.randomizer = args.randomize.map(Randomizer::new);
-        Env::new(
-            world,
-            task,
-            sampler,
-            2000,
-            common.seed.wrapping_mul(7919).wrapping_add(i as u64),
-        )
-    })?;
+    let observation = if args.plan {
+        ObservationLayout::Planned
+    } else {
+        ObservationLayout::Base
+    };
+    let (trainer, steps) = trainer(
+        common,
+        30_000_000,
+        -0.5,
+        observation,
+        progress,
+        |i, sampler| {
+            // The first environments have the opponent: robot 1 of a two-robot scene.
+            let opponent = opponent
+                .as_ref()
+                .filter(|_| i < with_opponent)
+                .map(|(bskn, frn)| {
+                    let config = TickConfig {
+                        rise: common.rise,
+                        ..TickConfig::walking()
+                    };
+                    Opponent::new(bskn.clone(), frn.clone(), config, plan)
+                });
+            let robots = if opponent.is_some() { 2 } else { 1 };
+            let scene = Scene {
+                robots: vec![Placement::default(); robots],
+                field: Some(field),
+            };
+            let world = SimWorld::build(&common.model, &common.config, &scene)
+                .expect("world builds from a validated model");
+            let mut task = BsknTask::new(field);
+            task.corner_share = args.corner_share;
+            task.attacked_corner_share = args.attacked_corner_share;
+            task.wall_start_share = args.wall_start_share;
+            task.seek_clearance = args.seek_clearance;
+            task.rise = common.rise;
+            task.weights = weights;
+            task.opponent = opponent;
+            task.getup = getup_frn.clone().map(|frn| (frn, args.getup_share));
+            task.plan = plan;
+            task.randomizer = args.randomize.map(Randomizer::new);
+            Env::new(
+                world,
+                task,
+                sampler,
+                2000,
+                common.seed.wrapping_mul(7919).wrapping_add(i as u64),
+            )
+        },
+    )?;
     train_loop(trainer, BsknRun, common, steps, files, progress)
 }

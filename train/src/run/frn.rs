@@ -151,7 +151,8 @@ pub fn train_frn(
         None => None,
     };
     let handover_bskn = args.handover_bskn.as_deref().map(load_frozen).transpose()?;
-    let (trainer, steps) = trainer(common, 8_000_000, 0.0, progress, |i, sampler| {
+    let base = tinker_controller::observation::ObservationLayout::Base;
+    let (trainer, steps) = trainer(common, 8_000_000, 0.0, base, progress, |i, sampler| {
         let site = match &recorded {
             Some(starts) if i < args.recorded_envs => {
                 Site::RecordedWhereItLay(field, starts.clone())

@@ -15,6 +15,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use tinker_controller::mlp::Mlp;
+use tinker_controller::observation::ObservationLayout;
 
 use crate::frozen::FrozenPolicy;
 use tinker_controller::onnx::{load_mlp, model_doc};
@@ -233,11 +234,15 @@ pub(crate) trait Run<T: Task> {
     fn resume(&mut self, state: &serde_json::Value) -> Option<String>;
 }
 
-/// The trainer built from the common settings, and the run's target in env steps.
+/// The trainer built from the common settings, and the run's target in env steps. Fresh
+/// networks read `observation`; a warm start reads what its policy reads — a 58-input one also
+/// under a planned task (the tick then shows it the plan's target in place of the ball), a
+/// 68-input one only there.
 pub(crate) fn trainer<T: Task>(
     common: &RunOptions,
     default_steps: u64,
     init_log_std: f32,
+    observation: ObservationLayout,
     progress: &mut dyn Progress,
     make_env: impl FnMut(usize, Arc<Mutex<Sampler>>) -> Env<T>,
 ) -> Result<(Trainer<T>, u64), TrainError> {
@@ -290,19 +295,39 @@ pub(crate) fn trainer<T: Task>(
         })?;
         ppo.epochs = epochs;
     }
+    let init = match &common.init_policy {
+        Some(path) => Some((
+            path,
+            load_plain_mlp(
+                path,
+                "--init-policy",
+                "only this project's own exports warm-start",
+            )?,
+        )),
+        None => None,
+    };
+    ppo.observation = observation;
+    if let Some((path, policy)) = &init {
+        ensure(
+            policy.layout() == observation || policy.layout() == ObservationLayout::Base,
+            || {
+                format!(
+                    "--init-policy {} reads the plan block ({} inputs): train it with --plan",
+                    path.display(),
+                    policy.inputs()
+                )
+            },
+        )?;
+        ppo.observation = policy.layout();
+    }
     if steps < (ppo.envs * ppo.horizon) as u64 {
         // Smoke runs: one short iteration.
         ppo.horizon = (steps as usize / ppo.envs).max(8);
     }
     let mut trainer = Trainer::new(ppo, make_env).map_err(TrainError::Trainer)?;
-    if let Some(path) = &common.init_policy {
-        let policy = load_plain_mlp(
-            path,
-            "--init-policy",
-            "only this project's own exports warm-start",
-        )?;
+    if let Some((path, policy)) = &init {
         trainer
-            .warm_start(&policy)
+            .warm_start(policy)
             .map_err(|source| TrainError::WarmStart {
                 path: path.display().to_string(),
                 source,
