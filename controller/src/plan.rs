@@ -186,6 +186,26 @@ pub fn plan(ball: [f64; 2], target_goal: [f64; 2], own_goal: [f64; 2], cfg: &Pla
     }
 }
 
+/// The plan for a robot at `me` in the field's frame (the ball and both goal centres in that
+/// frame too): the planner is given the scene relative to the robot — it needs no heading, being
+/// built from vectors alone — and its points are moved back. For whoever sees the field from
+/// above: the trainer's reward (from the truth), the live view and the recordings' drawing.
+pub fn field_plan(
+    me: [f64; 2],
+    ball: [f64; 2],
+    target_goal: [f64; 2],
+    own_goal: [f64; 2],
+    cfg: &PlanConfig,
+) -> Plan {
+    let rel = |p: [f64; 2]| sub(p, me);
+    let p = plan(rel(ball), rel(target_goal), rel(own_goal), cfg);
+    Plan {
+        approach: add(p.approach, me),
+        target: add(p.target, me),
+        ..p
+    }
+}
+
 fn add(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     [a[0] + b[0], a[1] + b[1]]
 }
@@ -414,5 +434,36 @@ mod tests {
             proptest::prop_assert!(inside(view.field(p.approach)));
             proptest::prop_assert!(p.phase == Phase::Kick || inside(target));
         }
+    }
+
+    #[test]
+    fn the_field_plan_is_the_heading_frame_plan_turned_and_moved() {
+        let cfg = PlanConfig::default();
+        let (me, yaw) = ([0.7, -0.4], 2.1_f64);
+        let (ball, goal, own) = ([1.6, 1.2], [2.5, 0.0], [-2.5, 0.0]);
+        let w = field_plan(me, ball, goal, own, &cfg);
+        // The same scene in the robot's heading frame.
+        let (s, c) = yaw.sin_cos();
+        let to_heading = |p: [f64; 2]| {
+            let d = [p[0] - me[0], p[1] - me[1]];
+            [c * d[0] + s * d[1], -s * d[0] + c * d[1]]
+        };
+        let from_heading = |p: [f64; 2]| [me[0] + c * p[0] - s * p[1], me[1] + s * p[0] + c * p[1]];
+        let h = plan(to_heading(ball), to_heading(goal), to_heading(own), &cfg);
+        assert_eq!(w.phase, h.phase);
+        for (a, b) in [
+            (w.target, from_heading(h.target)),
+            (w.approach, from_heading(h.approach)),
+        ] {
+            assert!(
+                (a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9,
+                "{a:?} {b:?}"
+            );
+        }
+        let k = [
+            c * h.kick_dir[0] - s * h.kick_dir[1],
+            s * h.kick_dir[0] + c * h.kick_dir[1],
+        ];
+        assert!((w.kick_dir[0] - k[0]).abs() < 1e-9 && (w.kick_dir[1] - k[1]).abs() < 1e-9);
     }
 }

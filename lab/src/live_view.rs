@@ -1,6 +1,8 @@
 //! The live top-down view of a match in a terminal (ratatui): the field with its goals, both
-//! robots with their headings, the ball, the score, and each robot's posture and network,
-//! redrawn several times a second from the simulator's `view {json}` lines. Other lines the
+//! robots with their headings, the ball, the score, each robot's posture and network, and the
+//! planned approach of each walking robot (its point to walk to, a `+`, and the kick line from
+//! the ball) — recomputed from the snapshot with the controller's own pure planner, not carried
+//! on the wire — redrawn several times a second from the simulator's `view {json}` lines. Other lines the
 //! processes print (warnings) go to a log pane instead of scribbling over the picture.
 //!
 //! `q`, Esc or Ctrl-C stops the match (the terminal is in raw mode, so Ctrl-C arrives as a key,
@@ -18,8 +20,10 @@ use ratatui::style::{Color, Style};
 use ratatui::text::Line as TextLine;
 use ratatui::widgets::canvas::{Canvas, Circle, Line, Points, Rectangle};
 use ratatui::widgets::{Block, Paragraph};
+use tinker_controller::plan::{PlanConfig, field_plan};
 use tinker_shared::messages::{WirePolicy, WirePosture};
 use tinker_sim::soccer::match_hook::{VIEW_PREFIX, ViewSnapshot};
+use tinker_sim::{FieldSpec, GoalSide};
 
 /// Log lines kept for the log pane.
 const LOG_LINES: usize = 4;
@@ -27,6 +31,8 @@ const LOG_LINES: usize = 4;
 const GOAL_WIDTH: f64 = 1.5;
 const GOAL_DEPTH: f64 = 0.6;
 const ROBOT_COLOURS: [Color; 2] = [Color::Cyan, Color::Magenta];
+/// Length of the kick line drawn from the ball, m.
+const KICK_LINE_M: f64 = 0.6;
 
 /// What the readers have seen: the newest snapshot and the last log lines.
 #[derive(Default)]
@@ -62,12 +68,15 @@ pub fn follow(stream: impl Read + Send + 'static, feed: Arc<Mutex<Feed>>) {
 /// The terminal while the view is up; restored when dropped, whatever happened.
 pub struct LiveView {
     terminal: DefaultTerminal,
+    /// The controllers' planner settings (None: they play without the plan; none is drawn).
+    plan: Option<PlanConfig>,
 }
 
 impl LiveView {
-    pub fn start() -> std::io::Result<Self> {
+    pub fn start(plan: Option<PlanConfig>) -> std::io::Result<Self> {
         Ok(Self {
             terminal: ratatui::try_init()?,
+            plan,
         })
     }
 
@@ -80,6 +89,7 @@ impl LiveView {
             ),
             Err(_) => (None, Vec::new()),
         };
+        let plan = self.plan;
         self.terminal.draw(|frame| {
             let [field_area, status_area, log_area] = Layout::vertical([
                 Constraint::Min(8),
@@ -87,7 +97,7 @@ impl LiveView {
                 Constraint::Length(LOG_LINES as u16 + 2),
             ])
             .areas(frame.area());
-            frame.render_widget(field(snapshot.as_ref()), field_area);
+            frame.render_widget(field(snapshot.as_ref(), plan.as_ref()), field_area);
             frame.render_widget(status(snapshot.as_ref()), status_area);
             let lines: Vec<TextLine> = log.into_iter().map(TextLine::from).collect();
             frame.render_widget(
@@ -114,11 +124,18 @@ impl Drop for LiveView {
     }
 }
 
-/// The field, goals, ball and robots, x to the right toward the goal robot 0 attacks.
-fn field(
-    s: Option<&ViewSnapshot>,
-) -> Canvas<'_, impl Fn(&mut ratatui::widgets::canvas::Context<'_>)> {
+/// The field, goals, ball and robots (and with `plan`, each walking robot's plan), x to the
+/// right toward the goal robot 0 attacks.
+fn field<'a>(
+    s: Option<&'a ViewSnapshot>,
+    plan: Option<&'a PlanConfig>,
+) -> Canvas<'a, impl Fn(&mut ratatui::widgets::canvas::Context<'_>)> {
     let [length, width] = s.map_or([6.0, 4.0], |s| s.field);
+    let spec = FieldSpec {
+        length,
+        width,
+        ..FieldSpec::default()
+    };
     let (hx, hy) = (length / 2.0, width / 2.0);
     Canvas::default()
         .block(Block::bordered().title(" Tinker 1v1 — q quits "))
@@ -157,6 +174,30 @@ fn field(
                     colour,
                 ));
                 ctx.print(r.xy[0] + 0.15, r.xy[1] + 0.15, format!("{i}"));
+            }
+            if let Some(cfg) = plan {
+                for (i, r) in s.robots.iter().enumerate() {
+                    if r.policy != WirePolicy::Bskn as u32 {
+                        continue;
+                    }
+                    let side = GoalSide::attacked_by(i);
+                    let p = field_plan(
+                        r.xy,
+                        s.ball,
+                        spec.goal_centre(side),
+                        spec.goal_centre(side.other()),
+                        cfg,
+                    );
+                    let colour = ROBOT_COLOURS[i % 2];
+                    ctx.draw(&Line::new(
+                        s.ball[0],
+                        s.ball[1],
+                        s.ball[0] + KICK_LINE_M * p.kick_dir[0],
+                        s.ball[1] + KICK_LINE_M * p.kick_dir[1],
+                        colour,
+                    ));
+                    ctx.print(p.target[0], p.target[1], "+");
+                }
             }
             ctx.draw(&Points::new(&[(s.ball[0], s.ball[1])], Color::Yellow));
             ctx.draw(&Circle::new(s.ball[0], s.ball[1], 0.07, Color::Yellow));
@@ -214,11 +255,15 @@ mod tests {
     }
 
     fn render(s: Option<&ViewSnapshot>) -> String {
+        render_with(s, Some(&PlanConfig::default()))
+    }
+
+    fn render_with(s: Option<&ViewSnapshot>, plan: Option<&PlanConfig>) -> String {
         let mut t = Terminal::new(TestBackend::new(100, 30)).unwrap();
         t.draw(|f| {
             let [a, b] =
                 Layout::vertical([Constraint::Min(8), Constraint::Length(3)]).areas(f.area());
-            f.render_widget(field(s), a);
+            f.render_widget(field(s, plan), a);
             f.render_widget(status(s), b);
         })
         .unwrap();
@@ -249,6 +294,25 @@ mod tests {
                 .unwrap_or(usize::MAX)
         };
         assert!(column('0') < column('1'), "{text}");
+    }
+
+    #[test]
+    fn the_plan_is_drawn_only_when_the_controllers_play_it() {
+        // Robot 0 is behind the ball but off its line to the goal: it is sent to the approach
+        // point, drawn as a `+`, left of the ball; without the plan nothing is.
+        let with = render_with(Some(&snapshot()), Some(&PlanConfig::default()));
+        let plus = with
+            .lines()
+            .find_map(|l| l.chars().position(|c| c == '+'))
+            .expect("the planned point is drawn");
+        let robot1 = with
+            .lines()
+            .skip(1)
+            .find_map(|l| l.chars().position(|c| c == '1'))
+            .unwrap();
+        assert!(plus < robot1, "{with}");
+        let without = render_with(Some(&snapshot()), None);
+        assert!(!without.contains('+'), "{without}");
     }
 
     #[test]

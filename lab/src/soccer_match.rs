@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, ensure};
 use serde::Serialize;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, Lateness, stop_flag};
+use tinker_controller::plan::PlanConfig;
 use tinker_shared::services::{match_robot_ids, validate_robot_id};
 use tinker_shared::transport;
 use tinker_sim::soccer::falls::FallTracker;
@@ -283,7 +284,12 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
         }
     }
     let mut exited: Vec<Option<ExitStatus>> = vec![None; controllers.len()];
-    let mut view = if live { LiveView::start().ok() } else { None };
+    let plan = (!args.no_plan).then(PlanConfig::default);
+    let mut view = if live {
+        LiveView::start(plan).ok()
+    } else {
+        None
+    };
     let mut last_frame = Instant::now() - Duration::from_secs(1);
     let sim_status = loop {
         if let Some(st) = sim.try_wait()? {

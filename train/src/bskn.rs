@@ -14,7 +14,7 @@ use crate::randomize::Randomizer;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::observation::gravity_in_body;
-use tinker_controller::plan::{self, Plan, PlanConfig};
+use tinker_controller::plan::{PlanConfig, field_plan};
 use tinker_controller::posture::{FALL_HEIGHT_M, Posture, PostureFsm, RiseRule, is_fallen_raw};
 use tinker_controller::{Policy, TickConfig};
 use tinker_shared::NUM_JOINTS;
@@ -234,25 +234,6 @@ impl BsknTask {
     }
 }
 
-/// The plan for a robot at `me`, in the world frame: the planner is given the scene relative
-/// to the robot (it needs no heading: it is built from vectors alone), its points moved back.
-pub fn world_plan(
-    me: [f64; 2],
-    ball: [f64; 2],
-    goal: [f64; 2],
-    own_goal: [f64; 2],
-    cfg: &PlanConfig,
-) -> Plan {
-    let rel = |p: [f64; 2]| [p[0] - me[0], p[1] - me[1]];
-    let abs = |p: [f64; 2]| [p[0] + me[0], p[1] + me[1]];
-    let p = plan::plan(rel(ball), rel(goal), rel(own_goal), cfg);
-    Plan {
-        approach: abs(p.approach),
-        target: abs(p.target),
-        ..p
-    }
-}
-
 /// Ball velocity along the unit direction `d`, m/s.
 fn along(v: [f64; 2], d: [f64; 2]) -> f64 {
     v[0] * d[0] + v[1] * d[1]
@@ -400,7 +381,7 @@ impl Task for BsknTask {
         if let Some(cfg) = &self.plan {
             // The plan's target jumps when its phase changes, so the closing rate is the
             // robot's speed toward it now rather than a difference of distances.
-            let p = world_plan(me, b, goal, own, cfg);
+            let p = field_plan(me, b, goal, own, cfg);
             let to_target = unit_from(me, p.target);
             closing = along([v[0], v[1]], to_target);
             bearing_cos = c * to_target[0] + s * to_target[1];
@@ -475,36 +456,5 @@ mod tests {
             seek_point(open, goal, &field, None),
             seek_point(open, goal, &field, Some(0.15))
         );
-    }
-
-    #[test]
-    fn the_world_plan_is_the_heading_frame_plan_turned_and_moved() {
-        let cfg = PlanConfig::default();
-        let (me, yaw) = ([0.7, -0.4], 2.1_f64);
-        let (ball, goal, own) = ([1.6, 1.2], [2.5, 0.0], [-2.5, 0.0]);
-        let w = world_plan(me, ball, goal, own, &cfg);
-        // The same scene in the robot's heading frame.
-        let (s, c) = yaw.sin_cos();
-        let to_heading = |p: [f64; 2]| {
-            let d = [p[0] - me[0], p[1] - me[1]];
-            [c * d[0] + s * d[1], -s * d[0] + c * d[1]]
-        };
-        let from_heading = |p: [f64; 2]| [me[0] + c * p[0] - s * p[1], me[1] + s * p[0] + c * p[1]];
-        let h = plan::plan(to_heading(ball), to_heading(goal), to_heading(own), &cfg);
-        assert_eq!(w.phase, h.phase);
-        for (a, b) in [
-            (w.target, from_heading(h.target)),
-            (w.approach, from_heading(h.approach)),
-        ] {
-            assert!(
-                (a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9,
-                "{a:?} {b:?}"
-            );
-        }
-        let k = [
-            c * h.kick_dir[0] - s * h.kick_dir[1],
-            s * h.kick_dir[0] + c * h.kick_dir[1],
-        ];
-        assert!((w.kick_dir[0] - k[0]).abs() < 1e-9 && (w.kick_dir[1] - k[1]).abs() < 1e-9);
     }
 }
