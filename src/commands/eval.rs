@@ -115,6 +115,12 @@ pub struct MatchesArgs {
     /// Both controllers show their BSKN the real ball, not the planned approach.
     #[arg(long)]
     no_plan: bool,
+    /// Ball-seeking-and-kicking policy of both robots (default: the shipped one).
+    #[arg(long)]
+    bskn: Option<PathBuf>,
+    /// Fall-recovery policy of both robots (default: the shipped one).
+    #[arg(long)]
+    frn: Option<PathBuf>,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -163,6 +169,8 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
                 seed: a.seed,
                 parallel: a.parallel,
                 no_plan: a.no_plan,
+                bskn: a.bskn,
+                frn: a.frn,
                 progress: !a.json,
             })?;
             print_report(&report, a.json)

@@ -7,9 +7,10 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use anyhow::{Context, bail, ensure};
 use serde::Serialize;
-use tinker_controller::app::stop_flag;
+use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, stop_flag};
 
 use crate::SimFiles;
+use crate::options::required_policy;
 use crate::soccer_match::{self, MatchOptions, MatchReport};
 
 /// Which matches to play.
@@ -25,6 +26,9 @@ pub struct MatchesOptions {
     pub parallel: u32,
     /// Both controllers show their BSKN the real ball, not the planned approach.
     pub no_plan: bool,
+    /// Both robots' networks (None: the shipped ones).
+    pub bskn: Option<std::path::PathBuf>,
+    pub frn: Option<std::path::PathBuf>,
     /// A line per match on stderr.
     pub progress: bool,
 }
@@ -62,6 +66,9 @@ pub struct MatchesReport {
     pub seed: u64,
     pub plan: bool,
     pub config: Option<String>,
+    /// The networks both robots played with.
+    pub bskn: String,
+    pub frn: String,
     pub per_match: Vec<MatchLine>,
 }
 
@@ -99,6 +106,11 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
     // A bad file is refused once, here, not by every match's simulator.
     args.sim.load_config()?;
     args.sim.load_model()?;
+    let args = MatchesOptions {
+        bskn: Some(required_policy(&args.bskn, DEFAULT_BSKN, "bskn")?),
+        frn: Some(required_policy(&args.frn, DEFAULT_FRN, "frn")?),
+        ..args
+    };
     // Ctrl-C / SIGTERM stops the matches under way (each stops its processes) and starts no
     // more; the run then ends with an error, not a partial aggregate.
     let stop = stop_flag().context("installing the signal handler")?;
@@ -123,6 +135,8 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
                         seed,
                         robot: format!("em{}-{seed}", std::process::id()),
                         no_plan: args.no_plan,
+                        bskn: args.bskn.clone(),
+                        frn: args.frn.clone(),
                         quiet: true,
                         ..MatchOptions::default()
                     });
@@ -158,6 +172,11 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
         reports.push(r);
     }
     Ok(aggregate(&args, &reports))
+}
+
+fn shown(path: &Option<std::path::PathBuf>) -> String {
+    path.as_ref()
+        .map_or(String::new(), |p| p.display().to_string())
 }
 
 fn aggregate(args: &MatchesOptions, reports: &[MatchReport]) -> MatchesReport {
@@ -199,6 +218,8 @@ fn aggregate(args: &MatchesOptions, reports: &[MatchReport]) -> MatchesReport {
         seed: args.seed,
         plan: !args.no_plan,
         config: args.sim.config.as_ref().map(|p| p.display().to_string()),
+        bskn: shown(&args.bskn),
+        frn: shown(&args.frn),
         per_match,
     }
 }
