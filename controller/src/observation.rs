@@ -184,21 +184,18 @@ pub fn build(
     put(gate(ball, s));
     put(gate(ball, c));
     put(gate(opponent, 1.0));
-    let plan = plan.filter(|_| !proprio_only);
-    let valid = plan.is_some();
-    let p = plan.copied().unwrap_or(Plan {
-        phase: Phase::Kick,
-        kick_dir: [0.0; 2],
-        approach: [0.0; 2],
-        target: [0.0; 2],
-    });
-    for v in p.target.iter().chain(&p.approach).chain(&p.kick_dir) {
-        put(gate(valid, *v));
+    match plan.filter(|_| !proprio_only) {
+        Some(p) => {
+            for v in p.target.iter().chain(&p.approach).chain(&p.kick_dir) {
+                put(*v);
+            }
+            for phase in [Phase::Kick, Phase::Approach, Phase::GoAround] {
+                put(if p.phase == phase { 1.0 } else { 0.0 });
+            }
+            put(1.0);
+        }
+        None => (0..PLAN_DIM).for_each(|_| put(0.0)),
     }
-    for phase in [Phase::Kick, Phase::Approach, Phase::GoAround] {
-        put(gate(valid, if p.phase == phase { 1.0 } else { 0.0 }));
-    }
-    put(gate(valid, 1.0));
     debug_assert_eq!(i, OBS_DIM);
 }
 

@@ -138,6 +138,8 @@ struct Switch {
 pub struct Controller {
     config: TickConfig,
     bskn: Box<dyn Policy>,
+    /// What the BSKN reads (fixed for a policy: asked once, not every tick).
+    bskn_layout: ObservationLayout,
     frn: Box<dyn Policy>,
     nominal: [f64; NUM_JOINTS],
     kp: [f64; NUM_JOINTS],
@@ -171,6 +173,7 @@ impl Controller {
         let kd = tinker_shared::joints::per_joint(config.kd);
         Self {
             config,
+            bskn_layout: bskn.layout(),
             bskn,
             frn,
             nominal: tinker_shared::joints::nominal_pose(),
@@ -222,7 +225,7 @@ impl Controller {
 
     /// The observation the BSKN slot reads.
     pub fn observation_layout(&self) -> ObservationLayout {
-        self.bskn.layout()
+        self.bskn_layout
     }
 
     fn policy_for(posture: Posture) -> WirePolicy {
@@ -291,7 +294,7 @@ impl Controller {
         self.last_plan = None;
         if need_bskn {
             self.last_plan = self.plan_of(&state);
-            let (shown, block) = match self.bskn.layout() {
+            let (shown, block) = match self.bskn_layout {
                 ObservationLayout::Base => (planned_view(&state, self.last_plan.as_ref()), None),
                 ObservationLayout::Planned => (state, self.last_plan.as_ref()),
             };

@@ -2,8 +2,9 @@
 //! robots with their headings, the ball, the score, each robot's posture and network, and the
 //! planned approach of each walking robot (its point to walk to, a `+`, and the kick line from
 //! the ball) — recomputed from the snapshot with the controller's own pure planner, not carried
-//! on the wire — redrawn several times a second from the simulator's `view {json}` lines. Other lines the
-//! processes print (warnings) go to a log pane instead of scribbling over the picture.
+//! on the wire — redrawn several times a second from the simulator's `view {json}` lines.
+//! Other lines the processes print (warnings) go to a log pane instead of scribbling over the
+//! picture.
 //!
 //! `q`, Esc or Ctrl-C stops the match (the terminal is in raw mode, so Ctrl-C arrives as a key,
 //! not a signal).
@@ -27,9 +28,6 @@ use tinker_sim::{FieldSpec, GoalSide};
 
 /// Log lines kept for the log pane.
 const LOG_LINES: usize = 4;
-/// Goal mouth and depth drawn, m (the field's defaults; the snapshot carries the field size).
-const GOAL_WIDTH: f64 = 1.5;
-const GOAL_DEPTH: f64 = 0.6;
 const ROBOT_COLOURS: [Color; 2] = [Color::Cyan, Color::Magenta];
 /// Length of the kick line drawn from the ball, m.
 const KICK_LINE_M: f64 = 0.6;
@@ -139,7 +137,7 @@ fn field<'a>(
     let (hx, hy) = (length / 2.0, width / 2.0);
     Canvas::default()
         .block(Block::bordered().title(" Tinker 1v1 — q quits "))
-        .x_bounds([-hx - GOAL_DEPTH - 0.1, hx + GOAL_DEPTH + 0.1])
+        .x_bounds([-hx - spec.goal_depth - 0.1, hx + spec.goal_depth + 0.1])
         .y_bounds([-hy - 0.1, hy + 0.1])
         .paint(move |ctx| {
             ctx.draw(&Rectangle::new(-hx, -hy, length, width, Color::Green));
@@ -147,12 +145,16 @@ fn field<'a>(
             ctx.draw(&Circle::new(0.0, 0.0, 0.5, Color::DarkGray));
             for (side, colour) in [(1.0, ROBOT_COLOURS[0]), (-1.0, ROBOT_COLOURS[1])] {
                 // The goal robot 0 attacks (east) in its colour, the other in robot 1's.
-                let x0 = if side > 0.0 { hx } else { -hx - GOAL_DEPTH };
+                let x0 = if side > 0.0 {
+                    hx
+                } else {
+                    -hx - spec.goal_depth
+                };
                 ctx.draw(&Rectangle::new(
                     x0,
-                    -GOAL_WIDTH / 2.0,
-                    GOAL_DEPTH,
-                    GOAL_WIDTH,
+                    -spec.goal_width / 2.0,
+                    spec.goal_depth,
+                    spec.goal_width,
                     colour,
                 ));
             }

@@ -2,6 +2,7 @@
 //! cores, and what they add up to — the play figures the soccer targets are stated in.
 
 use std::fmt;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -27,8 +28,8 @@ pub struct MatchesOptions {
     /// Both controllers show their BSKN the real ball, not the planned approach.
     pub no_plan: bool,
     /// Both robots' networks (None: the shipped ones).
-    pub bskn: Option<std::path::PathBuf>,
-    pub frn: Option<std::path::PathBuf>,
+    pub bskn: Option<PathBuf>,
+    pub frn: Option<PathBuf>,
     /// A line per match on stderr.
     pub progress: bool,
 }
@@ -106,11 +107,8 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
     // A bad file is refused once, here, not by every match's simulator.
     args.sim.load_config()?;
     args.sim.load_model()?;
-    let args = MatchesOptions {
-        bskn: Some(required_policy(&args.bskn, DEFAULT_BSKN, "bskn")?),
-        frn: Some(required_policy(&args.frn, DEFAULT_FRN, "frn")?),
-        ..args
-    };
+    let bskn = required_policy(&args.bskn, DEFAULT_BSKN, "bskn")?;
+    let frn = required_policy(&args.frn, DEFAULT_FRN, "frn")?;
     // Ctrl-C / SIGTERM stops the matches under way (each stops its processes) and starts no
     // more; the run then ends with an error, not a partial aggregate.
     let stop = stop_flag().context("installing the signal handler")?;
@@ -135,8 +133,8 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
                         seed,
                         robot: format!("em{}-{seed}", std::process::id()),
                         no_plan: args.no_plan,
-                        bskn: args.bskn.clone(),
-                        frn: args.frn.clone(),
+                        bskn: Some(bskn.clone()),
+                        frn: Some(frn.clone()),
                         quiet: true,
                         ..MatchOptions::default()
                     });
@@ -171,15 +169,15 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
         }
         reports.push(r);
     }
-    Ok(aggregate(&args, &reports))
+    Ok(aggregate(&args, [&bskn, &frn], &reports))
 }
 
-fn shown(path: &Option<std::path::PathBuf>) -> String {
-    path.as_ref()
-        .map_or(String::new(), |p| p.display().to_string())
-}
-
-fn aggregate(args: &MatchesOptions, reports: &[MatchReport]) -> MatchesReport {
+/// `networks`: the BSKN and FRN files both robots played with.
+fn aggregate(
+    args: &MatchesOptions,
+    networks: [&Path; 2],
+    reports: &[MatchReport],
+) -> MatchesReport {
     let per_match: Vec<MatchLine> = reports
         .iter()
         .map(|r| MatchLine {
@@ -218,8 +216,8 @@ fn aggregate(args: &MatchesOptions, reports: &[MatchReport]) -> MatchesReport {
         seed: args.seed,
         plan: !args.no_plan,
         config: args.sim.config.as_ref().map(|p| p.display().to_string()),
-        bskn: shown(&args.bskn),
-        frn: shown(&args.frn),
+        bskn: networks[0].display().to_string(),
+        frn: networks[1].display().to_string(),
         per_match,
     }
 }
