@@ -19,7 +19,7 @@ use tinker_controller::posture::tilt_deg;
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::{FieldSpec, RobotModel, Scene, SimConfig, SimWorld};
 use tinker_train::curriculum::Assist;
-use tinker_train::env::{Env, Sampler};
+use tinker_train::env::{Env, Sampler, scene_builder};
 use tinker_train::frn::{FrnTask, Site};
 use tinker_train::frozen::FrozenPolicy;
 use tinker_train::net::RunningNorm;
@@ -85,7 +85,7 @@ fn main() -> Result<(), String> {
                 field: site.field().or(handover_bskn.is_some().then_some(field)),
                 ..Scene::default()
             };
-            let world = SimWorld::build(&model, &config, &scene).expect("world");
+            let world = scene_builder(&model, &config, scene);
             let mut task = FrnTask::new(Assist::new(0.0));
             task.handover_bskn = handover_bskn.clone();
             // Recorded starts: each episode its own, in the file's order (cycling).

@@ -16,8 +16,8 @@ use tinker_controller::posture::is_fallen_raw;
 use tinker_controller::{Controller, Policy, TickConfig, TickInput, ZeroPolicy};
 use tinker_shared::NUM_JOINTS;
 use tinker_shared::messages::{JointCommand, WirePosture};
-use tinker_sim::SimWorld;
 use tinker_sim::process::bridge;
+use tinker_sim::{RobotModel, Scene, SimConfig, SimWorld};
 
 use crate::net::RunningNorm;
 use crate::profile::{self, Timed};
@@ -184,9 +184,36 @@ pub trait Task: Send {
     fn episode_end(&mut self, _success: bool) {}
 }
 
+/// How an environment builds its world: once at the start, again if it ever stalls.
+pub type WorldBuilder = Box<dyn FnMut() -> SimWorld + Send>;
+
+/// Whole episodes in a row without one action of the policy after which the environment
+/// gives its world up and builds a fresh one (see [`Env::rebuilt_worlds`]). Far above what the
+/// tasks do: a get-up start the frozen FRN never finishes is one such episode.
+pub const STALL_EPISODES: u32 = 4;
+
+/// A [`WorldBuilder`] for `scene` (the model and configuration copied in). The scene was
+/// built once before, so a failure here is a broken invariant, not bad input.
+pub fn scene_builder(
+    model: &RobotModel,
+    config: &SimConfig,
+    scene: Scene,
+) -> impl FnMut() -> SimWorld + Send + use<> {
+    let (model, config) = (model.clone(), config.clone());
+    move || SimWorld::build(&model, &config, &scene).expect("a scene that built once builds again")
+}
+
 /// One environment.
 pub struct Env<T: Task> {
     pub world: SimWorld,
+    build_world: WorldBuilder,
+    /// Ticks since the environment last handed out a transition.
+    idle_ticks: u32,
+    /// Episodes ended in those ticks.
+    idle_episodes: u32,
+    /// Worlds given up because `STALL_EPISODES` episodes passed without an action: a world
+    /// the physics or the tick can no longer run (each is also reported on stderr).
+    pub rebuilt_worlds: u64,
     pub task: T,
     controller: Controller,
     pub sampler: Arc<Mutex<Sampler>>,
@@ -245,13 +272,16 @@ pub fn as_trained(config: TickConfig) -> TickConfig {
 }
 
 impl<T: Task> Env<T> {
+    /// An environment on the world `build_world` makes (called again for a fresh world if
+    /// the environment stalls).
     pub fn new(
-        mut world: SimWorld,
+        mut build_world: impl FnMut() -> SimWorld + Send + 'static,
         mut task: T,
         sampler: Arc<Mutex<Sampler>>,
         episode_len: u32,
         seed: u64,
     ) -> Self {
+        let mut world = build_world();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         task.reset(&mut world, &mut rng);
         if let Some(p) = task.prelude() {
@@ -260,6 +290,10 @@ impl<T: Task> Env<T> {
         let controller = controller_for(&task, &sampler);
         Self {
             world,
+            build_world: Box::new(build_world),
+            idle_ticks: 0,
+            idle_episodes: 0,
+            rebuilt_worlds: 0,
             task,
             controller,
             sampler,
@@ -293,13 +327,58 @@ impl<T: Task> Env<T> {
     /// When the policy fills both slots that is one control period; with the runtime's
     /// hand-over, the ticks the zero stand holds the robot add their reward to the policy's last
     /// action (it handed over the state they start from).
+    ///
+    /// Episodes that end before the policy acts hand out nothing; if `STALL_EPISODES` of them
+    /// pass in a row, the world is built afresh (counted in `rebuilt_worlds`), so one broken
+    /// world cannot hold its rollout thread for ever.
     pub fn step(&mut self) -> Transition {
         loop {
             if let Some(t) = self.ready.pop_front() {
+                self.idle_ticks = 0;
+                self.idle_episodes = 0;
                 return t;
             }
             self.advance();
+            self.idle_ticks += 1;
+            if self.idle_ticks >= STALL_EPISODES.saturating_mul(self.episode_len) {
+                self.rebuild_world();
+            }
         }
+    }
+
+    /// Replaces a stalled world with a fresh one and starts a new episode on it.
+    fn rebuild_world(&mut self) {
+        let r = self.world.readings();
+        let finite = [
+            &r.truth.base_position[..],
+            &r.truth.base_linear_velocity,
+            &r.imu.orientation,
+            &r.joints.q,
+            &r.joints.dq,
+            &r.extero.ball_position,
+        ]
+        .iter()
+        .all(|values| values.iter().all(|v| v.is_finite()));
+        let stats = self.controller.stats();
+        eprintln!(
+            "environment stalled: {} ticks without an action, {} episodes ended in them; \
+             world {}, base height {:.3} m; this episode's tick {}, posture {:?}, rejected \
+             states {:?}; building the world afresh",
+            self.idle_ticks,
+            self.idle_episodes,
+            if finite { "finite" } else { "not finite" },
+            r.truth.base_position[2],
+            stats.ticks,
+            self.controller.posture(),
+            stats.rejected,
+        );
+        self.world = (self.build_world)();
+        self.rebuilt_worlds += 1;
+        self.idle_ticks = 0;
+        self.idle_episodes = 0;
+        self.pending = None;
+        self.ready.clear();
+        self.reset();
     }
 
     /// One control period: tick, apply, physics, reward; transitions into `ready`.
@@ -352,6 +431,7 @@ impl<T: Task> Env<T> {
             self.finished.push(self.episode_return);
             self.outcomes.push((self.step, success));
             self.task.episode_end(success);
+            self.idle_episodes += 1;
             self.reset();
         }
     }

@@ -104,6 +104,8 @@ pub struct IterationStats {
     pub mean_std: f32,
     pub rollout_s: f64,
     pub update_s: f64,
+    /// Worlds the environments have given up and built afresh so far (`Env::rebuilt_worlds`).
+    pub rebuilt_worlds: u64,
 }
 
 pub struct Trainer<T: Task> {
@@ -476,6 +478,7 @@ impl<T: Task> Trainer<T> {
             mean_std: ls.iter().map(|l| l.exp()).sum::<f32>() / ls.len() as f32,
             rollout_s,
             update_s: t1.elapsed().as_secs_f64(),
+            rebuilt_worlds: self.envs.iter().map(|e| e.rebuilt_worlds).sum(),
         })
     }
 }

@@ -23,7 +23,7 @@ fn asset(relative: &str) -> std::path::PathBuf {
 #[test]
 fn getup_starts_reward_nothing_until_the_frn_hands_over() {
     let field = FieldSpec::default();
-    let world = common::field_world(field);
+    let world = common::field_builder(field);
     let frn = load_mlp(&asset("assets/policies/frn.onnx"))
         .unwrap()
         .unwrap();

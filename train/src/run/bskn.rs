@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use crate::frozen::FrozenPolicy;
 use tinker_controller::TickConfig;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, shipped_asset};
-use tinker_sim::{FieldSpec, Placement, Scene, SimWorld};
+use tinker_sim::{FieldSpec, Placement, Scene};
 
 use super::curve::CurveKind;
 use super::{
@@ -14,7 +14,7 @@ use super::{
     trainer,
 };
 use crate::bskn::{BsknEpisode, BsknTask, BsknWeights};
-use crate::env::Env;
+use crate::env::{Env, scene_builder};
 use crate::opponent::Opponent;
 use crate::ppo::{IterationStats, Trainer};
 use crate::randomize::{Randomization, Randomizer};
@@ -243,8 +243,7 @@ pub fn train_bskn(
                 robots: vec![Placement::default(); robots],
                 field: Some(field),
             };
-            let world = SimWorld::build(&common.model, &common.config, &scene)
-                .expect("world builds from a validated model");
+            let world = scene_builder(&common.model, &common.config, scene);
             let mut task = BsknTask::new(field);
             task.corner_share = args.corner_share;
             task.attacked_corner_share = args.attacked_corner_share;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use tinker_controller::app::DEFAULT_FRN;
-use tinker_sim::{FieldSpec, Scene, SimWorld};
+use tinker_sim::{FieldSpec, Scene};
 
 use super::curve::CurveKind;
 use super::{
@@ -13,7 +13,7 @@ use super::{
     trainer,
 };
 use crate::curriculum::{Assist, AssistCurriculum};
-use crate::env::Env;
+use crate::env::{Env, scene_builder};
 use crate::frn::{FrnTask, Site};
 use crate::ppo::{IterationStats, Trainer};
 use crate::recorded::load_recorded_starts;
@@ -163,8 +163,7 @@ pub fn train_frn(
             field: site.field().or(handover_bskn.is_some().then_some(field)),
             ..Scene::default()
         };
-        let world = SimWorld::build(&common.model, &common.config, &scene)
-            .expect("world builds from a validated model");
+        let world = scene_builder(&common.model, &common.config, scene);
         let mut task = FrnTask::new(assist.clone());
         task.site = site;
         task.handover_bskn = handover_bskn.clone();

@@ -542,10 +542,16 @@ pub(crate) fn train_loop<T: Task, R: Run<T>>(
         )
         .and_then(|()| csv.flush())
         .map_err(io(&files.csv))?;
-        let message = format!(
+        let mut message = format!(
             "{:.0} steps/s, reward/step {:.3}, {message}, std {:.2}",
             stats.steps_per_s, stats.mean_reward_per_step, stats.mean_std
         );
+        if stats.rebuilt_worlds > 0 {
+            message.push_str(&format!(
+                ", {} stalled worlds rebuilt",
+                stats.rebuilt_worlds
+            ));
+        }
         progress.iteration(&stats, &message, steps);
         trainer.charge(Phase::Other, t.elapsed().as_secs_f64());
         if stats.iteration % common.save_every.max(1) == 0 {

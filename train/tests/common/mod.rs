@@ -5,7 +5,7 @@
 
 use tinker_sim::{FieldSpec, Placement, RobotModel, Scene, SimConfig, SimWorld};
 use tinker_train::curriculum::Assist;
-use tinker_train::env::Env;
+use tinker_train::env::{Env, scene_builder};
 use tinker_train::frn::FrnTask;
 use tinker_train::ppo::{PpoConfig, Trainer};
 
@@ -17,11 +17,16 @@ pub fn model() -> RobotModel {
 
 /// The soccer field with one robot (robot 0) and the ball, default configuration.
 pub fn field_world(field: FieldSpec) -> SimWorld {
+    field_builder(field)()
+}
+
+/// What builds [`field_world`], for an environment.
+pub fn field_builder(field: FieldSpec) -> impl FnMut() -> SimWorld + Send + 'static {
     let scene = Scene {
         robots: vec![Placement::default()],
         field: Some(field),
     };
-    SimWorld::build(&model(), &SimConfig::default(), &scene).unwrap()
+    scene_builder(&model(), &SimConfig::default(), scene)
 }
 
 /// The small settings: 2 environments × 16 steps, 32 hidden units, one rollout thread.
@@ -40,9 +45,8 @@ pub fn frn_trainer(ppo: PpoConfig) -> Trainer<FrnTask> {
     let model = model();
     let config = SimConfig::default();
     Trainer::new(ppo, |i, sampler| {
-        let world = SimWorld::new(&model, &config).unwrap();
         Env::new(
-            world,
+            scene_builder(&model, &config, Scene::default()),
             FrnTask::new(Assist::new(50.0)),
             sampler,
             100,
