@@ -53,6 +53,9 @@ pub struct FrnTask {
     pub standing_weight: f32,
     /// R_fallen = −fallen_cost, every step the posture test says fallen (`--fallen-cost`).
     pub fallen_cost: f32,
+    /// Weight of the paper's R_act once nearly up (u·v ≥ 0.7): −w·Σ|u_i| (`--action-weight`,
+    /// the paper's 0.3 by default).
+    pub action_weight: f64,
     /// Train with the runtime's hand-over (see the module doc); false: the policy in both slots.
     pub runtime_handover: bool,
     /// Share of episodes played on weakened motors, effort uniform in [0.5, 1) of rated (the
@@ -96,6 +99,7 @@ impl FrnTask {
             height_weight: 1.0,
             standing_weight: 1.0,
             fallen_cost: 0.0,
+            action_weight: 0.3,
             runtime_handover: true,
             weak_share: 0.0,
             rise: RiseRule::default(),
@@ -310,7 +314,7 @@ impl Task for FrnTask {
         let act = if up < 0.7 {
             -2.0
         } else {
-            -0.3 * u.iter().map(|v| v.abs()).sum::<f64>()
+            -self.action_weight * u.iter().map(|v| v.abs()).sum::<f64>()
         };
         let z = r.truth.base_position[2];
         let height = ((z - 0.15) / 0.16).clamp(0.0, 1.0);

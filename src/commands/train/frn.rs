@@ -25,6 +25,10 @@ pub struct FrnArgs {
     /// height and standing terms; see train/src/frn.rs).
     #[arg(long, default_value_t = 0.0)]
     fallen_cost: f32,
+    /// Weight of the paper's action term once nearly up (torso up-axis·world up ≥ 0.7):
+    /// −w·Σ|u_i|. Lower lets the last of the get-up move faster.
+    #[arg(long, default_value_t = 0.3)]
+    action_weight: f64,
     /// Share of episodes on weakened motors (effort uniform in [0.5, 1) of rated).
     #[arg(long, default_value_t = 0.0)]
     weak_share: f64,
@@ -52,6 +56,7 @@ pub(super) fn run(args: FrnArgs) -> anyhow::Result<()> {
         assist_step: args.assist_step,
         promote_at: args.promote_at,
         fallen_cost: args.fallen_cost,
+        action_weight: args.action_weight,
         weak_share: args.weak_share,
         recorded_starts: args.recorded_starts,
         recorded_envs: args.recorded_envs,

@@ -14,7 +14,7 @@ use super::{
 };
 use crate::curriculum::{Assist, AssistCurriculum};
 use crate::env::{Env, scene_builder};
-use crate::frn::{FrnTask, Site};
+use crate::frn::{FrnTask, SUCCESS_HOLD_TICKS, Site};
 use crate::ppo::{IterationStats, Trainer};
 use crate::recorded::load_recorded_starts;
 use crate::recovery_start::Start;
@@ -31,6 +31,7 @@ pub struct FrnOptions {
     pub promote_at: f64,
     /// Cost per step while the posture test says fallen.
     pub fallen_cost: f32,
+    pub action_weight: f64,
     /// Share of episodes on weakened motors.
     pub weak_share: f64,
     /// Poses from matches' spells down for `recorded_envs` of the environments.
@@ -49,6 +50,7 @@ impl FrnOptions {
             assist_step: 10.0,
             promote_at: 0.8,
             fallen_cost: 0.0,
+            action_weight: 0.3,
             weak_share: 0.0,
             recorded_starts: None,
             recorded_envs: 8,
@@ -78,10 +80,19 @@ impl Run<FrnTask> for FrnRun {
         let current = self.assist.mean();
         let (mut standing, mut total) = (0u64, 0u64);
         let (mut ended, mut succeeded) = (0usize, 0usize);
+        // Ticks from the episode's start (the fall declared) to the standing the stand then
+        // held to the end: the time a recovery evaluation measures.
+        let (mut getup_s, mut getups) = (0.0f64, 0u64);
         for e in &mut trainer.envs {
             standing += std::mem::take(&mut e.task.standing_steps);
             total += std::mem::take(&mut e.task.steps);
-            e.outcomes.clear();
+            let dt = e.world.config().physics.dt;
+            for (ticks, ok) in e.outcomes.drain(..) {
+                if ok {
+                    getup_s += f64::from(ticks.saturating_sub(SUCCESS_HOLD_TICKS)) * dt;
+                    getups += 1;
+                }
+            }
             for (start, ok) in e.task.ended.drain(..) {
                 ended += 1;
                 succeeded += ok as usize;
@@ -96,7 +107,11 @@ impl Run<FrnTask> for FrnRun {
                 "{share:.3},{current:.1},{:.3},{success:.3},{},{},{},{},{}",
                 stats.mean_std, per[0], per[1], per[2], per[3], per[4]
             ),
-            format!("standing {share:.2}, success {success:.2} ({ended}), assist {per:?} N"),
+            format!(
+                "standing {share:.2}, success {success:.2} ({ended}), get-up {:.2} s, assist \
+                 {per:?} N",
+                getup_s / getups.max(1) as f64
+            ),
         )
     }
 
@@ -134,6 +149,10 @@ pub fn train_frn(
         args.fallen_cost.is_finite() && (0.0..=10.0).contains(&args.fallen_cost),
         || "--fallen-cost must be in [0, 10]".into(),
     )?;
+    ensure(
+        args.action_weight.is_finite() && (0.0..=1.0).contains(&args.action_weight),
+        || "--action-weight must be in [0, 1]".into(),
+    )?;
     ensure((0.0..=1.0).contains(&args.weak_share), || {
         "--weak-share must be in [0, 1]".into()
     })?;
@@ -168,6 +187,7 @@ pub fn train_frn(
         task.site = site;
         task.handover_bskn = handover_bskn.clone();
         task.fallen_cost = args.fallen_cost;
+        task.action_weight = args.action_weight;
         task.weak_share = args.weak_share;
         task.rise = common.rise;
         Env::new(
