@@ -6,7 +6,9 @@
 //! known points, seen in its heading frame); off the field the position is integrated from the
 //! torso velocity. The ball is where robot 0 saw it. Timelines: `tick` and `sim_time`; per
 //! robot the posture, active network and blend, and the latency hops from the clock stamps;
-//! the score, from the match's goal events.
+//! the score, from the match's goal events. While a robot walks, its plan (the point it is sent
+//! to and the kick line from the ball), recomputed from what it saw with the controller's own
+//! planner and the plan settings its stream header recorded.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -14,10 +16,14 @@ use std::path::Path;
 use anyhow::Context;
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use rerun::RecordingStream;
+use tinker_controller::plan::{self, PlanConfig};
 use tinker_controller::tlog::{KIND_EVENT, KIND_TICK, TlogReader};
-use tinker_shared::messages::state_flags;
+use tinker_shared::messages::{WirePolicy, state_flags};
 use tinker_sim::soccer::perception::{heading, pose_from_goals};
 use tinker_sim::{FieldSpec, GoalSide, RobotModel};
+
+/// Length of the kick line drawn from the ball, m.
+const KICK_LINE_M: f64 = 0.6;
 
 /// What was converted.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
@@ -180,6 +186,7 @@ pub fn convert(
             )?;
         }
     }
+    let plans: Vec<Option<PlanConfig>> = streams.iter().map(|s| s.tick_config.plan).collect();
     let mut dead_reckoned = vec![[0.0f64; 2]; streams.len()];
     let mut last_time = vec![None::<f64>; streams.len()];
     let mut ticks = 0u64;
@@ -286,14 +293,45 @@ pub fn convert(
                 ),
             )?;
         }
+        let (sn, cs) = yaw.sin_cos();
+        let to_world = |p: [f64; 2]| -> [f32; 3] {
+            [
+                (xy[0] + cs * p[0] - sn * p[1]) as f32,
+                (xy[1] + sn * p[0] + cs * p[1]) as f32,
+                0.01,
+            ]
+        };
+        // The plan the robot's tick made from what it saw (the planner is pure: recomputed
+        // here, not carried on the wire), while its walking network had the robot.
+        let walking = cmd.active_policy == WirePolicy::Bskn as u32;
+        match plans[s].as_ref().filter(|_| on_field && walking) {
+            Some(cfg) => {
+                let p = plan::plan(state.ball_position, state.target_goal, state.own_goal, cfg);
+                let b = state.ball_position;
+                let tip = [
+                    b[0] + KICK_LINE_M * p.kick_dir[0],
+                    b[1] + KICK_LINE_M * p.kick_dir[1],
+                ];
+                rec.log(
+                    format!("world/robot{s}/plan/target"),
+                    &rerun::Points3D::new([to_world(p.target)])
+                        .with_radii([0.03])
+                        .with_colors([rerun::Color::from_rgb(255, 255, 255)]),
+                )?;
+                rec.log(
+                    format!("world/robot{s}/plan/kick_line"),
+                    &rerun::LineStrips3D::new([[to_world(b), to_world(tip)]])
+                        .with_colors([rerun::Color::from_rgb(255, 120, 0)]),
+                )?;
+            }
+            None => rec.log(format!("world/robot{s}/plan"), &rerun::Clear::recursive())?,
+        }
         if on_field && robot_of[s] == 0 {
-            let (sn, cs) = yaw.sin_cos();
-            let b = state.ball_position;
-            let world = [xy[0] + cs * b[0] - sn * b[1], xy[1] + sn * b[0] + cs * b[1]];
+            let [x, y, _] = to_world(state.ball_position);
             let r = field.ball_radius as f32;
             rec.log(
                 "world/ball",
-                &rerun::Points3D::new([[world[0] as f32, world[1] as f32, r]])
+                &rerun::Points3D::new([[x, y, r]])
                     .with_radii([r])
                     .with_colors([rerun::Color::from_rgb(250, 200, 0)]),
             )?;
