@@ -29,8 +29,8 @@ use tinker_sim::{FieldSpec, GoalSide};
 /// Log lines kept for the log pane.
 const LOG_LINES: usize = 4;
 const ROBOT_COLOURS: [Color; 2] = [Color::Cyan, Color::Magenta];
-/// Length of the kick line drawn from the ball, m.
-const KICK_LINE_M: f64 = 0.6;
+/// Length of the kick line drawn from the ball, m (the `.rrd` recording draws the same).
+pub(crate) const KICK_LINE_M: f64 = 0.6;
 
 /// What the readers have seen: the newest snapshot and the last log lines.
 #[derive(Default)]

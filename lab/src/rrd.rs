@@ -16,14 +16,13 @@ use std::path::Path;
 use anyhow::Context;
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use rerun::RecordingStream;
-use tinker_controller::plan::{self, PlanConfig};
+use tinker_controller::plan;
 use tinker_controller::tlog::{KIND_EVENT, KIND_TICK, TlogReader};
 use tinker_shared::messages::{WirePolicy, state_flags};
 use tinker_sim::soccer::perception::{heading, pose_from_goals};
 use tinker_sim::{FieldSpec, GoalSide, RobotModel};
 
-/// Length of the kick line drawn from the ball, m.
-const KICK_LINE_M: f64 = 0.6;
+use crate::live_view::KICK_LINE_M;
 
 /// What was converted.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
@@ -186,7 +185,6 @@ pub fn convert(
             )?;
         }
     }
-    let plans: Vec<Option<PlanConfig>> = streams.iter().map(|s| s.tick_config.plan).collect();
     let mut dead_reckoned = vec![[0.0f64; 2]; streams.len()];
     let mut last_time = vec![None::<f64>; streams.len()];
     let mut ticks = 0u64;
@@ -304,7 +302,12 @@ pub fn convert(
         // The plan the robot's tick made from what it saw (the planner is pure: recomputed
         // here, not carried on the wire), while its walking network had the robot.
         let walking = cmd.active_policy == WirePolicy::Bskn as u32;
-        match plans[s].as_ref().filter(|_| on_field && walking) {
+        match streams[s]
+            .tick_config
+            .plan
+            .as_ref()
+            .filter(|_| on_field && walking)
+        {
             Some(cfg) => {
                 let p = plan::plan(state.ball_position, state.target_goal, state.own_goal, cfg);
                 let b = state.ball_position;

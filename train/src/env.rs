@@ -192,22 +192,23 @@ pub type WorldBuilder = Box<dyn FnMut() -> SimWorld + Send>;
 /// tasks do: a get-up start the frozen FRN never finishes is one such episode.
 pub const STALL_EPISODES: u32 = 4;
 
-/// A [`WorldBuilder`] for `scene` (the model and configuration copied in). The scene was
-/// built once before, so a failure here is a broken invariant, not bad input.
+/// A [`WorldBuilder`] for `scene` (the model and configuration copied in). The model was
+/// validated when it was loaded and the scene is the trainer's own, so a failure here is a
+/// broken invariant, not bad input.
 pub fn scene_builder(
     model: &RobotModel,
     config: &SimConfig,
     scene: Scene,
 ) -> impl FnMut() -> SimWorld + Send + use<> {
     let (model, config) = (model.clone(), config.clone());
-    move || SimWorld::build(&model, &config, &scene).expect("a scene that built once builds again")
+    move || SimWorld::build(&model, &config, &scene).expect("world builds from a validated model")
 }
 
 /// One environment.
 pub struct Env<T: Task> {
     pub world: SimWorld,
     build_world: WorldBuilder,
-    /// Ticks since the environment last handed out a transition.
+    /// Ticks in a row without an action of the policy.
     idle_ticks: u32,
     /// Episodes ended in those ticks.
     idle_episodes: u32,
@@ -334,31 +335,22 @@ impl<T: Task> Env<T> {
     pub fn step(&mut self) -> Transition {
         loop {
             if let Some(t) = self.ready.pop_front() {
-                self.idle_ticks = 0;
-                self.idle_episodes = 0;
                 return t;
             }
-            self.advance();
-            self.idle_ticks += 1;
             if self.idle_ticks >= STALL_EPISODES.saturating_mul(self.episode_len) {
                 self.rebuild_world();
             }
+            self.advance();
         }
     }
 
-    /// Replaces a stalled world with a fresh one and starts a new episode on it.
+    /// Replaces a stalled world with a fresh one and starts a new episode on it. Nothing is
+    /// pending: every episode of the stall ended, and each hands its last transition out.
     fn rebuild_world(&mut self) {
         let r = self.world.readings();
-        let finite = [
-            &r.truth.base_position[..],
-            &r.truth.base_linear_velocity,
-            &r.imu.orientation,
-            &r.joints.q,
-            &r.joints.dq,
-            &r.extero.ball_position,
-        ]
-        .iter()
-        .all(|values| values.iter().all(|v| v.is_finite()));
+        let finite = bridge::state_from_readings(r, 0, 0)
+            .floats()
+            .all(f64::is_finite);
         let stats = self.controller.stats();
         eprintln!(
             "environment stalled: {} ticks without an action, {} episodes ended in them; \
@@ -376,8 +368,6 @@ impl<T: Task> Env<T> {
         self.rebuilt_worlds += 1;
         self.idle_ticks = 0;
         self.idle_episodes = 0;
-        self.pending = None;
-        self.ready.clear();
         self.reset();
     }
 
@@ -395,6 +385,8 @@ impl<T: Task> Env<T> {
         self.episode_return += reward;
         let s = self.sampler.lock().expect("sampler lock");
         if s.calls > calls {
+            self.idle_ticks = 0;
+            self.idle_episodes = 0;
             if let Some(done) = self.pending.take() {
                 self.ready.push_back(done);
             }
@@ -407,8 +399,11 @@ impl<T: Task> Env<T> {
                 terminal: false,
                 truncated: false,
             });
-        } else if let Some(p) = self.pending.as_mut() {
-            p.reward += reward;
+        } else {
+            self.idle_ticks += 1;
+            if let Some(p) = self.pending.as_mut() {
+                p.reward += reward;
+            }
         }
         drop(s);
         self.standing_streak = if cmd.posture == WirePosture::Standing as u32 {
