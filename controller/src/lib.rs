@@ -6,6 +6,7 @@
 
 pub mod app;
 pub mod io;
+pub mod mirror;
 pub mod mlp;
 pub mod observation;
 pub mod onnx;

@@ -208,6 +208,26 @@ pub fn per_joint(per_kind: [f64; JOINTS_PER_LEG]) -> [f64; NUM_JOINTS] {
     out
 }
 
+/// The joint that mirrors joint `i` across the robot's sagittal plane: the same kind on the
+/// other leg.
+pub const fn mirror_joint(i: usize) -> usize {
+    (i + JOINTS_PER_LEG) % NUM_JOINTS
+}
+
+/// Per-joint values (positions, velocities, actions) of the left–right mirror image: each leg's
+/// values on the other leg, negated. Negated because every axis of the right leg is the
+/// reflection of its left partner's with the opposite sense (the URDF mirrors them: roll −x on
+/// both legs, pitch +y left and −y right, …), so the mirrored motion is the same angle the
+/// other way round; the nominal pose is its own image. Exact for every joint range but the hip
+/// roll's: the original URDF gives both rolls [−0.38, 0.46/0.47] rad, so the left roll's
+/// mirrored range is [−0.46, 0.38], not the right's — an image within 0.08 rad of those limits
+/// is one the robot cannot take.
+pub fn mirror_legs<T: Copy + core::ops::Neg<Output = T>>(
+    values: &[T; NUM_JOINTS],
+) -> [T; NUM_JOINTS] {
+    std::array::from_fn(|i| -values[mirror_joint(i)])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -238,6 +258,31 @@ mod tests {
             assert_eq!(joint_index(j.name), Some(i));
         }
         assert_eq!(joint_index("J_X9"), None);
+    }
+
+    #[test]
+    fn the_mirror_swaps_the_legs_and_keeps_the_nominal_pose() {
+        let q = nominal_pose();
+        assert_eq!(mirror_legs(&q), q);
+        let v: [f64; NUM_JOINTS] = std::array::from_fn(|i| i as f64 + 1.0);
+        let m = mirror_legs(&v);
+        assert_eq!(m[0], -6.0);
+        assert_eq!(m[9], -5.0);
+        assert_eq!(mirror_legs(&m), v, "the mirror is its own inverse");
+        for (i, j) in JOINTS.iter().enumerate() {
+            let o = &JOINTS[mirror_joint(i)];
+            assert_eq!(o.kind, j.kind);
+            assert_ne!(o.side, j.side);
+            // The image of the range [lower, upper] is [-upper, -lower]: the same joint range
+            // on the other leg, within the hip roll's 0.08 rad.
+            let tol = if j.kind == JointKind::HipRoll {
+                0.1
+            } else {
+                1e-12
+            };
+            assert!((o.lower + j.upper).abs() <= tol, "{} lower", o.name);
+            assert!((o.upper + j.lower).abs() <= tol, "{} upper", o.name);
+        }
     }
 
     #[test]

@@ -20,5 +20,6 @@ pub mod recorded;
 pub mod recovery_start;
 pub mod run;
 pub mod starts;
+pub mod symmetry;
 pub mod update;
 pub mod warm_start;

@@ -11,12 +11,14 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
+use tinker_controller::mirror;
 use tinker_controller::observation::{OBS_DIM, ObservationLayout};
 
 use crate::dense::Work;
 use crate::env::{Env, Sampler, Task, Transition};
 use crate::net::{ActorCritic, RunningNorm};
 use crate::profile::{self, Phase, PhaseTimes};
+use crate::symmetry;
 use crate::update::{ActorLearner, ActorSettings, Batch, CriticLearner};
 
 /// PPO hyper-parameters (docs/sources.md §9's working set).
@@ -53,6 +55,9 @@ pub struct PpoConfig {
     pub critic_warmup: usize,
     /// The observation the networks read (their input width).
     pub observation: ObservationLayout,
+    /// Learn from each transition's left–right mirror image too (`symmetry.rs`): twice the
+    /// rows in every update, the same env steps.
+    pub mirror: bool,
 }
 
 impl PpoConfig {
@@ -87,6 +92,7 @@ impl Default for PpoConfig {
             seed: 1,
             critic_warmup: 0,
             observation: ObservationLayout::Base,
+            mirror: false,
         }
     }
 }
@@ -150,6 +156,8 @@ struct Buffers {
     ids: Vec<u32>,
     /// The rows of each epoch in its shuffled order.
     epoch_ids: Vec<Vec<u32>>,
+    /// The rollout policy's forward pass over the images (with `mirror`).
+    work: Work,
 }
 
 impl<T: Task> Trainer<T> {
@@ -368,6 +376,21 @@ impl<T: Task> Trainer<T> {
         for a in adv.iter_mut() {
             *a = (*a - mean) / std;
         }
+        // The rows' raw observations, in the columns' order: the normaliser's statistics, and
+        // with `mirror` the images' observations.
+        b.raw.clear();
+        b.raw.extend(b.rollouts.iter().flatten().map(|t| t.raw_obs));
+        if cfg.mirror {
+            symmetry::append_images(
+                &mut b.columns,
+                &b.raw,
+                &self.norm,
+                &self.net.actor,
+                &self.net.log_std,
+                &mut b.work,
+            );
+        }
+        let rows = b.columns.len();
 
         // Learning rate: linear decay to 30 % over 800 iterations, then held.
         let frac = 1.0 - (self.iteration as f64 / 800.0).min(1.0) * 0.7;
@@ -377,13 +400,13 @@ impl<T: Task> Trainer<T> {
         // Every epoch's minibatch order, drawn up front (each epoch shuffles the last one's),
         // so the two networks can walk them apart.
         b.ids.clear();
-        b.ids.extend(0..n as u32);
+        b.ids.extend(0..rows as u32);
         b.epoch_ids.resize_with(cfg.epochs, Vec::new);
         for ids in &mut b.epoch_ids[..cfg.epochs] {
             b.ids.shuffle(&mut self.rng);
             ids.clone_from(&b.ids);
         }
-        let mb = n / cfg.minibatches.max(1);
+        let mb = rows / cfg.minibatches.max(1);
         self.charge(Phase::Gae, t1.elapsed().as_secs_f64());
         let settings = ActorSettings {
             clip: cfg.clip,
@@ -447,9 +470,14 @@ impl<T: Task> Trainer<T> {
             self.charge(Phase::CriticUpdate, critic_s);
         }
         let t2 = Instant::now();
-        // Normaliser statistics from this rollout (used from the next rollout on).
-        b.raw.clear();
-        b.raw.extend(b.rollouts.iter().flatten().map(|t| t.raw_obs));
+        // Normaliser statistics from this rollout, and its images with `mirror` (used from the
+        // next rollout on).
+        if cfg.mirror {
+            for i in 0..b.raw.len() {
+                let image = mirror::observation(&b.raw[i]);
+                b.raw.push(image);
+            }
+        }
         self.norm.update(&b.raw);
 
         self.env_steps += n as u64;

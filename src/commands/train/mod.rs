@@ -97,6 +97,11 @@ pub struct CommonArgs {
     /// The update's cost per env step is proportional to it.
     #[arg(long)]
     epochs: Option<usize>,
+    /// Learn from each transition's left–right mirror image too: twice the rows in every
+    /// update (its cost doubles), the same env steps (a resumed run: also when its checkpoint
+    /// did; docs/training.md "Symmetry").
+    #[arg(long)]
+    mirror: bool,
     /// Write the ONNX, the curve and the checkpoint every this many iterations.
     #[arg(long, default_value_t = 10)]
     save_every: usize,
@@ -122,6 +127,7 @@ impl CommonArgs {
             lr: self.lr,
             critic_lr: self.critic_lr,
             epochs: self.epochs,
+            mirror: self.mirror,
             save_every: self.save_every,
             ..RunOptions::new(self.sim.load_model()?, self.sim.load_config()?)
         })

@@ -121,6 +121,9 @@ pub struct RunOptions {
     /// Passes over each rollout in the update (default: [`PpoConfig`]'s; a resumed run: the
     /// checkpoint's).
     pub epochs: Option<usize>,
+    /// Learn from each transition's mirror image too (a resumed run: also when its checkpoint
+    /// did).
+    pub mirror: bool,
     /// Write the ONNX, the curve and the checkpoint every this many iterations.
     pub save_every: usize,
     /// Stop after this much wall time even if `steps` are not reached (the bench's limit).
@@ -149,6 +152,7 @@ impl RunOptions {
             lr: None,
             critic_lr: None,
             epochs: None,
+            mirror: false,
             save_every: 10,
             wall_limit: None,
         }
@@ -203,6 +207,7 @@ const LR: &str = "lr";
 const CRITIC_LR: &str = "critic_lr";
 const CRITIC_WARMUP: &str = "critic_warmup";
 const EPOCHS: &str = "epochs";
+const MIRROR: &str = "mirror";
 
 /// Whether `a` and `b` name one file (false when either does not exist yet).
 fn same_file(a: &Path, b: &Path) -> bool {
@@ -295,6 +300,7 @@ pub(crate) fn trainer<T: Task>(
         })?;
         ppo.epochs = epochs;
     }
+    ppo.mirror = common.mirror;
     let init = match &common.init_policy {
         Some(path) => Some((
             path,
@@ -466,6 +472,7 @@ pub(crate) fn train_loop<T: Task, R: Run<T>>(
         if let (None, Some(e)) = (common.epochs, state[EPOCHS].as_u64()) {
             trainer.config.epochs = e as usize;
         }
+        trainer.config.mirror |= state[MIRROR].as_bool().unwrap_or(false);
         progress.note(&format!(
             "resumed {} at {} env steps, iteration {}",
             files.ckpt.display(),
@@ -503,6 +510,7 @@ pub(crate) fn train_loop<T: Task, R: Run<T>>(
         state[CRITIC_LR] = serde_json::json!(trainer.config.critic_lr);
         state[CRITIC_WARMUP] = serde_json::json!(trainer.config.critic_warmup);
         state[EPOCHS] = serde_json::json!(trainer.config.epochs);
+        state[MIRROR] = serde_json::json!(trainer.config.mirror);
         let bytes = mlp_to_onnx(&layers, &trainer.norm.mean_f32(), &trainer.norm.std(), &doc);
         std::fs::write(out, bytes).map_err(io(out))?;
         trainer
