@@ -7,7 +7,9 @@
 //! above `promote_at` success the force drops a step; below `demote_below` it rises a step (up
 //! to the start value), so a start the policy cannot do at 0 N gets help again instead of
 //! starving. The window restarts after every change; judging on a window, not on one
-//! iteration, stops a lucky iteration from lowering the force.
+//! iteration, stops a lucky iteration from lowering the force. A run that learns from mirror
+//! images pairs each start with its image (the two sides): one window, one force, so an
+//! image is never trained with the other side's help.
 
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -51,6 +53,8 @@ pub struct AssistCurriculum {
     pub demote_below: f64,
     pub step: f32,
     pub max: f32,
+    /// Judge a start and its mirror image as one (`Start::image`): for a run with `mirror`.
+    pub pair_images: bool,
     outcomes: [VecDeque<bool>; 5],
 }
 
@@ -63,6 +67,7 @@ impl AssistCurriculum {
             demote_below: 0.2,
             step,
             max,
+            pair_images: false,
             outcomes: Default::default(),
         }
     }
@@ -70,6 +75,11 @@ impl AssistCurriculum {
     /// Records one episode's outcome; changes that start's force if its window is full and
     /// decisive. Returns the new force if it changed.
     pub fn record(&mut self, start: Start, success: bool) -> Option<f32> {
+        let start = if self.pair_images && start.image().index() < start.index() {
+            start.image()
+        } else {
+            start
+        };
         let w = &mut self.outcomes[start.index()];
         w.push_back(success);
         if w.len() > self.window {
@@ -88,6 +98,9 @@ impl AssistCurriculum {
             return None;
         };
         self.assist.set(start, next);
+        if self.pair_images {
+            self.assist.set(start.image(), next);
+        }
         w.clear();
         Some(next)
     }
@@ -129,5 +142,25 @@ mod tests {
         for _ in 0..20 {
             assert_eq!(z.record(side, true), None);
         }
+    }
+
+    #[test]
+    fn paired_images_share_one_window_and_one_force() {
+        let mut c = AssistCurriculum::new(Assist::new(30.0), 0.8, 10.0, 90.0);
+        c.pair_images = true;
+        // Ten successes on each side fill the one window of the pair.
+        for i in 0..19 {
+            let side = if i % 2 == 0 { 1 } else { -1 };
+            assert_eq!(c.record(Start::LyingRoll(side), true), None);
+        }
+        assert_eq!(c.record(Start::LyingRoll(-1), true), Some(20.0));
+        assert_eq!(c.assist.get(Start::LyingRoll(1)), 20.0);
+        assert_eq!(c.assist.get(Start::LyingRoll(-1)), 20.0);
+        // The back is its own image: alone as before.
+        for _ in 0..20 {
+            c.record(Start::LyingPitch(-1), false);
+        }
+        assert_eq!(c.assist.get(Start::LyingPitch(-1)), 40.0);
+        assert_eq!(c.assist.get(Start::LyingPitch(1)), 30.0);
     }
 }

@@ -22,6 +22,15 @@ impl Start {
         Start::LyingPitch(-1),
     ];
 
+    /// The start of the mirror image (`tinker_controller::mirror`): lying on the other side;
+    /// a knock-down, the front and the back are their own images.
+    pub fn image(self) -> Start {
+        match self {
+            Start::LyingRoll(s) => Start::LyingRoll(-s),
+            other => other,
+        }
+    }
+
     pub fn index(self) -> usize {
         match self {
             Start::KnockDown => 0,

@@ -168,8 +168,16 @@ fn a_mirrored_run_normalises_as_a_symmetric_robot_would() {
     for block in [9usize, 19, 29] {
         for j in 0..NUM_JOINTS {
             let partner = block + tinker_shared::joints::mirror_joint(j);
-            assert!((m[block + j] + m[partner]).abs() < 1e-6, "value {}", block + j);
+            assert!(
+                (m[block + j] + m[partner]).abs() < 1e-6,
+                "value {}",
+                block + j
+            );
         }
     }
-    assert_eq!(trainer.env_steps, 2 * 2 * 16, "the images are not env steps");
+    assert_eq!(
+        trainer.env_steps,
+        2 * 2 * 16,
+        "the images are not env steps"
+    );
 }

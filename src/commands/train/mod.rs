@@ -98,8 +98,8 @@ pub struct CommonArgs {
     #[arg(long)]
     epochs: Option<usize>,
     /// Learn from each transition's left–right mirror image too: twice the rows in every
-    /// update (its cost doubles), the same env steps (a resumed run: also when its checkpoint
-    /// did; docs/training.md "Symmetry").
+    /// update (its cost doubles), the same env steps; the FRN's curriculum then pairs the two
+    /// sides. Give it again to a resumed run (docs/training.md "Symmetry").
     #[arg(long)]
     mirror: bool,
     /// Write the ONNX, the curve and the checkpoint every this many iterations.

@@ -198,14 +198,13 @@ pub fn train_frn(
             common.seed.wrapping_mul(7919).wrapping_add(i as u64),
         )
     })?;
-    let run = FrnRun {
-        curriculum: AssistCurriculum::new(
-            assist.clone(),
-            args.promote_at,
-            args.assist_step,
-            args.assist,
-        ),
-        assist,
-    };
+    let mut curriculum = AssistCurriculum::new(
+        assist.clone(),
+        args.promote_at,
+        args.assist_step,
+        args.assist,
+    );
+    curriculum.pair_images = common.mirror;
+    let run = FrnRun { curriculum, assist };
     train_loop(trainer, run, common, steps, files, progress)
 }

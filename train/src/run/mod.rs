@@ -121,8 +121,8 @@ pub struct RunOptions {
     /// Passes over each rollout in the update (default: [`PpoConfig`]'s; a resumed run: the
     /// checkpoint's).
     pub epochs: Option<usize>,
-    /// Learn from each transition's mirror image too (a resumed run: also when its checkpoint
-    /// did).
+    /// Learn from each transition's mirror image too (given again to a resumed run, like the
+    /// task's options; the checkpoint records it).
     pub mirror: bool,
     /// Write the ONNX, the curve and the checkpoint every this many iterations.
     pub save_every: usize,
@@ -472,7 +472,11 @@ pub(crate) fn train_loop<T: Task, R: Run<T>>(
         if let (None, Some(e)) = (common.epochs, state[EPOCHS].as_u64()) {
             trainer.config.epochs = e as usize;
         }
-        trainer.config.mirror |= state[MIRROR].as_bool().unwrap_or(false);
+        if state[MIRROR].as_bool() == Some(true) && !common.mirror {
+            progress.note(
+                "the checkpoint's run learned from mirror images; this one does not (--mirror to go on)",
+            );
+        }
         progress.note(&format!(
             "resumed {} at {} env steps, iteration {}",
             files.ckpt.display(),
