@@ -77,6 +77,10 @@ fn degraded(s: &SeenState) -> bool {
 
 /// The loop has run for a second: a hundred commands seen. Drills wait on this, not on a
 /// guess of how long a loaded machine takes to get there.
+/// Commands of the real controller after a rogue's attempt that show it still in control: a
+/// second of them.
+const KEPT_CONTROL: usize = 100;
+
 fn loop_running(_: &[SeenState], commands: &[SeenCommand]) -> bool {
     commands.len() >= 100
 }
@@ -490,36 +494,45 @@ fn pushes(h: &Harness) -> anyhow::Result<ScenarioResult> {
 
 fn rogue_publisher(h: &Harness) -> anyhow::Result<ScenarioResult> {
     let mut r = ScenarioResult::default();
-    let mut drill = h.start(Pacing::Realtime, 2.0, &[])?;
-    drill.watch_until(GRACE, |_, cmds| cmds.len() >= 50)?;
+    // The simulator's run is only an upper bound, as in kill-controller: the drill stops it
+    // once the real controller has shown it is still in control after the rogue's attempt.
+    let mut drill = h.start(Pacing::Realtime, 60.0, &[])?;
+    drill.watch_until(GRACE, loop_running)?;
     let rogue = Argv::controller(&h.robot, Pacing::Realtime)
         .opt("--seconds", 1)
         .command()?
         .output()
         .context("starting the rogue controller")?;
+    let rogue_ended_at = monotonic_ns();
+    let kept = drill.watch_until(GRACE, |_, cmds| {
+        cmds.iter().filter(|c| c.at_ns > rogue_ended_at).count() >= KEPT_CONTROL
+    })?;
     let Finished {
         sim: sim_report,
         controller: ctl_report,
+        commands: cmds,
         ..
-    } = drill.finish(GRACE, Duration::from_millis(200))?;
+    } = drill.finish(Duration::ZERO, Duration::from_millis(200))?;
     counts(&mut r, &sim_report, &ctl_report);
     let stderr = String::from_utf8_lossy(&rogue.stderr);
     let refused = rogue.status.code() == Some(1) && stderr.contains("only one publisher");
-    let applied = sim_report.commands_applied;
+    let after = cmds.iter().filter(|c| c.at_ns > rogue_ended_at).count();
     r.detected_after_ticks = Some(0);
     r.safe_action = if refused {
         "second publisher refused at connect".into()
     } else {
         "NOT refused".into()
     };
-    r.recovered = applied >= 190;
+    r.recovered = kept;
     r.notes.push(format!(
         "rogue exit {:?}: {}",
         rogue.status.code(),
         stderr.trim()
     ));
     r.notes.push(format!(
-        "the real controller kept control: {applied} commands applied"
+        "the real controller kept control: {after} of its commands after the rogue's attempt, \
+         {} applied in all",
+        sim_report.commands_applied
     ));
     r.passed = safe(&r) && refused && r.recovered;
     Ok(r)
