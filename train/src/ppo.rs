@@ -376,14 +376,18 @@ impl<T: Task> Trainer<T> {
         for a in adv.iter_mut() {
             *a = (*a - mean) / std;
         }
-        // The rows' raw observations, in the columns' order: the normaliser's statistics, and
-        // with `mirror` the images' observations.
+        // The rows' raw observations, in the columns' order, then with `mirror` their images'
+        // (which become rows too): the normaliser's statistics.
         b.raw.clear();
         b.raw.extend(b.rollouts.iter().flatten().map(|t| t.raw_obs));
         if cfg.mirror {
+            b.raw.extend_from_within(..);
+            for r in &mut b.raw[n..] {
+                *r = mirror::observation(r);
+            }
             symmetry::append_images(
                 &mut b.columns,
-                &b.raw,
+                &b.raw[n..],
                 &self.norm,
                 &self.net.actor,
                 &self.net.log_std,
@@ -472,12 +476,6 @@ impl<T: Task> Trainer<T> {
         let t2 = Instant::now();
         // Normaliser statistics from this rollout, and its images with `mirror` (used from the
         // next rollout on).
-        if cfg.mirror {
-            for i in 0..b.raw.len() {
-                let image = mirror::observation(&b.raw[i]);
-                b.raw.push(image);
-            }
-        }
         self.norm.update(&b.raw);
 
         self.env_steps += n as u64;

@@ -12,40 +12,33 @@ use tinker_shared::NUM_JOINTS;
 
 use crate::dense::{Net, Work};
 use crate::net::RunningNorm;
-use crate::update::Batch;
+use crate::update::{Batch, gaussian_log_prob};
 
-/// Appends to `batch` the mirror image of each of its rows. `raw` holds the rows' raw
-/// observations in order, `norm` the normaliser the rollout used and `actor`, `log_std` the
-/// rollout's policy (before the update).
+/// Appends to `batch` the mirror image of each of its rows. `image_raw` holds the images' raw
+/// observations (`mirror::observation` of the rows', in order), `norm` the normaliser the
+/// rollout used and `actor`, `log_std` the rollout's policy (before the update).
 pub fn append_images(
     batch: &mut Batch,
-    raw: &[[f32; OBS_DIM]],
+    image_raw: &[[f32; OBS_DIM]],
     norm: &RunningNorm,
     actor: &Net,
     log_std: &[f32; NUM_JOINTS],
     work: &mut Work,
 ) {
     let n = batch.len();
-    assert_eq!(raw.len(), n, "one raw observation per row");
+    assert_eq!(image_raw.len(), n, "one image observation per row");
     let w = batch.inputs;
     let start = batch.obs.len();
-    for r in raw {
-        batch
-            .obs
-            .extend_from_slice(&norm.normalise(&mirror::observation(r))[..w]);
+    for r in image_raw {
+        batch.obs.extend_from_slice(&norm.normalise(r)[..w]);
     }
     let means = actor.forward(&batch.obs[start..], n, work);
-    let ln_2pi = (2.0 * std::f32::consts::PI).ln();
     let std = log_std.map(f32::exp);
     for i in 0..n {
         let a: [f32; NUM_JOINTS] = std::array::from_fn(|j| batch.actions[i * NUM_JOINTS + j]);
         let image = mirror::action(&a);
         let mu = &means[i * NUM_JOINTS..(i + 1) * NUM_JOINTS];
-        let mut logp = 0.0f32;
-        for j in 0..NUM_JOINTS {
-            let z = (image[j] - mu[j]) / std[j];
-            logp += z * z * -0.5 - log_std[j] - 0.5 * ln_2pi;
-        }
+        let (_, logp) = gaussian_log_prob(&image, mu, &std, log_std);
         batch.actions.extend_from_slice(&image);
         batch.old_logp.push(logp);
     }
@@ -78,7 +71,15 @@ mod tests {
         batch.old_logp = vec![-3.0; 4];
         batch.advantages = vec![0.5, -1.0, 2.0, 0.0];
         batch.returns = vec![1.0, 2.0, 3.0, 4.0];
-        append_images(&mut batch, &raw, &norm, &net.actor, &net.log_std, &mut work);
+        let image_raw: Vec<_> = raw.iter().map(mirror::observation).collect();
+        append_images(
+            &mut batch,
+            &image_raw,
+            &norm,
+            &net.actor,
+            &net.log_std,
+            &mut work,
+        );
         assert_eq!(batch.len(), 8);
         assert_eq!(batch.obs.len(), 8 * 58);
         assert_eq!(batch.advantages[4..], batch.advantages[..4]);

@@ -56,6 +56,26 @@ impl Batch {
     }
 }
 
+/// The standardised errors of `action` under the Gaussian policy of `mean` and `std` (the
+/// exponential of `log_std`), and the action's log-probability. One computation for the
+/// update's ratio and the mirror images' old log-probability (`symmetry.rs`), so that an
+/// image's ratio starts at exactly 1 as a row's does.
+pub fn gaussian_log_prob(
+    action: &[f32],
+    mean: &[f32],
+    std: &[f32; NUM_JOINTS],
+    log_std: &[f32; NUM_JOINTS],
+) -> ([f32; NUM_JOINTS], f32) {
+    let ln_2pi = (2.0 * std::f32::consts::PI).ln();
+    let mut z = [0.0f32; NUM_JOINTS];
+    let mut logp = 0.0f32;
+    for j in 0..NUM_JOINTS {
+        z[j] = (action[j] - mean[j]) / std[j];
+        logp += z[j] * z[j] * -0.5 - log_std[j] - 0.5 * ln_2pi;
+    }
+    (z, logp)
+}
+
 /// What an actor step needs besides the minibatch.
 #[derive(Debug, Clone, Copy)]
 pub struct ActorSettings {
@@ -117,7 +137,6 @@ impl ActorLearner {
         s: ActorSettings,
     ) {
         let n = mb.len();
-        let ln_2pi = (2.0 * std::f32::consts::PI).ln();
         let mean = net.forward(&mb.obs, n, &mut self.work);
         let std: [f32; NUM_JOINTS] = log_std.map(f32::exp);
         self.d_mean.clear();
@@ -126,12 +145,7 @@ impl ActorLearner {
         for i in 0..n {
             let row = i * NUM_JOINTS..(i + 1) * NUM_JOINTS;
             let (mu, a) = (&mean[row.clone()], &mb.actions[row.clone()]);
-            let mut z = [0.0f32; NUM_JOINTS];
-            let mut logp = 0.0f32;
-            for j in 0..NUM_JOINTS {
-                z[j] = (a[j] - mu[j]) / std[j];
-                logp += z[j] * z[j] * -0.5 - log_std[j] - 0.5 * ln_2pi;
-            }
+            let (z, logp) = gaussian_log_prob(a, mu, &std, log_std);
             let ratio = (logp - mb.old_logp[i]).exp();
             let ad = mb.advantages[i];
             let unclipped = ratio * ad;
