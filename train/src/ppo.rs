@@ -1,6 +1,6 @@
-//! PPO over the vectorised environment: rollouts across the cores (threads pull environments
-//! until all have run their horizon, the actor frozen for the rollout, each valuing what it
-//! stepped), GAE, advantage normalisation, minibatches, the actor's and the critic's steps
+//! PPO over the vectorised environment: rollouts across the cores (threads pull pieces of the
+//! environments' horizons until all have run it, the actor frozen for the rollout, each
+//! valuing what it stepped), GAE, advantage normalisation, minibatches, the actor's and the critic's steps
 //! side by side (`update.rs`), a linear learning-rate schedule, and the observation
 //! normaliser.
 
@@ -139,7 +139,15 @@ struct EnvSlot<'a, T: Task> {
     env: &'a mut Env<T>,
     steps: &'a mut Vec<Transition>,
     values: &'a mut Vec<f32>,
+    /// Pieces of this rollout's horizon stepped so far ([`ROLLOUT_PIECES`]).
+    pieces_done: usize,
 }
+
+/// Pieces each environment's horizon is stepped in. The threads pull (environment, piece) in
+/// piece-major order, so at the rollout's end one waits for the other about half a piece,
+/// not half an environment's horizon; an environment's pieces run in order under its lock,
+/// on whichever thread, so its steps are those of one horizon at once.
+pub const ROLLOUT_PIECES: usize = 4;
 
 /// The rollout and update buffers, reused.
 #[derive(Default)]
@@ -236,9 +244,10 @@ impl<T: Task> Trainer<T> {
 
     /// Collects `horizon` steps from every environment into `self.buffers.rollouts`, and the
     /// critic's values of their observations into `self.buffers.env_values`: the threads pull
-    /// environments in order (the costly ones, with an opponent, come first) so none waits
-    /// long for the last, and each values the environment it just stepped (the critic is
-    /// frozen until the update), so that pass runs on every thread instead of one; charges
+    /// pieces of the environments' horizons in order ([`ROLLOUT_PIECES`]; the costly
+    /// environments, with an opponent, first in each round) so none waits long for the last,
+    /// and the thread that steps an environment's last piece values its horizon (the critic
+    /// is frozen until the update), so that pass runs on every thread instead of one; charges
     /// the threads' time to the profile.
     fn rollout(&mut self) {
         let horizon = self.config.horizon;
@@ -254,8 +263,16 @@ impl<T: Task> Trainer<T> {
             .envs
             .iter_mut()
             .zip(rollouts.iter_mut().zip(env_values.iter_mut()))
-            .map(|(env, (steps, values))| Mutex::new(EnvSlot { env, steps, values }))
+            .map(|(env, (steps, values))| {
+                Mutex::new(EnvSlot {
+                    env,
+                    steps,
+                    values,
+                    pieces_done: 0,
+                })
+            })
             .collect();
+        let pieces = ROLLOUT_PIECES.clamp(1, horizon.max(1));
         let next = AtomicUsize::new(0);
         let start = Instant::now();
         let busy: Vec<PhaseTimes> = std::thread::scope(|scope| {
@@ -265,12 +282,29 @@ impl<T: Task> Trainer<T> {
                         let t = Instant::now();
                         let (mut work, mut obs, mut values_s) = (Work::default(), Vec::new(), 0.0);
                         loop {
-                            let i = next.fetch_add(1, Ordering::Relaxed);
-                            let Some(slot) = slots.get(i) else { break };
-                            let mut slot = slot.lock().expect("rollout slot");
-                            let EnvSlot { env, steps, values } = &mut *slot;
-                            steps.clear();
-                            steps.extend((0..horizon).map(|_| env.step()));
+                            let j = next.fetch_add(1, Ordering::Relaxed);
+                            if j >= n_envs * pieces {
+                                break;
+                            }
+                            let mut slot = slots[j % n_envs].lock().expect("rollout slot");
+                            let EnvSlot {
+                                env,
+                                steps,
+                                values,
+                                pieces_done,
+                            } = &mut *slot;
+                            if *pieces_done == 0 {
+                                steps.clear();
+                            }
+                            let from = horizon * *pieces_done / pieces;
+                            let to = horizon * (*pieces_done + 1) / pieces;
+                            *pieces_done += 1;
+                            steps.extend((from..to).map(|_| env.step()));
+                            if *pieces_done < pieces {
+                                continue;
+                            }
+                            // The whole horizon valued in one pass, as one environment at a
+                            // time did (the products' rounding depends on the rows per pass).
                             let tv = Instant::now();
                             obs.clear();
                             obs.extend(steps.iter().flat_map(|t| &t.obs[..inputs]));
