@@ -1,8 +1,8 @@
 //! PPO over the vectorised environment: rollouts across the cores (threads pull pieces of the
 //! environments' horizons until all have run it, the actor frozen for the rollout, each
-//! valuing what it stepped), GAE, advantage normalisation, minibatches, the actor's and the critic's steps
-//! side by side (`update.rs`), a linear learning-rate schedule, and the observation
-//! normaliser.
+//! valuing what it stepped), GAE, advantage normalisation, minibatches, the actor's and the
+//! critic's steps side by side (`update.rs`), a linear learning-rate schedule, and the
+//! observation normaliser.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
