@@ -1,6 +1,7 @@
 //! Recording and replay through the real processes: a lockstep run recorded twice gives the
 //! same content byte for byte, each replays with no difference, a match records both robots
-//! (and `tinker falls` sorts its falls),
+//! (and `tinker falls` sorts its falls; a recovery evaluation's spells give poses at the
+//! centre),
 //! and a damaged file is refused with the byte it broke at.
 
 mod common;
@@ -213,6 +214,49 @@ fn the_falls_of_a_recorded_match_are_found_and_sorted() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("bad.tlog"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A recovery evaluation's recording has no field on the wire (no ball, no goals): its
+/// spells' poses are put at the field's centre, so the trainer can start from its own slow
+/// get-ups as from a match's.
+#[test]
+fn a_recovery_evaluations_spells_give_poses_at_the_centre() {
+    let dir = scratch("record-recovery-poses");
+    let path = dir.join("r.tlog");
+    tinker(&[
+        "eval",
+        "recovery",
+        "--starts",
+        "lying",
+        "--trials",
+        "4",
+        "--seed",
+        "1",
+        "--json",
+        "--record",
+        path.to_str().unwrap(),
+    ]);
+    let poses_path = dir.join("poses.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_tinker"))
+        .args(["falls", path.to_str().unwrap(), "--poses"])
+        .arg(&poses_path)
+        .args(["--poses-after-s", "0.2", "--poses-every-s", "0.2"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let field = tinker_sim::FieldSpec::default();
+    let poses = tinker_train::recorded::load_recorded_starts(&poses_path, &field)
+        .expect("the poses load as recorded starts");
+    assert!(!poses.is_empty(), "four lying starts, none down 0.2 s?");
+    for p in &poses {
+        assert_eq!(p.xy, [0.0, 0.0], "{p:?}");
+        assert!(p.t >= p.fall_t + 0.2 - 1e-9, "{p:?}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

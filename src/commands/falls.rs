@@ -20,7 +20,8 @@ pub struct Args {
     pub json: bool,
     /// Write the robot's pose through every spell down longer than --poses-after-s into this
     /// JSON file, every --poses-every-s from then to the hand-over: starts for the fall-recovery
-    /// network's check in the training environment (`frn_check --recorded`).
+    /// network's check and training (`frn_check --recorded`, `train frn --recorded-starts`).
+    /// Where the robot never saw the field (a recovery evaluation's recording), at its centre.
     #[arg(long)]
     pub poses: Option<PathBuf>,
     /// How long into a spell down the first pose is taken, s.

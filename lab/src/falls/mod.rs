@@ -145,6 +145,9 @@ struct Stream {
     down: Option<usize>,
     /// When the fall going on has its next pose taken (`--poses`).
     next_pose_t: f64,
+    /// Whether the stream has seen the ball yet: a stream that never does (the recovery
+    /// evaluation's open ground) has its poses put at the field's centre.
+    seen_ball_ever: bool,
 }
 
 fn least(window: &VecDeque<Seen>, pick: impl Fn(&Seen) -> Option<f64>) -> Option<f64> {
@@ -221,6 +224,7 @@ pub fn falls_in(
         let s = &mut streams[frame.stream as usize];
         let t = state.robot_time_ns as f64 * 1e-9;
         let seen_ball = state.flags & state_flags::BALL_VALID != 0;
+        s.seen_ball_ever |= seen_ball;
         let seen_opponent = state.flags & state_flags::OPPONENT_VALID != 0;
         let norm = |v: [f64; 2]| ground_distance(v, [0.0, 0.0]);
         let on_field = seen_ball.then(|| {
@@ -273,7 +277,8 @@ pub fn falls_in(
         if let (Some(i), true) = (s.down, fallen) {
             falls[i].spell.add(t, seen, opponent_fallen);
         }
-        if let (Some(times), Some(i), Some(xy), true) = (poses, s.down, on_field, fallen)
+        let pose_xy = on_field.or((!s.seen_ball_ever).then_some([0.0, 0.0]));
+        if let (Some(times), Some(i), Some(xy), true) = (poses, s.down, pose_xy, fallen)
             && t >= s.next_pose_t
         {
             s.next_pose_t += times.every_s;
