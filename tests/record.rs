@@ -170,6 +170,17 @@ fn the_falls_of_a_recorded_match_are_found_and_sorted() {
             "{f}"
         );
         assert!(spell["least_opponent_m"].as_f64().unwrap() >= 0.0, "{f}");
+        // The lowest torso of the spell, within it; the most tilt at least the fall rule's
+        // unless the robot sank below the height line.
+        let lowest = spell["lowest_t"].as_f64().unwrap();
+        assert!((t..=until).contains(&lowest), "{f}");
+        let least = spell["least_height_m"].as_f64().unwrap();
+        assert!((0.0..0.5).contains(&least), "{f}");
+        assert!(
+            spell["most_tilt_deg"].as_f64().unwrap() >= 25.0 - 1e-9
+                || least < tinker_controller::posture::FALL_HEIGHT_M,
+            "{f}"
+        );
     }
     assert!(count(summary, "long_spells") <= n);
     // The poses through the spells down: each taken 1 s or more into a fall of the list,

@@ -275,7 +275,12 @@ pub fn falls_in(
             _ => {}
         }
         if let (Some(i), true) = (s.down, fallen) {
-            falls[i].spell.add(t, seen, opponent_fallen);
+            falls[i].spell.add(
+                t,
+                seen,
+                opponent_fallen,
+                (state.base_height, tilt_deg(state.imu_orientation)),
+            );
         }
         let pose_xy = on_field.or((!s.seen_ball_ever).then_some([0.0, 0.0]));
         if let (Some(times), Some(i), Some(xy), true) = (poses, s.down, pose_xy, fallen)

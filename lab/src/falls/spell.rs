@@ -24,12 +24,32 @@ pub struct Spell {
     /// Least distances through the spell, m.
     pub least_opponent_m: Option<f64>,
     pub least_wall_m: Option<f64>,
+    /// The torso's lowest height through the spell, m, and the robot time it was reached, s:
+    /// a spell splits into the fall (to the lowest) and the get-up (from it to the hand-over).
+    pub least_height_m: Option<f64>,
+    pub lowest_t: f64,
+    /// The most the torso tilted through the spell, degrees (a robot that sank below the
+    /// height line without tipping stays near the fall rule's 25°).
+    pub most_tilt_deg: f64,
 }
 
 impl Spell {
-    pub(super) fn add(&mut self, t: f64, seen: Seen, opponent_fallen: Option<bool>) {
+    /// One tick down at robot time `t`: what was seen, the opponent's posture, the torso's
+    /// height (m) and tilt (degrees).
+    pub(super) fn add(
+        &mut self,
+        t: f64,
+        seen: Seen,
+        opponent_fallen: Option<bool>,
+        (height_m, tilt_deg): (f64, f64),
+    ) {
         self.ticks += 1;
         self.until_t = t;
+        if self.least_height_m.is_none_or(|h| height_m < h) {
+            self.least_height_m = Some(height_m);
+            self.lowest_t = t;
+        }
+        self.most_tilt_deg = self.most_tilt_deg.max(tilt_deg);
         let near = seen.opponent_m.is_some_and(|d| d < NEAR_OPPONENT_M);
         let down = opponent_fallen == Some(true);
         self.opponent_near_standing += (near && opponent_fallen == Some(false)) as u64;
@@ -73,10 +93,10 @@ mod tests {
             0.0,
             "an empty spell has no shares"
         );
-        spell.add(1.00, seen(0.3), Some(false)); // near, standing
-        spell.add(1.01, seen(0.4), Some(true)); // near, down
-        spell.add(1.02, seen(2.0), Some(true)); // away, down
-        spell.add(1.03, seen(0.2), None); // near, posture unknown (one stream)
+        spell.add(1.00, seen(0.3), Some(false), (0.25, 30.0)); // near, standing
+        spell.add(1.01, seen(0.4), Some(true), (0.15, 95.0)); // near, down
+        spell.add(1.02, seen(2.0), Some(true), (0.16, 90.0)); // away, down
+        spell.add(1.03, seen(0.2), None, (0.20, 40.0)); // near, posture unknown (one stream)
         assert_eq!((spell.ticks, spell.until_t), (4, 1.03));
         assert_eq!(spell.opponent_near_standing, 1);
         assert_eq!(spell.opponent_near_down, 1);
@@ -84,5 +104,8 @@ mod tests {
         assert_eq!(spell.least_opponent_m, Some(0.2));
         assert_eq!(spell.least_wall_m, Some(1.0));
         assert_eq!(spell.share(spell.opponent_down), 0.5);
+        // The lowest torso and when, the most tilt.
+        assert_eq!((spell.least_height_m, spell.lowest_t), (Some(0.15), 1.01));
+        assert_eq!(spell.most_tilt_deg, 95.0);
     }
 }
