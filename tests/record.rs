@@ -185,21 +185,7 @@ fn the_falls_of_a_recorded_match_are_found_and_sorted() {
     assert!(count(summary, "long_spells") <= n);
     // The poses through the spells down: each taken 1 s or more into a fall of the list,
     // while it lasted, and a file the FRN's starts load from.
-    let poses_path = dir.join("poses.json");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tinker"))
-        .args(["falls", path.to_str().unwrap(), "--poses"])
-        .arg(&poses_path)
-        .args(["--poses-after-s", "1", "--poses-every-s", "0.5"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let field = tinker_sim::FieldSpec::default();
-    let poses = tinker_train::recorded::load_recorded_starts(&poses_path, &field)
-        .expect("the poses load as recorded starts");
+    let poses = poses_of(&path, &dir, ("1", "0.5"));
     for p in &poses {
         let fall = list
             .iter()
@@ -228,6 +214,30 @@ fn the_falls_of_a_recorded_match_are_found_and_sorted() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `tinker falls REC --poses` with these `--poses-after-s` and `--poses-every-s`, the file
+/// written into `dir` and loaded as the trainer loads its recorded starts.
+fn poses_of(
+    recording: &Path,
+    dir: &Path,
+    (after_s, every_s): (&str, &str),
+) -> Vec<tinker_train::recorded::RecordedStart> {
+    let poses_path = dir.join("poses.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_tinker"))
+        .args(["falls", recording.to_str().unwrap(), "--poses"])
+        .arg(&poses_path)
+        .args(["--poses-after-s", after_s, "--poses-every-s", every_s])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let field = tinker_sim::FieldSpec::default();
+    tinker_train::recorded::load_recorded_starts(&poses_path, &field)
+        .expect("the poses load as recorded starts")
+}
+
 /// A recovery evaluation's recording has no field on the wire (no ball, no goals): its
 /// spells' poses are put at the field's centre, so the trainer can start from its own slow
 /// get-ups as from a match's.
@@ -248,21 +258,7 @@ fn a_recovery_evaluations_spells_give_poses_at_the_centre() {
         "--record",
         path.to_str().unwrap(),
     ]);
-    let poses_path = dir.join("poses.json");
-    let out = Command::new(env!("CARGO_BIN_EXE_tinker"))
-        .args(["falls", path.to_str().unwrap(), "--poses"])
-        .arg(&poses_path)
-        .args(["--poses-after-s", "0.2", "--poses-every-s", "0.2"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let field = tinker_sim::FieldSpec::default();
-    let poses = tinker_train::recorded::load_recorded_starts(&poses_path, &field)
-        .expect("the poses load as recorded starts");
+    let poses = poses_of(&path, &dir, ("0.2", "0.2"));
     assert!(!poses.is_empty(), "four lying starts, none down 0.2 s?");
     for p in &poses {
         assert_eq!(p.xy, [0.0, 0.0], "{p:?}");
