@@ -239,6 +239,14 @@ fn a_reward_price_weight_or_learning_rate_out_of_range_is_refused() {
         let out = tinker(&["train", "bskn", &given, "--steps", "100"]);
         assert_clean_failure(&out, &[option, value]);
     }
+    for (option, value) in [
+        ("--success-hold-ticks", "0"),
+        ("--success-hold-ticks", "5000"),
+    ] {
+        let given = format!("{option}={value}");
+        let out = tinker(&["train", "frn", &given, "--steps", "100"]);
+        assert_clean_failure(&out, &[option, value]);
+    }
 }
 
 #[test]

@@ -77,6 +77,10 @@ pub struct FrnTask {
     /// still flying up (torso 0.37–0.41 m, up to 10–12 rad/s), which the zero stand holds and
     /// the walking network does not (docs/experiments.md "Where it lay").
     pub handover_bskn: Option<FrozenPolicy>,
+    /// Ticks the standing slot must hold the robot for the episode to succeed (with the
+    /// runtime's hand-over; [`SUCCESS_HOLD_TICKS`] by default). Fewer asks only for the line:
+    /// HumanUP's first stage, a get-up found with few limits, to refine with the hold after.
+    pub success_hold_ticks: u32,
     /// Whether the last state passed the posture test (the assist is off while it does).
     standing_now: bool,
     /// Episodes ended since the curriculum last read them: start and success.
@@ -106,6 +110,7 @@ impl FrnTask {
             site: Site::Open,
             starts_on_a_wall: 0,
             handover_bskn: None,
+            success_hold_ticks: SUCCESS_HOLD_TICKS,
             standing_now: false,
             ended: Vec::new(),
         }
@@ -368,6 +373,6 @@ impl Task for FrnTask {
     }
 
     fn success_hold_ticks(&self) -> Option<u32> {
-        self.runtime_handover.then_some(SUCCESS_HOLD_TICKS)
+        self.runtime_handover.then_some(self.success_hold_ticks)
     }
 }

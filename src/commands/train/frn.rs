@@ -47,6 +47,11 @@ pub struct FrnArgs {
     /// walking network holding it 1 s. E.g. the shipped `assets/policies/bskn.onnx`.
     #[arg(long)]
     handover_bskn: Option<PathBuf>,
+    /// Ticks the standing slot must hold the robot, once up, for an episode to succeed (the
+    /// recovery evaluation's 1 s by default). Fewer asks only for the line: a first stage that
+    /// finds a fast get-up, to refine with the full hold after (docs/training.md "The FRN").
+    #[arg(long, default_value_t = tinker_train::frn::SUCCESS_HOLD_TICKS)]
+    success_hold_ticks: u32,
 }
 
 pub(super) fn run(args: FrnArgs) -> anyhow::Result<()> {
@@ -61,6 +66,7 @@ pub(super) fn run(args: FrnArgs) -> anyhow::Result<()> {
         recorded_starts: args.recorded_starts,
         recorded_envs: args.recorded_envs,
         handover_bskn: args.handover_bskn,
+        success_hold_ticks: args.success_hold_ticks,
     };
     on_terminal(|terminal| train_frn(&options, terminal))
 }

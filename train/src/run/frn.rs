@@ -39,6 +39,8 @@ pub struct FrnOptions {
     pub recorded_envs: usize,
     /// Hand the robot, once up, to this frozen BSKN on the walk oscillator.
     pub handover_bskn: Option<PathBuf>,
+    /// Ticks the standing slot must hold the robot for an episode to succeed.
+    pub success_hold_ticks: u32,
 }
 
 impl FrnOptions {
@@ -55,6 +57,7 @@ impl FrnOptions {
             recorded_starts: None,
             recorded_envs: 8,
             handover_bskn: None,
+            success_hold_ticks: SUCCESS_HOLD_TICKS,
         }
     }
 }
@@ -89,7 +92,7 @@ impl Run<FrnTask> for FrnRun {
             let dt = e.world.config().physics.dt;
             for (ticks, ok) in e.outcomes.drain(..) {
                 if ok {
-                    getup_s += f64::from(ticks.saturating_sub(SUCCESS_HOLD_TICKS)) * dt;
+                    getup_s += f64::from(ticks.saturating_sub(e.task.success_hold_ticks)) * dt;
                     getups += 1;
                 }
             }
@@ -156,6 +159,12 @@ pub fn train_frn(
     ensure((0.0..=1.0).contains(&args.weak_share), || {
         "--weak-share must be in [0, 1]".into()
     })?;
+    ensure((1..=1000).contains(&args.success_hold_ticks), || {
+        format!(
+            "--success-hold-ticks must be in 1..=1000 (the episode's ticks), got {}",
+            args.success_hold_ticks
+        )
+    })?;
     let common = &args.common;
     let files = RunFiles::new(common, DEFAULT_FRN)?;
     let assist = Assist::new(args.assist);
@@ -189,6 +198,7 @@ pub fn train_frn(
         task.fallen_cost = args.fallen_cost;
         task.action_weight = args.action_weight;
         task.weak_share = args.weak_share;
+        task.success_hold_ticks = args.success_hold_ticks;
         task.rise = common.rise;
         Env::new(
             world,
