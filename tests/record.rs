@@ -181,6 +181,21 @@ fn the_falls_of_a_recorded_match_are_found_and_sorted() {
                 || least < tinker_controller::posture::FALL_HEIGHT_M,
             "{f}"
         );
+        // The legs in the half second before: a fall this deep into the match has one, its
+        // changes within the knees' range, its share a share.
+        let legs = &f["legs"];
+        if t >= 0.5 {
+            for key in [
+                "knee_flexion_change_rad",
+                "knee_target_change_rad",
+                "knee_tracking_error_rad",
+            ] {
+                let v = legs[key].as_f64().unwrap_or_else(|| panic!("{key} in {f}"));
+                assert!(v.abs() < 3.0, "{key} in {f}");
+            }
+            let limited = legs["torque_limited_share"].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&limited), "{f}");
+        }
     }
     assert!(count(summary, "long_spells") <= n);
     // The poses through the spells down: each taken 1 s or more into a fall of the list,

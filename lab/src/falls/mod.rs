@@ -4,7 +4,8 @@
 //! field comes from the robot's own view of the two goals ([`pose_from_goals`]).
 //!
 //! The match's counts say how often the robots fall, this says why; each fall also carries the
-//! torso's state at the hand-over before it (tilt, spin, rise speed). What it found:
+//! torso's state at the hand-over before it (tilt, spin, rise speed) and what the legs did in the
+//! half second before ([`Legs`]). What it found:
 //! docs/experiments.md "Where a get-up fails".
 //!
 //! `--poses FILE` also writes the robot's pose through every long spell down — the starts
@@ -24,7 +25,10 @@ use tinker_sim::soccer::perception::pose_from_goals;
 use tinker_sim::{FieldSpec, GoalSide};
 use tinker_train::recorded::RecordedStart;
 
+mod legs;
 mod spell;
+pub use legs::Legs;
+use legs::{LEGS_WINDOW_TICKS, LegSample};
 pub use spell::Spell;
 
 /// What to analyse.
@@ -74,6 +78,9 @@ pub struct Fall {
     pub ball_m: Option<f64>,
     /// The torso at the last hand-over from fallen (`None`: up since the recording began).
     pub handed_over: Option<HandOver>,
+    /// The legs over the half second before (`None`: the recording began less than that
+    /// before).
+    pub legs: Option<Legs>,
     /// What was around through the spell down itself.
     pub spell: Spell,
 }
@@ -132,6 +139,7 @@ struct Seen {
     opponent_m: Option<f64>,
     wall_m: Option<f64>,
     ball_m: Option<f64>,
+    legs: LegSample,
 }
 
 /// One stream's running state.
@@ -148,6 +156,12 @@ struct Stream {
     /// Whether the stream has seen the ball yet: a stream that never does (the recovery
     /// evaluation's open ground) has its poses put at the field's centre.
     seen_ball_ever: bool,
+}
+
+/// The legs over the window's last [`LEGS_WINDOW_TICKS`].
+fn legs_before(window: &VecDeque<Seen>) -> Option<Legs> {
+    let skip = window.len().saturating_sub(LEGS_WINDOW_TICKS);
+    Legs::over(window.iter().skip(skip).map(|s| s.legs))
 }
 
 fn least(window: &VecDeque<Seen>, pick: impl Fn(&Seen) -> Option<f64>) -> Option<f64> {
@@ -235,6 +249,7 @@ pub fn falls_in(
             opponent_m: seen_opponent.then(|| norm(state.opponent_position)),
             ball_m: seen_ball.then(|| norm(state.ball_position)),
             wall_m: on_field.map(|xy| spec.distance_to_walls(xy)),
+            legs: LegSample::new(&state.joint_q, &record.command.q_target, &state.joint_tau),
         };
         s.window.push_back(seen);
         if s.window.len() > WINDOW_TICKS {
@@ -269,6 +284,7 @@ pub fn falls_in(
                     wall_m: least(&s.window, |x| x.wall_m),
                     ball_m: least(&s.window, |x| x.ball_m),
                     handed_over: s.handed_over,
+                    legs: legs_before(&s.window),
                     spell: Spell::default(),
                 });
             }

@@ -76,12 +76,14 @@ impl Spell {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::falls::legs::LegSample;
 
     fn seen(opponent_m: f64) -> Seen {
         Seen {
             opponent_m: Some(opponent_m),
             wall_m: Some(1.0),
             ball_m: None,
+            legs: LegSample::new(&[0.0; 10], &[0.0; 10], &[0.0; 10]),
         }
     }
 
