@@ -90,19 +90,21 @@ mod tests {
     use super::*;
     use tinker_shared::joints::crouch_pose;
 
+    /// The legs over two ticks, each (position, target, torque).
+    fn two_ticks(
+        first: ([f64; NUM_JOINTS], [f64; NUM_JOINTS], [f64; NUM_JOINTS]),
+        last: ([f64; NUM_JOINTS], [f64; NUM_JOINTS], [f64; NUM_JOINTS]),
+    ) -> Legs {
+        let sample = |(q, t, tau): ([f64; NUM_JOINTS], _, _)| LegSample::new(&q, &t, &tau);
+        Legs::over([sample(first), sample(last)].into_iter()).expect("two samples")
+    }
+
     #[test]
     fn a_crouch_that_the_joints_follow_reads_as_commanded_and_tracked() {
         let q0 = crouch_pose(0.5);
         let q1 = crouch_pose(0.7);
         let quiet = [0.0; NUM_JOINTS];
-        let legs = Legs::over(
-            [
-                LegSample::new(&q0, &q0, &quiet),
-                LegSample::new(&q1, &q1, &quiet),
-            ]
-            .into_iter(),
-        )
-        .expect("two samples");
+        let legs = two_ticks((q0, q0, quiet), (q1, q1, quiet));
         // The knee's crouch gain is 2: 0.2 rad deeper crouch is 0.4 rad more knee, both legs.
         assert!(
             (legs.knee_flexion_change_rad - 0.4).abs() < 1e-12,
@@ -121,14 +123,7 @@ mod tests {
         let asked = crouch_pose(0.5);
         let sagged = crouch_pose(0.6);
         let peak: [f64; NUM_JOINTS] = std::array::from_fn(|i| JOINTS[i].effort);
-        let legs = Legs::over(
-            [
-                LegSample::new(&asked, &asked, &peak),
-                LegSample::new(&sagged, &asked, &peak),
-            ]
-            .into_iter(),
-        )
-        .expect("two samples");
+        let legs = two_ticks((asked, asked, peak), (sagged, asked, peak));
         assert!(
             (legs.knee_flexion_change_rad - 0.2).abs() < 1e-12,
             "{legs:?}"
