@@ -189,6 +189,8 @@ fn the_falls_of_a_recorded_match_are_found_and_sorted() {
                 "knee_flexion_change_rad",
                 "knee_target_change_rad",
                 "knee_tracking_error_rad",
+                "stance_knee_residual_rad",
+                "stance_knee_residual_mean_rad",
             ] {
                 let v = legs[key].as_f64().unwrap_or_else(|| panic!("{key} in {f}"));
                 assert!(v.abs() < 3.0, "{key} in {f}");

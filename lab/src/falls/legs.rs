@@ -4,7 +4,8 @@
 //! robot upright — can be either, and the cure differs: a different walk, or more torque.
 
 use serde::Serialize;
-use tinker_shared::{JOINTS, JointKind, NUM_JOINTS};
+use tinker_controller::oscillator::{self, Phase, WALK};
+use tinker_shared::{JOINTS, JointKind, NUM_JOINTS, Side};
 
 /// How far back [`Legs`] looks, ticks at 100 Hz.
 pub const LEGS_WINDOW_TICKS: usize = 50;
@@ -18,16 +19,35 @@ pub struct LegSample {
     /// leg's sign convention).
     knee_flexion_rad: f64,
     knee_target_rad: f64,
+    /// The stance leg's knee target beyond the walk oscillator's at this tick's phase, rad
+    /// (positive = bent more): what the walking network itself asked of the leg carrying the
+    /// robot, where the swing leg's bend is mostly the gait's.
+    stance_knee_residual_rad: f64,
     /// How many of the ten joints were at the torque limit.
     limited_joints: u32,
 }
 
 impl LegSample {
+    /// One tick's positions, targets and torques, at the gait phase of its tick index.
     pub fn new(
         q: &[f64; NUM_JOINTS],
         q_target: &[f64; NUM_JOINTS],
         tau: &[f64; NUM_JOINTS],
+        phase: &Phase,
     ) -> Self {
+        // The right leg swings while u_f1 > 0, the left while u_f2 > 0.
+        let stance = if phase.u_f1 >= phase.u_f2 {
+            Side::Left
+        } else {
+            Side::Right
+        };
+        let gait = oscillator::targets(&WALK, phase, &[0.0; NUM_JOINTS]);
+        let stance_knee = JOINTS
+            .iter()
+            .position(|j| j.kind == JointKind::Knee && j.side == stance)
+            .expect("a knee per leg");
+        let stance_knee_residual_rad =
+            JOINTS[stance_knee].crouch_gain.signum() * (q_target[stance_knee] - gait[stance_knee]);
         let knees = JOINTS
             .iter()
             .enumerate()
@@ -47,6 +67,7 @@ impl LegSample {
         Self {
             knee_flexion_rad: flexion / n,
             knee_target_rad: target / n,
+            stance_knee_residual_rad,
             limited_joints,
         }
     }
@@ -64,6 +85,9 @@ pub struct Legs {
     pub knee_tracking_error_rad: f64,
     /// Share of the window's joint samples (all ten joints) at ≥ 95 % of their rated torque.
     pub torque_limited_share: f64,
+    /// The stance knee's residual ([`LegSample`]) at the onset and averaged over the window, rad.
+    pub stance_knee_residual_rad: f64,
+    pub stance_knee_residual_mean_rad: f64,
 }
 
 impl Legs {
@@ -71,9 +95,10 @@ impl Legs {
     pub fn over(samples: impl DoubleEndedIterator<Item = LegSample> + Clone) -> Option<Self> {
         let first = samples.clone().next()?;
         let last = samples.clone().next_back()?;
-        let (mut limited, mut count) = (0u32, 0u32);
+        let (mut limited, mut count, mut residual) = (0u32, 0u32, 0.0);
         for s in samples {
             limited += s.limited_joints;
+            residual += s.stance_knee_residual_rad;
             count += 1;
         }
         (count >= 2).then(|| Self {
@@ -81,6 +106,8 @@ impl Legs {
             knee_target_change_rad: last.knee_target_rad - first.knee_target_rad,
             knee_tracking_error_rad: last.knee_target_rad - last.knee_flexion_rad,
             torque_limited_share: limited as f64 / (count as f64 * NUM_JOINTS as f64),
+            stance_knee_residual_rad: last.stance_knee_residual_rad,
+            stance_knee_residual_mean_rad: residual / count as f64,
         })
     }
 }
@@ -90,12 +117,22 @@ mod tests {
     use super::*;
     use tinker_shared::joints::crouch_pose;
 
+    /// A phase with neither leg swinging: the left leg carries the robot.
+    fn standing() -> Phase {
+        Phase {
+            u_f1: 0.0,
+            u_f2: 0.0,
+            encoding: [0.0, 1.0],
+        }
+    }
+
     /// The legs over two ticks, each (position, target, torque).
     fn two_ticks(
         first: ([f64; NUM_JOINTS], [f64; NUM_JOINTS], [f64; NUM_JOINTS]),
         last: ([f64; NUM_JOINTS], [f64; NUM_JOINTS], [f64; NUM_JOINTS]),
     ) -> Legs {
-        let sample = |(q, t, tau): ([f64; NUM_JOINTS], _, _)| LegSample::new(&q, &t, &tau);
+        let sample =
+            |(q, t, tau): ([f64; NUM_JOINTS], _, _)| LegSample::new(&q, &t, &tau, &standing());
         Legs::over([sample(first), sample(last)].into_iter()).expect("two samples")
     }
 
@@ -139,7 +176,34 @@ mod tests {
     #[test]
     fn one_sample_is_not_a_window() {
         let q = crouch_pose(0.5);
-        let s = LegSample::new(&q, &q, &[0.0; NUM_JOINTS]);
+        let s = LegSample::new(&q, &q, &[0.0; NUM_JOINTS], &standing());
         assert_eq!(Legs::over([s].into_iter()), None);
+    }
+
+    #[test]
+    fn the_stance_knees_residual_is_its_target_beyond_the_gait() {
+        let t1 = 30;
+        let mid_right_swing = oscillator::phase(14, t1);
+        let mut asked = oscillator::targets(&WALK, &mid_right_swing, &[0.0; NUM_JOINTS]);
+        let left_knee = 3;
+        assert_eq!(JOINTS[left_knee].kind, JointKind::Knee);
+        assert_eq!(JOINTS[left_knee].side, Side::Left);
+        // The gait alone: no residual on the stance (left) leg, however bent the swing knee.
+        let quiet = [0.0; NUM_JOINTS];
+        let gait_only = LegSample::new(&asked, &asked, &quiet, &mid_right_swing);
+        assert!(gait_only.stance_knee_residual_rad.abs() < 1e-12);
+        // The network bends the stance knee 0.2 rad more.
+        asked[left_knee] += JOINTS[left_knee].crouch_gain.signum() * 0.2;
+        let bent = LegSample::new(&asked, &asked, &quiet, &mid_right_swing);
+        assert!((bent.stance_knee_residual_rad - 0.2).abs() < 1e-12);
+        let legs = Legs::over([gait_only, bent].into_iter()).expect("two samples");
+        assert!(
+            (legs.stance_knee_residual_rad - 0.2).abs() < 1e-12,
+            "{legs:?}"
+        );
+        assert!(
+            (legs.stance_knee_residual_mean_rad - 0.1).abs() < 1e-12,
+            "{legs:?}"
+        );
     }
 }

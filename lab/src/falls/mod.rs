@@ -16,6 +16,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use serde::Serialize;
+use tinker_controller::oscillator;
 use tinker_controller::posture::tilt_deg;
 use tinker_controller::tlog::{KIND_TICK, TlogReader};
 use tinker_shared::messages::{WirePosture, state_flags};
@@ -213,6 +214,13 @@ pub fn falls_in(
         .map(|id| GoalSide::attacked_by(tinker_shared::services::match_robot_index(id)))
         .collect();
     let mut streams: Vec<Stream> = names.iter().map(|_| Stream::default()).collect();
+    // Each stream's gait half-cycle, for the phase of its ticks.
+    let t1s: Vec<u32> = reader
+        .header
+        .streams
+        .iter()
+        .map(|s| s.tick_config.t1)
+        .collect();
     let spec = FieldSpec::default();
     let mut falls = Vec::new();
     // Each pose with the index of its fall, to give it the spell's time down at the end.
@@ -249,7 +257,12 @@ pub fn falls_in(
             opponent_m: seen_opponent.then(|| norm(state.opponent_position)),
             ball_m: seen_ball.then(|| norm(state.ball_position)),
             wall_m: on_field.map(|xy| spec.distance_to_walls(xy)),
-            legs: LegSample::new(&state.joint_q, &record.command.q_target, &state.joint_tau),
+            legs: LegSample::new(
+                &state.joint_q,
+                &record.command.q_target,
+                &state.joint_tau,
+                &oscillator::phase(record.tick, t1s[frame.stream as usize]),
+            ),
         };
         s.window.push_back(seen);
         if s.window.len() > WINDOW_TICKS {

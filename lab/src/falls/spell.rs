@@ -83,7 +83,12 @@ mod tests {
             opponent_m: Some(opponent_m),
             wall_m: Some(1.0),
             ball_m: None,
-            legs: LegSample::new(&[0.0; 10], &[0.0; 10], &[0.0; 10]),
+            legs: LegSample::new(
+                &[0.0; 10],
+                &[0.0; 10],
+                &[0.0; 10],
+                &tinker_controller::oscillator::phase(0, 30),
+            ),
         }
     }
 
