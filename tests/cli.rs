@@ -242,10 +242,28 @@ fn a_reward_price_weight_or_learning_rate_out_of_range_is_refused() {
     for (option, value) in [
         ("--success-hold-ticks", "0"),
         ("--success-hold-ticks", "5000"),
+        ("--friction-range", "0,1"),
+        ("--friction-range", "2,1"),
+        ("--friction-range", "0.5,inf"),
     ] {
         let given = format!("{option}={value}");
         let out = tinker(&["train", "frn", &given, "--steps", "100"]);
         assert_clean_failure(&out, &[option, value]);
+    }
+    // Not two numbers: the parser's usage error (exit code 2), naming the flag and the value.
+    for value in ["a,b", "0.5"] {
+        let given = format!("--friction-range={value}");
+        let out = tinker(&["train", "frn", &given, "--steps", "100"]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "stderr: {stderr}");
+        assert!(
+            stderr.contains("--friction-range") && stderr.contains(value),
+            "{stderr}"
+        );
+        assert!(
+            !stderr.contains("panicked") && out.stdout.is_empty(),
+            "{stderr}"
+        );
     }
 }
 

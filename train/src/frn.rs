@@ -62,6 +62,11 @@ pub struct FrnTask {
     /// fault suite's weak-motors scenario runs at 0.5; the predecessor FRN, trained at full
     /// effort only, got up from 9 of 48 training starts at 0.5: BENCHMARKS.md "Fall recovery").
     pub weak_share: f64,
+    /// Sole–ground friction drawn per episode, uniform in [lo, hi] (`None`: the world's own).
+    /// The FRN trained on the nominal floor alone slipped on a floor of half the grip: 57 of
+    /// 60 knock-downs up at friction 0.5, p90 6.4 s (docs/experiments.md "The get-up on a
+    /// slippery floor").
+    pub friction: Option<(f64, f64)>,
     /// The controller's rise rule: the line R_stand and the assist's release follow, and the
     /// tick's own (the predecessor FRN was trained under `RiseRule::PAPER`).
     pub rise: RiseRule,
@@ -92,6 +97,14 @@ pub struct FrnTask {
 pub const SUCCESS_HOLD_TICKS: u32 = 100;
 
 impl FrnTask {
+    /// This episode's floor, when [`FrnTask::friction`] asks for one: drawn last, so that
+    /// runs without it draw as before.
+    fn draw_friction(&self, world: &mut SimWorld, rng: &mut ChaCha8Rng) {
+        if let Some((lo, hi)) = self.friction {
+            world.set_friction(rng.random_range(lo..=hi));
+        }
+    }
+
     pub fn new(assist: Assist) -> Self {
         Self {
             assist,
@@ -106,6 +119,7 @@ impl FrnTask {
             action_weight: 0.3,
             runtime_handover: true,
             weak_share: 0.0,
+            friction: None,
             rise: RiseRule::default(),
             site: Site::Open,
             starts_on_a_wall: 0,
@@ -259,6 +273,7 @@ impl Task for FrnTask {
             let (field, starts) = (*field, starts.clone());
             self.place_recorded(world, rng, &field, &starts, lay);
             world.set_effort_scale(1.0);
+            self.draw_friction(world, rng);
             return;
         }
         let mut joints = tinker_shared::joints::nominal_pose();
@@ -292,6 +307,7 @@ impl Task for FrnTask {
         } else {
             1.0
         });
+        self.draw_friction(world, rng);
     }
 
     fn prelude(&self) -> Option<Prelude> {

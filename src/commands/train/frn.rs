@@ -32,6 +32,10 @@ pub struct FrnArgs {
     /// Share of episodes on weakened motors (effort uniform in [0.5, 1) of rated).
     #[arg(long, default_value_t = 0.0)]
     weak_share: f64,
+    /// Sole–ground friction drawn per episode, uniform in [LO, HI] (e.g. 0.3,2.5, the range of
+    /// the robot's own training setup). Default: the config's floor for every episode.
+    #[arg(long, value_name = "LO,HI", value_parser = parse_range)]
+    friction_range: Option<(f64, f64)>,
     /// Poses from matches' spells down (`tinker falls --poses`) for --recorded-envs of the
     /// environments to start every episode from, on the soccer field, where they lay: a pose
     /// reaching past a wall line is dropped onto the wall (`recorded::where_it_lay`; the
@@ -63,10 +67,24 @@ pub(super) fn run(args: FrnArgs) -> anyhow::Result<()> {
         fallen_cost: args.fallen_cost,
         action_weight: args.action_weight,
         weak_share: args.weak_share,
+        friction: args.friction_range,
         recorded_starts: args.recorded_starts,
         recorded_envs: args.recorded_envs,
         handover_bskn: args.handover_bskn,
         success_hold_ticks: args.success_hold_ticks,
     };
     on_terminal(|terminal| train_frn(&options, terminal))
+}
+
+/// `LO,HI` as two numbers (their bounds are checked by the trainer, which names the flag).
+fn parse_range(s: &str) -> Result<(f64, f64), String> {
+    let (lo, hi) = s
+        .split_once(',')
+        .ok_or_else(|| format!("expected LO,HI, got {s:?}"))?;
+    let number = |x: &str| {
+        x.trim()
+            .parse::<f64>()
+            .map_err(|e| format!("{x:?} is not a number: {e}"))
+    };
+    Ok((number(lo)?, number(hi)?))
 }

@@ -34,6 +34,8 @@ pub struct FrnOptions {
     pub action_weight: f64,
     /// Share of episodes on weakened motors.
     pub weak_share: f64,
+    /// Sole–ground friction per episode, uniform in [lo, hi] (`None`: the config's).
+    pub friction: Option<(f64, f64)>,
     /// Poses from matches' spells down for `recorded_envs` of the environments.
     pub recorded_starts: Option<PathBuf>,
     pub recorded_envs: usize,
@@ -54,6 +56,7 @@ impl FrnOptions {
             fallen_cost: 0.0,
             action_weight: 0.3,
             weak_share: 0.0,
+            friction: None,
             recorded_starts: None,
             recorded_envs: 8,
             handover_bskn: None,
@@ -159,6 +162,12 @@ pub fn train_frn(
     ensure((0.0..=1.0).contains(&args.weak_share), || {
         "--weak-share must be in [0, 1]".into()
     })?;
+    if let Some((lo, hi)) = args.friction {
+        ensure(
+            lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi && hi <= 5.0,
+            || format!("--friction-range must be LO,HI with 0 < LO <= HI <= 5, got {lo},{hi}"),
+        )?;
+    }
     ensure((1..=1000).contains(&args.success_hold_ticks), || {
         format!(
             "--success-hold-ticks must be in 1..=1000 (the episode's ticks), got {}",
@@ -198,6 +207,7 @@ pub fn train_frn(
         task.fallen_cost = args.fallen_cost;
         task.action_weight = args.action_weight;
         task.weak_share = args.weak_share;
+        task.friction = args.friction;
         task.success_hold_ticks = args.success_hold_ticks;
         task.rise = common.rise;
         Env::new(
