@@ -228,26 +228,20 @@ fn a_warm_start_that_cannot_work_is_refused() {
 
 #[test]
 fn a_reward_price_weight_or_learning_rate_out_of_range_is_refused() {
-    for (option, value) in [
-        ("--own-goal-penalty", "-5"),
-        ("--fall-penalty", "NaN"),
-        ("--height-weight", "11"),
-        ("--lr", "0"),
-        ("--critic-lr", "0.5"),
+    for (task, option, value) in [
+        ("bskn", "--own-goal-penalty", "-5"),
+        ("bskn", "--fall-penalty", "NaN"),
+        ("bskn", "--height-weight", "11"),
+        ("bskn", "--lr", "0"),
+        ("bskn", "--critic-lr", "0.5"),
+        ("frn", "--success-hold-ticks", "0"),
+        ("frn", "--success-hold-ticks", "5000"),
+        ("frn", "--friction-range", "0,1"),
+        ("frn", "--friction-range", "2,1"),
+        ("frn", "--friction-range", "0.5,inf"),
     ] {
         let given = format!("{option}={value}");
-        let out = tinker(&["train", "bskn", &given, "--steps", "100"]);
-        assert_clean_failure(&out, &[option, value]);
-    }
-    for (option, value) in [
-        ("--success-hold-ticks", "0"),
-        ("--success-hold-ticks", "5000"),
-        ("--friction-range", "0,1"),
-        ("--friction-range", "2,1"),
-        ("--friction-range", "0.5,inf"),
-    ] {
-        let given = format!("{option}={value}");
-        let out = tinker(&["train", "frn", &given, "--steps", "100"]);
+        let out = tinker(&["train", task, &given, "--steps", "100"]);
         assert_clean_failure(&out, &[option, value]);
     }
     // Not two numbers: the parser's usage error (exit code 2), naming the flag and the value.

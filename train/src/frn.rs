@@ -100,8 +100,8 @@ impl FrnTask {
     /// This episode's floor, when [`FrnTask::friction`] asks for one: drawn last, so that
     /// runs without it draw as before.
     fn draw_friction(&self, world: &mut SimWorld, rng: &mut ChaCha8Rng) {
-        if let Some((lo, hi)) = self.friction {
-            world.set_friction(rng.random_range(lo..=hi));
+        if let Some(range) = self.friction {
+            world.set_friction(crate::randomize::uniform(rng, range));
         }
     }
 

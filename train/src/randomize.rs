@@ -92,7 +92,9 @@ impl Randomizer {
     }
 }
 
-fn uniform(rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)) -> f64 {
+/// A value uniform in [lo, hi] (`lo` itself, with no draw, when the range is empty or one
+/// point).
+pub(crate) fn uniform(rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)) -> f64 {
     if hi > lo {
         rng.random_range(lo..=hi)
     } else {
