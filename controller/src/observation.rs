@@ -23,7 +23,7 @@
 //! | 58–59 | plan: the point to walk to now (approach point, side point, or the ball), heading frame, m |
 //! | 60–61 | plan: the approach point behind the ball, heading frame, m |
 //! | 62–63 | plan: the kick direction, heading frame, unit |
-//! | 64–66 | plan: phase kick, approach, go-around (one-hot) |
+//! | 64–66 | plan: phase kick, approach, go-around or give-way (one-hot) |
 //! | 67 | plan valid (1 / 0) |
 //!
 //! Proprioception first, exteroception last: FRN sees the same vector with 41.. zeroed.
@@ -189,8 +189,13 @@ pub fn build(
             for v in p.target.iter().chain(&p.approach).chain(&p.kick_dir) {
                 put(*v);
             }
+            // Giving way is walking to a point off the ball, as going round it is.
+            let shown = match p.phase {
+                Phase::GiveWay => Phase::GoAround,
+                other => other,
+            };
             for phase in [Phase::Kick, Phase::Approach, Phase::GoAround] {
-                put(if p.phase == phase { 1.0 } else { 0.0 });
+                put(if shown == phase { 1.0 } else { 0.0 });
             }
             put(1.0);
         }

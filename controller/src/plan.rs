@@ -6,10 +6,14 @@
 //! comes. The plan shows it a *target* in place of the ball until the robot stands behind the
 //! ball on the ball → goal line: the approach point behind the ball, or a side point to walk
 //! round it, with zero velocity. Once aligned the BSKN sees the real ball and kicks through it.
+//! When the opponent is at the ball first, the robot gives way: it is shown a point goal-side
+//! of the ball instead of walking into the other robot.
 //! Everything is in the robot's heading frame (x forward, y left), as the state carries it; the
 //! field's frame comes from the two goal centres. Pure, allocation-free and deterministic.
 
 use serde::{Deserialize, Serialize};
+use tinker_shared::RobotState;
+use tinker_shared::messages::state_flags;
 
 /// The planner's settings (lengths in m, angles in degrees).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -27,6 +31,31 @@ pub struct PlanConfig {
     pub half_width_m: f64,
     /// Planned points keep this far from the walls (the robot's body).
     pub wall_margin_m: f64,
+    /// Give way to an opponent nearer the ball (`None`: contest every ball, what every
+    /// recording made before this field existed ran with).
+    #[serde(default)]
+    pub give_way: Option<GiveWay>,
+}
+
+/// When the opponent is at the ball first, wait goal-side of it instead of walking into it:
+/// two robots at one ball is where most falls come from (docs/soccer.md "Giving way").
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GiveWay {
+    /// The opponent contests the ball when it is within this distance of it and nearer to it
+    /// than the robot…
+    pub contest_m: f64,
+    /// …and the robot then waits this far from the ball on the ball → own-goal line.
+    pub guard_m: f64,
+}
+
+impl Default for GiveWay {
+    /// 0.6 m and 0.8 m: measured in matches (docs/soccer.md "Giving way").
+    fn default() -> Self {
+        Self {
+            contest_m: 0.6,
+            guard_m: 0.8,
+        }
+    }
 }
 
 impl Default for PlanConfig {
@@ -40,6 +69,7 @@ impl Default for PlanConfig {
             behind_m: 0.15,
             half_width_m: 2.0,
             wall_margin_m: 0.25,
+            give_way: Some(GiveWay::default()),
         }
     }
 }
@@ -53,6 +83,8 @@ pub enum Phase {
     Approach,
     /// Level with or ahead of the ball: walk round it by the side point.
     GoAround,
+    /// The opponent is at the ball first: wait goal-side of it (`GiveWay`).
+    GiveWay,
 }
 
 /// The plan of one tick, in the heading frame.
@@ -127,9 +159,47 @@ const TURNS: [f64; 19] = {
     t
 };
 
-/// The plan for a robot at the origin of its heading frame, the ball at `ball`, the goal it
-/// attacks at `target_goal` and the one it defends at `own_goal`.
-pub fn plan(ball: [f64; 2], target_goal: [f64; 2], own_goal: [f64; 2], cfg: &PlanConfig) -> Plan {
+/// What the plan is made from, seen from the robot (in its heading frame, or any frame with
+/// the robot at `me`): the ball, the goal it attacks, the goal it defends and the opponent if
+/// it is seen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scene {
+    pub ball: [f64; 2],
+    pub target_goal: [f64; 2],
+    pub own_goal: [f64; 2],
+    pub opponent: Option<[f64; 2]>,
+}
+
+impl Scene {
+    /// The scene of a robot state, if the ball is seen (the opponent where it is seen).
+    pub fn of_state(state: &RobotState) -> Option<Self> {
+        (state.flags & state_flags::BALL_VALID != 0).then(|| Self {
+            ball: state.ball_position,
+            target_goal: state.target_goal,
+            own_goal: state.own_goal,
+            opponent: (state.flags & state_flags::OPPONENT_VALID != 0)
+                .then_some(state.opponent_position),
+        })
+    }
+
+    fn moved(&self, by: [f64; 2]) -> Self {
+        Self {
+            ball: add(self.ball, by),
+            target_goal: add(self.target_goal, by),
+            own_goal: add(self.own_goal, by),
+            opponent: self.opponent.map(|o| add(o, by)),
+        }
+    }
+}
+
+/// The plan for a robot at the origin of its heading frame.
+pub fn plan(scene: &Scene, cfg: &PlanConfig) -> Plan {
+    let Scene {
+        ball,
+        target_goal,
+        own_goal,
+        opponent,
+    } = *scene;
     let field = FieldFrame::new(target_goal, own_goal);
     let ideal = unit_or(sub(target_goal, ball), field.ex);
     // The kick direction whose approach point the robot can reach: the ideal one if its
@@ -178,6 +248,16 @@ pub fn plan(ball: [f64; 2], target_goal: [f64; 2], own_goal: [f64; 2], cfg: &Pla
     } else {
         (Phase::Approach, approach)
     };
+    let (phase, target) = match (cfg.give_way, opponent) {
+        (Some(gw), Some(o))
+            if norm(sub(ball, o)) < gw.contest_m && norm(sub(ball, o)) < norm(ball) =>
+        {
+            let back = unit_or(sub(own_goal, ball), scale(field.ex, -1.0));
+            let guard = add(ball, scale(back, gw.guard_m));
+            (Phase::GiveWay, field.clamp(guard, cfg).1)
+        }
+        _ => (phase, target),
+    };
     Plan {
         phase,
         kick_dir,
@@ -186,19 +266,11 @@ pub fn plan(ball: [f64; 2], target_goal: [f64; 2], own_goal: [f64; 2], cfg: &Pla
     }
 }
 
-/// The plan for a robot at `me` in the field's frame (the ball and both goal centres in that
-/// frame too): the planner is given the scene relative to the robot — it needs no heading, being
+/// The plan for a robot at `me` in the field's frame (the scene in that frame too): the planner is given the scene relative to the robot — it needs no heading, being
 /// built from vectors alone — and its points are moved back. For whoever sees the field from
 /// above: the trainer's reward (from the truth), the live view and the recordings' drawing.
-pub fn field_plan(
-    me: [f64; 2],
-    ball: [f64; 2],
-    target_goal: [f64; 2],
-    own_goal: [f64; 2],
-    cfg: &PlanConfig,
-) -> Plan {
-    let rel = |p: [f64; 2]| sub(p, me);
-    let p = plan(rel(ball), rel(target_goal), rel(own_goal), cfg);
+pub fn field_plan(me: [f64; 2], scene: &Scene, cfg: &PlanConfig) -> Plan {
+    let p = plan(&scene.moved(scale(me, -1.0)), cfg);
     Plan {
         approach: add(p.approach, me),
         target: add(p.target, me),
@@ -275,12 +347,21 @@ mod tests {
         }
 
         fn plan(&self, ball: [f64; 2]) -> (Plan, [f64; 2], [f64; 2]) {
-            let p = plan(
-                self.see(ball),
-                self.see([3.0, 0.0]),
-                self.see([-3.0, 0.0]),
-                &PlanConfig::default(),
-            );
+            self.plan_with(ball, None)
+        }
+
+        fn plan_with(
+            &self,
+            ball: [f64; 2],
+            opponent: Option<[f64; 2]>,
+        ) -> (Plan, [f64; 2], [f64; 2]) {
+            let scene = Scene {
+                ball: self.see(ball),
+                target_goal: self.see([3.0, 0.0]),
+                own_goal: self.see([-3.0, 0.0]),
+                opponent: opponent.map(|o| self.see(o)),
+            };
+            let p = plan(&scene, &PlanConfig::default());
             let kick = rotate(p.kick_dir, self.yaw);
             (p, self.field(p.target), kick)
         }
@@ -402,11 +483,49 @@ mod tests {
     #[test]
     fn between_the_ball_and_the_opponent_it_still_kicks_from_behind() {
         // The robot between the ball (it stands behind it) and the opponent (behind the robot):
-        // the opponent is not an input of the plan — the BSKN sees it as before — so the robot
-        // kicks, and does not turn back toward the opponent.
-        let (p, target, _) = robot(-0.5, 0.0, 0.0).plan([0.0, 0.0]);
+        // the robot is nearer the ball, so it kicks, and does not turn back toward the opponent.
+        let (p, target, _) = robot(-0.5, 0.0, 0.0).plan_with([0.0, 0.0], Some([-1.0, 0.3]));
         assert_eq!(p.phase, Phase::Kick);
         assert!(norm(target) < 1e-9);
+    }
+
+    #[test]
+    fn with_the_opponent_at_the_ball_first_it_waits_goal_side() {
+        // The opponent 0.3 m from the ball, the robot 1 m from it, behind it on the line.
+        let (p, target, _) = robot(-1.0, 0.0, 0.0).plan_with([0.0, 0.0], Some([0.3, 0.0]));
+        assert_eq!(p.phase, Phase::GiveWay);
+        // 0.8 m from the ball toward the own goal (at -3, 0).
+        assert!(norm(sub(target, [-0.8, 0.0])) < 1e-9, "{target:?}");
+        // Without an opponent, or with it farther than 0.6 m from the ball, or farther from
+        // the ball than the robot: the robot plays the ball.
+        for opponent in [None, Some([0.7, 0.0]), Some([0.0, 1.5])] {
+            let (p, _, _) = robot(-1.0, 0.0, 0.0).plan_with([0.0, 0.0], opponent);
+            assert_eq!(p.phase, Phase::Kick, "{opponent:?}");
+        }
+        // The robot nearer than the opponent plays the ball; the opponent, seeing the same
+        // scene from its side, gives way: never both at it, never neither.
+        let ball = [0.5, 0.5];
+        let (me, them) = ([0.2, 0.4], [0.9, 0.6]);
+        let (p, _, _) = robot(me[0], me[1], 0.0).plan_with(ball, Some(them));
+        assert_ne!(p.phase, Phase::GiveWay);
+        let (p, _, _) = robot(them[0], them[1], 180.0).plan_with(ball, Some(me));
+        assert_eq!(p.phase, Phase::GiveWay);
+    }
+
+    #[test]
+    fn giving_way_by_the_own_goal_the_guard_point_stays_inside() {
+        let (p, target, _) = robot(-1.0, 1.0, 0.0).plan_with([-2.8, 0.1], Some([-2.6, 0.2]));
+        assert_eq!(p.phase, Phase::GiveWay);
+        assert!(inside(target), "{target:?}");
+    }
+
+    #[test]
+    fn a_recording_from_before_giving_way_replays_without_it() {
+        let old = r#"{"align_deg":35.0,"approach_m":0.3,"side_m":0.4,"behind_m":0.15,
+            "half_width_m":2.0,"wall_margin_m":0.25}"#;
+        let cfg: PlanConfig = serde_json::from_str(old).unwrap();
+        assert_eq!(cfg.give_way, None);
+        assert!(PlanConfig::default().give_way.is_some());
     }
 
     #[test]
@@ -419,15 +538,16 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// Wherever the robot, the ball and the goals are: finite output, a unit kick direction
+        /// Wherever the robot, the ball, the goals and the opponent are: finite output, a unit kick direction
         /// never toward the own goal, and planned points inside the walls.
         #[test]
         fn the_plan_is_finite_and_stays_inside(
             x in -2.9f64..2.9, y in -1.9f64..1.9, yaw in -3.2f64..3.2,
             bx in -2.93f64..2.93, by in -1.93f64..1.93,
+            ox in -2.9f64..2.9, oy in -1.9f64..1.9, seen in proptest::bool::ANY,
         ) {
             let view = robot(x, y, yaw.to_degrees());
-            let (p, target, kick) = view.plan([bx, by]);
+            let (p, target, kick) = view.plan_with([bx, by], seen.then_some([ox, oy]));
             proptest::prop_assert!(target.iter().chain(&kick).all(|v| v.is_finite()));
             proptest::prop_assert!((norm(kick) - 1.0).abs() < 1e-9);
             proptest::prop_assert!(kick[0] >= -1e-9);
@@ -441,7 +561,14 @@ mod tests {
         let cfg = PlanConfig::default();
         let (me, yaw) = ([0.7, -0.4], 2.1_f64);
         let (ball, goal, own) = ([1.6, 1.2], [2.5, 0.0], [-2.5, 0.0]);
-        let w = field_plan(me, ball, goal, own, &cfg);
+        let opponent = Some([1.9, 1.0]);
+        let scene = Scene {
+            ball,
+            target_goal: goal,
+            own_goal: own,
+            opponent,
+        };
+        let w = field_plan(me, &scene, &cfg);
         // The same scene in the robot's heading frame.
         let (s, c) = yaw.sin_cos();
         let to_heading = |p: [f64; 2]| {
@@ -449,7 +576,14 @@ mod tests {
             [c * d[0] + s * d[1], -s * d[0] + c * d[1]]
         };
         let from_heading = |p: [f64; 2]| [me[0] + c * p[0] - s * p[1], me[1] + s * p[0] + c * p[1]];
-        let h = plan(to_heading(ball), to_heading(goal), to_heading(own), &cfg);
+        let seen = Scene {
+            ball: to_heading(ball),
+            target_goal: to_heading(goal),
+            own_goal: to_heading(own),
+            opponent: opponent.map(to_heading),
+        };
+        let h = plan(&seen, &cfg);
+        assert_eq!(w.phase, Phase::GiveWay);
         assert_eq!(w.phase, h.phase);
         for (a, b) in [
             (w.target, from_heading(h.target)),

@@ -7,7 +7,7 @@
 //! No I/O, no clock reads, no allocation after construction, no panics on any input: the same
 //! code runs against the simulator, the real robot and unit tests.
 
-use tinker_shared::messages::{WirePolicy, WirePosture, WireServoMode, state_flags};
+use tinker_shared::messages::{WirePolicy, WirePosture, WireServoMode};
 use tinker_shared::{JOINTS, JointCommand, LAYOUT_VERSION, NUM_JOINTS, RobotState};
 
 use crate::observation::{self, OBS_DIM, ObservationLayout};
@@ -404,8 +404,7 @@ impl Controller {
     /// This tick's plan: with the plan on and the ball seen.
     fn plan_of(&self, state: &RobotState) -> Option<plan::Plan> {
         let cfg = self.config.plan.as_ref()?;
-        (state.flags & state_flags::BALL_VALID != 0)
-            .then(|| plan::plan(state.ball_position, state.target_goal, state.own_goal, cfg))
+        plan::Scene::of_state(state).map(|scene| plan::plan(&scene, cfg))
     }
 
     /// The plan of the last tick, if that tick built the BSKN's observation with one (the plan

@@ -21,7 +21,7 @@ use ratatui::style::{Color, Style};
 use ratatui::text::Line as TextLine;
 use ratatui::widgets::canvas::{Canvas, Circle, Line, Points, Rectangle};
 use ratatui::widgets::{Block, Paragraph};
-use tinker_controller::plan::{PlanConfig, field_plan};
+use tinker_controller::plan::{PlanConfig, Scene, field_plan};
 use tinker_shared::messages::{WirePolicy, WirePosture};
 use tinker_sim::soccer::match_hook::{VIEW_PREFIX, ViewSnapshot};
 use tinker_sim::{FieldSpec, GoalSide};
@@ -183,13 +183,13 @@ fn field<'a>(
                         continue;
                     }
                     let side = GoalSide::attacked_by(i);
-                    let p = field_plan(
-                        r.xy,
-                        s.ball,
-                        spec.goal_centre(side),
-                        spec.goal_centre(side.other()),
-                        cfg,
-                    );
+                    let scene = Scene {
+                        ball: s.ball,
+                        target_goal: spec.goal_centre(side),
+                        own_goal: spec.goal_centre(side.other()),
+                        opponent: s.robots.get(1 - i % 2).filter(|_| i < 2).map(|o| o.xy),
+                    };
+                    let p = field_plan(r.xy, &scene, cfg);
                     let colour = ROBOT_COLOURS[i % 2];
                     ctx.draw(&Line::new(
                         s.ball[0],

@@ -302,14 +302,14 @@ pub fn convert(
         // The plan the robot's tick made from what it saw (the planner is pure: recomputed
         // here, not carried on the wire), while its walking network had the robot.
         let walking = cmd.active_policy == WirePolicy::Bskn as u32;
-        match streams[s]
+        let planned = streams[s]
             .tick_config
             .plan
             .as_ref()
             .filter(|_| on_field && walking)
-        {
-            Some(cfg) => {
-                let p = plan::plan(state.ball_position, state.target_goal, state.own_goal, cfg);
+            .and_then(|cfg| plan::Scene::of_state(state).map(|scene| plan::plan(&scene, cfg)));
+        match planned {
+            Some(p) => {
                 let b = state.ball_position;
                 let tip = [
                     b[0] + KICK_LINE_M * p.kick_dir[0],

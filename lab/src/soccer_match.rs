@@ -57,6 +57,8 @@ pub struct MatchOptions {
     pub getup_retry_s: Option<f64>,
     /// Both controllers show their BSKN the real ball, not the planned approach.
     pub no_plan: bool,
+    /// Both controllers contest every ball (`plan::GiveWay` off).
+    pub no_give_way: bool,
     /// No status lines.
     pub quiet: bool,
     /// Draw the match in the terminal (ratatui) instead of status lines.
@@ -86,6 +88,7 @@ impl Default for MatchOptions {
             rise_height_m: None,
             getup_retry_s: None,
             no_plan: false,
+            no_give_way: false,
             quiet: false,
             live_view: false,
             wall_limit_s: None,
@@ -248,6 +251,7 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
             .opt_some("--rise-height-m", args.rise_height_m)
             .opt_some("--getup-retry-s", args.getup_retry_s)
             .flag_if("--no-plan", args.no_plan)
+            .flag_if("--no-give-way", args.no_give_way)
             .args(
                 recording
                     .as_ref()
@@ -284,7 +288,10 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
         }
     }
     let mut exited: Vec<Option<ExitStatus>> = vec![None; controllers.len()];
-    let plan = (!args.no_plan).then(PlanConfig::default);
+    let plan = (!args.no_plan).then(|| PlanConfig {
+        give_way: PlanConfig::default().give_way.filter(|_| !args.no_give_way),
+        ..PlanConfig::default()
+    });
     let mut view = if live {
         LiveView::start(plan).ok()
     } else {

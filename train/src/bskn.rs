@@ -14,7 +14,7 @@ use crate::randomize::Randomizer;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::observation::gravity_in_body;
-use tinker_controller::plan::{PlanConfig, field_plan};
+use tinker_controller::plan::{PlanConfig, Scene, field_plan};
 use tinker_controller::posture::{FALL_HEIGHT_M, Posture, PostureFsm, RiseRule, is_fallen_raw};
 use tinker_controller::{Policy, TickConfig};
 use tinker_shared::NUM_JOINTS;
@@ -381,7 +381,17 @@ impl Task for BsknTask {
         if let Some(cfg) = &self.plan {
             // The plan's target jumps when its phase changes, so the closing rate is the
             // robot's speed toward it now rather than a difference of distances.
-            let p = field_plan(me, b, goal, own, cfg);
+            let opponent = self.opponent.as_ref().map(|_| {
+                let [ox, oy, _] = world.robot(1).readings().truth.base_position;
+                [ox, oy]
+            });
+            let scene = Scene {
+                ball: b,
+                target_goal: goal,
+                own_goal: own,
+                opponent,
+            };
+            let p = field_plan(me, &scene, cfg);
             let to_target = unit_from(me, p.target);
             closing = along([v[0], v[1]], to_target);
             bearing_cos = c * to_target[0] + s * to_target[1];
