@@ -69,14 +69,20 @@ pub fn feed_safely(c: &mut Controller, states: &[RobotState]) {
     }
 }
 
-/// `s` with the ball seen 1.5 m away, at a bearing that turns with `k`, and both goals known:
-/// every phase of the planned approach comes up as `k` runs.
+/// `s` with the ball seen 1.5 m away, at a bearing that turns with `k`, and both goals known;
+/// on every third `k` the opponent is seen 0.2 m from the ball: every phase of the planned
+/// approach, giving way included, comes up as `k` runs.
 pub fn with_ball(mut s: RobotState, k: u64) -> RobotState {
+    use tinker_shared::messages::state_flags;
     let a = k as f64 * 0.37;
-    s.flags |= tinker_shared::messages::state_flags::BALL_VALID;
+    s.flags |= state_flags::BALL_VALID;
     s.ball_position = [1.5 * a.cos(), 1.5 * a.sin()];
     s.target_goal = [3.0, 0.5];
     s.own_goal = [-3.0, 0.5];
+    if k % 3 == 0 {
+        s.flags |= state_flags::OPPONENT_VALID;
+        s.opponent_position = [s.ball_position[0] + 0.2, s.ball_position[1]];
+    }
     s
 }
 

@@ -406,3 +406,52 @@ fn a_planned_bskn_sees_the_ball_and_the_plan_block_an_older_one_the_target_for_t
     );
     assert!(older[BASE_OBS_DIM..].iter().all(|v| *v == 0.0));
 }
+
+#[test]
+fn with_the_opponent_at_the_ball_first_the_bskn_is_shown_the_guard_point() {
+    use tinker_controller::plan::Phase;
+    use tinker_controller::{Controller, TickConfig, ZeroPolicy};
+    use tinker_shared::messages::state_flags;
+    // The ball 1 m ahead on the way to the attacked goal, the opponent 0.3 m beyond it.
+    let scene = |k, opponent_seen: bool| {
+        let mut s = standing(k);
+        s.flags |= state_flags::BALL_VALID;
+        s.ball_position = [1.0, 0.0];
+        s.target_goal = [3.0, 0.0];
+        s.own_goal = [-3.0, 0.0];
+        s.opponent_position = [1.3, 0.0];
+        if opponent_seen {
+            s.flags |= state_flags::OPPONENT_VALID;
+        }
+        s
+    };
+    let run = |config: TickConfig, opponent_seen| {
+        let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        let bskn = Seeing {
+            layout: tinker_controller::observation::ObservationLayout::Base,
+            seen: seen.clone(),
+        };
+        let mut c = Controller::new(config, Box::new(bskn), Box::new(ZeroPolicy));
+        for k in 1..=5 {
+            tick(&mut c, &scene(k, opponent_seen));
+        }
+        let plan = c.last_plan().expect("the plan is on and the ball seen");
+        let obs = seen.lock().unwrap().clone();
+        (plan, obs)
+    };
+    let (plan, obs) = run(TickConfig::default(), true);
+    assert_eq!(plan.phase, Phase::GiveWay);
+    assert!((plan.target[0] - 0.2).abs() < 1e-9 && plan.target[1].abs() < 1e-9);
+    assert_eq!(
+        obs[41..45],
+        [plan.target[0] as f32, plan.target[1] as f32, 0.0, 0.0],
+        "the guard point at rest in place of the ball"
+    );
+    // Unseen, or with giving way off, the robot kicks.
+    let (plan, _) = run(TickConfig::default(), false);
+    assert_eq!(plan.phase, Phase::Kick);
+    let mut config = TickConfig::default();
+    config.plan.as_mut().unwrap().give_way = None;
+    let (plan, _) = run(config, true);
+    assert_eq!(plan.phase, Phase::Kick);
+}
