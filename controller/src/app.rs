@@ -70,9 +70,10 @@ pub struct ControllerArgs {
     /// Show the BSKN the real ball always, not the planned approach (`plan`): the BSKN alone.
     #[arg(long)]
     pub no_plan: bool,
-    /// Contest every ball: never give way to an opponent at the ball first (`plan::GiveWay`).
+    /// Give way to an opponent at the ball first: wait goal-side of it (`plan::GiveWay`;
+    /// fewer falls, fewer goals).
     #[arg(long)]
-    pub no_give_way: bool,
+    pub give_way: bool,
     /// States older than this when read are stale and rejected, ms (default 2 control
     /// periods). `tinker match --lockstep` widens it with the simulator's answer timeout, so a
     /// loaded machine's stall does not change a replay.
@@ -341,10 +342,10 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
     if args.no_plan {
         config.plan = None;
     }
-    if args.no_give_way
+    if args.give_way
         && let Some(plan) = &mut config.plan
     {
-        plan.give_way = None;
+        plan.give_way = Some(crate::plan::GiveWay::default());
     }
     if let Some(ms) = args.max_state_age_ms {
         if !(ms.is_finite() && ms > 0.0 && ms <= 60_000.0) {

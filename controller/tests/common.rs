@@ -79,7 +79,7 @@ pub fn with_ball(mut s: RobotState, k: u64) -> RobotState {
     s.ball_position = [1.5 * a.cos(), 1.5 * a.sin()];
     s.target_goal = [3.0, 0.5];
     s.own_goal = [-3.0, 0.5];
-    if k % 3 == 0 {
+    if k.is_multiple_of(3) {
         s.flags |= state_flags::OPPONENT_VALID;
         s.opponent_position = [s.ball_position[0] + 0.2, s.ball_position[1]];
     }

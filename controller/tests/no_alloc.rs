@@ -12,7 +12,13 @@ static GLOBAL: common::Counting = common::Counting;
 #[test]
 fn tick_allocates_nothing_in_steady_state() {
     common::count_this_thread();
-    let mut c = common::controller();
+    let mut config = tinker_controller::TickConfig::default();
+    config.plan.as_mut().unwrap().give_way = Some(tinker_controller::plan::GiveWay::default());
+    let mut c = tinker_controller::Controller::new(
+        config,
+        Box::new(tinker_controller::ZeroPolicy),
+        Box::new(tinker_controller::ZeroPolicy),
+    );
     // Pre-build the inputs: standing, falling, fallen, bad, back up, and down long enough for
     // a get-up retry — every path of the tick.
     let mut states = Vec::new();

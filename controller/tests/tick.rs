@@ -439,7 +439,9 @@ fn with_the_opponent_at_the_ball_first_the_bskn_is_shown_the_guard_point() {
         let obs = seen.lock().unwrap().clone();
         (plan, obs)
     };
-    let (plan, obs) = run(TickConfig::default(), true);
+    let mut giving_way = TickConfig::default();
+    giving_way.plan.as_mut().unwrap().give_way = Some(tinker_controller::plan::GiveWay::default());
+    let (plan, obs) = run(giving_way.clone(), true);
     assert_eq!(plan.phase, Phase::GiveWay);
     assert!((plan.target[0] - 0.2).abs() < 1e-9 && plan.target[1].abs() < 1e-9);
     assert_eq!(
@@ -447,11 +449,9 @@ fn with_the_opponent_at_the_ball_first_the_bskn_is_shown_the_guard_point() {
         [plan.target[0] as f32, plan.target[1] as f32, 0.0, 0.0],
         "the guard point at rest in place of the ball"
     );
-    // Unseen, or with giving way off, the robot kicks.
-    let (plan, _) = run(TickConfig::default(), false);
+    // Unseen, or with giving way off (the default), the robot kicks.
+    let (plan, _) = run(giving_way, false);
     assert_eq!(plan.phase, Phase::Kick);
-    let mut config = TickConfig::default();
-    config.plan.as_mut().unwrap().give_way = None;
-    let (plan, _) = run(config, true);
+    let (plan, _) = run(TickConfig::default(), true);
     assert_eq!(plan.phase, Phase::Kick);
 }
