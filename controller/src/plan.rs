@@ -45,16 +45,20 @@ pub struct GiveWay {
     /// The opponent contests the ball when it is within this distance of it and nearer to it
     /// than the robot…
     pub contest_m: f64,
-    /// …and the robot then waits this far from the ball on the ball → own-goal line.
+    /// …and the robot then waits this far from the ball toward the own goal…
     pub guard_m: f64,
+    /// …and this far to the side of the ball → own-goal line, on the robot's side of it: out
+    /// of the line the opponent kicks along, where a shot would glance off it.
+    pub aside_m: f64,
 }
 
 impl Default for GiveWay {
-    /// 0.6 m and 0.8 m: measured in matches (docs/soccer.md "Giving way").
+    /// 0.6 m, 0.8 m and 0.4 m: measured in matches (docs/soccer.md "Giving way").
     fn default() -> Self {
         Self {
             contest_m: 0.6,
             guard_m: 0.8,
+            aside_m: 0.4,
         }
     }
 }
@@ -254,7 +258,13 @@ pub fn plan(scene: &Scene, cfg: &PlanConfig) -> Plan {
             if norm(sub(ball, o)) < gw.contest_m && norm(sub(ball, o)) < norm(ball) =>
         {
             let back = unit_or(sub(own_goal, ball), scale(field.ex, -1.0));
-            let guard = add(ball, scale(back, gw.guard_m));
+            let side = perp(back);
+            let side = if dot(scale(ball, -1.0), side) >= 0.0 {
+                side
+            } else {
+                scale(side, -1.0)
+            };
+            let guard = add(ball, add(scale(back, gw.guard_m), scale(side, gw.aside_m)));
             (Phase::GiveWay, field.clamp(guard, cfg).1)
         }
         _ => (phase, target),
@@ -496,11 +506,14 @@ mod tests {
 
     #[test]
     fn with_the_opponent_at_the_ball_first_it_waits_goal_side() {
-        // The opponent 0.3 m from the ball, the robot 1 m from it, behind it on the line.
-        let (p, target, _) = robot(-1.0, 0.0, 0.0).plan_with([0.0, 0.0], Some([0.3, 0.0]));
+        // The opponent 0.3 m from the ball, the robot 1 m from it, behind it a little to the
+        // left (+y) of the line.
+        let (p, target, _) = robot(-1.0, 0.2, 0.0).plan_with([0.0, 0.0], Some([0.3, 0.0]));
         assert_eq!(p.phase, Phase::GiveWay);
-        // 0.8 m from the ball toward the own goal (at -3, 0).
-        assert!(norm(sub(target, [-0.8, 0.0])) < 1e-9, "{target:?}");
+        // 0.8 m from the ball toward the own goal (at -3, 0), 0.4 m to the robot's side.
+        assert!(norm(sub(target, [-0.8, 0.4])) < 1e-9, "{target:?}");
+        let (_, target, _) = robot(-1.0, -0.2, 0.0).plan_with([0.0, 0.0], Some([0.3, 0.0]));
+        assert!(norm(sub(target, [-0.8, -0.4])) < 1e-9, "{target:?}");
         // Without an opponent, or with it farther than 0.6 m from the ball, or farther from
         // the ball than the robot: the robot plays the ball.
         for opponent in [None, Some([0.7, 0.0]), Some([0.0, 1.5])] {

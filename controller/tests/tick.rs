@@ -443,7 +443,8 @@ fn with_the_opponent_at_the_ball_first_the_bskn_is_shown_the_guard_point() {
     giving_way.plan.as_mut().unwrap().give_way = Some(tinker_controller::plan::GiveWay::default());
     let (plan, obs) = run(giving_way.clone(), true);
     assert_eq!(plan.phase, Phase::GiveWay);
-    assert!((plan.target[0] - 0.2).abs() < 1e-9 && plan.target[1].abs() < 1e-9);
+    // 0.8 m back toward the own goal, 0.4 m aside (the robot on the line: the right side).
+    assert!((plan.target[0] - 0.2).abs() < 1e-9 && (plan.target[1] + 0.4).abs() < 1e-9);
     assert_eq!(
         obs[41..45],
         [plan.target[0] as f32, plan.target[1] as f32, 0.0, 0.0],
