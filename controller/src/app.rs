@@ -70,10 +70,9 @@ pub struct ControllerArgs {
     /// Show the BSKN the real ball always, not the planned approach (`plan`): the BSKN alone.
     #[arg(long)]
     pub no_plan: bool,
-    /// Give way to an opponent at the ball first: wait goal-side of it (`plan::GiveWay`;
-    /// fewer falls, fewer goals).
+    /// Contest every ball: never give way to an opponent at the ball first (`plan::GiveWay`).
     #[arg(long)]
-    pub give_way: bool,
+    pub no_give_way: bool,
     /// States older than this when read are stale and rejected, ms (default 2 control
     /// periods). `tinker match --lockstep` widens it with the simulator's answer timeout, so a
     /// loaded machine's stall does not change a replay.
@@ -342,10 +341,10 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
     if args.no_plan {
         config.plan = None;
     }
-    if args.give_way
+    if args.no_give_way
         && let Some(plan) = &mut config.plan
     {
-        plan.give_way = Some(crate::plan::GiveWay::default());
+        plan.give_way = None;
     }
     if let Some(ms) = args.max_state_age_ms {
         if !(ms.is_finite() && ms > 0.0 && ms <= 60_000.0) {

@@ -6,8 +6,8 @@
 //! comes. The plan shows it a *target* in place of the ball until the robot stands behind the
 //! ball on the ball → goal line: the approach point behind the ball, or a side point to walk
 //! round it, with zero velocity. Once aligned the BSKN sees the real ball and kicks through it.
-//! With `give_way` set, when the opponent is at the ball first, the robot gives way: it is
-//! shown a point goal-side of the ball instead of walking into the other robot.
+//! When the opponent is at the ball first, the robot gives way: it is shown a point
+//! goal-side of the ball, out of the kick line, instead of walking into the other robot.
 //! Everything is in the robot's heading frame (x forward, y left), as the state carries it; the
 //! field's frame comes from the two goal centres. Pure, allocation-free and deterministic.
 
@@ -31,15 +31,14 @@ pub struct PlanConfig {
     pub half_width_m: f64,
     /// Planned points keep this far from the walls (the robot's body).
     pub wall_margin_m: f64,
-    /// Give way to an opponent nearer the ball (`None`, the default: contest every ball, what
-    /// every recording made before this field existed ran with; `--give-way` turns it on).
+    /// Give way to an opponent nearer the ball (the default; `None`: contest every ball, what
+    /// every recording made before this field existed ran with, `--no-give-way`).
     #[serde(default)]
     pub give_way: Option<GiveWay>,
 }
 
 /// When the opponent is at the ball first, wait goal-side of it instead of walking into it:
-/// two robots at one ball is where most falls come from. It costs goals, so it is off by
-/// default (docs/soccer.md "Giving way").
+/// two robots at one ball is where most falls come from (docs/soccer.md "Giving way").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GiveWay {
     /// The opponent contests the ball when it is within this distance of it and nearer to it
@@ -74,7 +73,7 @@ impl Default for PlanConfig {
             behind_m: 0.15,
             half_width_m: 2.0,
             wall_margin_m: 0.25,
-            give_way: None,
+            give_way: Some(GiveWay::default()),
         }
     }
 }
@@ -538,15 +537,13 @@ mod tests {
     }
 
     #[test]
-    fn giving_way_is_off_by_default_and_in_a_recording_from_before_it() {
+    fn giving_way_is_on_by_default_and_off_in_a_recording_from_before_it() {
         let old = r#"{"align_deg":35.0,"approach_m":0.3,"side_m":0.4,"behind_m":0.15,
             "half_width_m":2.0,"wall_margin_m":0.25}"#;
         let cfg: PlanConfig = serde_json::from_str(old).unwrap();
         assert_eq!(cfg.give_way, None);
-        let on = PlanConfig {
-            give_way: Some(GiveWay::default()),
-            ..PlanConfig::default()
-        };
+        let on = PlanConfig::default();
+        assert_eq!(on.give_way, Some(GiveWay::default()));
         let back: PlanConfig = serde_json::from_str(&serde_json::to_string(&on).unwrap()).unwrap();
         assert_eq!(back, on);
     }

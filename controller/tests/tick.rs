@@ -450,9 +450,12 @@ fn with_the_opponent_at_the_ball_first_the_bskn_is_shown_the_guard_point() {
         [plan.target[0] as f32, plan.target[1] as f32, 0.0, 0.0],
         "the guard point at rest in place of the ball"
     );
-    // Unseen, or with giving way off (the default), the robot kicks.
+    assert_eq!(giving_way, TickConfig::default(), "on by default");
+    // Unseen, or with giving way off, the robot kicks.
     let (plan, _) = run(giving_way, false);
     assert_eq!(plan.phase, Phase::Kick);
-    let (plan, _) = run(TickConfig::default(), true);
+    let mut off = TickConfig::default();
+    off.plan.as_mut().unwrap().give_way = None;
+    let (plan, _) = run(off, true);
     assert_eq!(plan.phase, Phase::Kick);
 }

@@ -57,8 +57,8 @@ pub struct MatchOptions {
     pub getup_retry_s: Option<f64>,
     /// Both controllers show their BSKN the real ball, not the planned approach.
     pub no_plan: bool,
-    /// Both controllers give way to an opponent at the ball first (`plan::GiveWay`).
-    pub give_way: bool,
+    /// Both controllers contest every ball (`plan::GiveWay` off).
+    pub no_give_way: bool,
     /// No status lines.
     pub quiet: bool,
     /// Draw the match in the terminal (ratatui) instead of status lines.
@@ -88,7 +88,7 @@ impl Default for MatchOptions {
             rise_height_m: None,
             getup_retry_s: None,
             no_plan: false,
-            give_way: false,
+            no_give_way: false,
             quiet: false,
             live_view: false,
             wall_limit_s: None,
@@ -251,7 +251,7 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
             .opt_some("--rise-height-m", args.rise_height_m)
             .opt_some("--getup-retry-s", args.getup_retry_s)
             .flag_if("--no-plan", args.no_plan)
-            .flag_if("--give-way", args.give_way)
+            .flag_if("--no-give-way", args.no_give_way)
             .args(
                 recording
                     .as_ref()
@@ -289,7 +289,7 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
     }
     let mut exited: Vec<Option<ExitStatus>> = vec![None; controllers.len()];
     let plan = (!args.no_plan).then(|| PlanConfig {
-        give_way: args.give_way.then(GiveWay::default),
+        give_way: (!args.no_give_way).then(GiveWay::default),
         ..PlanConfig::default()
     });
     let mut view = if live {

@@ -115,9 +115,9 @@ pub struct MatchesArgs {
     /// Both controllers show their BSKN the real ball, not the planned approach.
     #[arg(long)]
     no_plan: bool,
-    /// Both controllers give way to an opponent at the ball first: fewer falls, fewer goals.
+    /// Both controllers contest every ball: neither gives way to an opponent at it first.
     #[arg(long)]
-    give_way: bool,
+    no_give_way: bool,
     /// Ball-seeking-and-kicking policy of both robots (default: the shipped one).
     #[arg(long)]
     bskn: Option<PathBuf>,
@@ -172,7 +172,7 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
                 seed: a.seed,
                 parallel: a.parallel,
                 no_plan: a.no_plan,
-                give_way: a.give_way,
+                no_give_way: a.no_give_way,
                 bskn: a.bskn,
                 frn: a.frn,
                 progress: !a.json,

@@ -59,9 +59,9 @@ pub struct Args {
     /// Both controllers show their BSKN the real ball, not the planned approach.
     #[arg(long)]
     pub no_plan: bool,
-    /// Both controllers give way to an opponent at the ball first: fewer falls, fewer goals.
+    /// Both controllers contest every ball: neither gives way to an opponent at it first.
     #[arg(long)]
-    pub give_way: bool,
+    pub no_give_way: bool,
     /// Run a CPU-load generator, one busy thread per core, for the whole match (real time
     /// under load: each controller's missed ticks and wake-up lateness are in the report).
     #[arg(long)]
@@ -92,7 +92,7 @@ impl Args {
             rise_height_m: self.rise_height_m,
             getup_retry_s: self.getup_retry_s,
             no_plan: self.no_plan,
-            give_way: self.give_way,
+            no_give_way: self.no_give_way,
             quiet: self.quiet,
             // In a terminal the match is drawn; otherwise a status line per second.
             live_view: !self.json && std::io::stdout().is_terminal(),

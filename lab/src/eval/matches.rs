@@ -27,8 +27,8 @@ pub struct MatchesOptions {
     pub parallel: u32,
     /// Both controllers show their BSKN the real ball, not the planned approach.
     pub no_plan: bool,
-    /// Both controllers give way to an opponent at the ball first (`plan::GiveWay`).
-    pub give_way: bool,
+    /// Both controllers contest every ball (`plan::GiveWay` off).
+    pub no_give_way: bool,
     /// Both robots' networks (None: the shipped ones).
     pub bskn: Option<PathBuf>,
     pub frn: Option<PathBuf>,
@@ -137,7 +137,7 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
                         seed,
                         robot: format!("em{}-{seed}", std::process::id()),
                         no_plan: args.no_plan,
-                        give_way: args.give_way,
+                        no_give_way: args.no_give_way,
                         bskn: Some(bskn.clone()),
                         frn: Some(frn.clone()),
                         quiet: true,
@@ -220,7 +220,7 @@ fn aggregate(
             .then(|| times.iter().sum::<f64>() / times.len() as f64),
         seed: args.seed,
         plan: !args.no_plan,
-        give_way: !args.no_plan && args.give_way,
+        give_way: !args.no_plan && !args.no_give_way,
         config: args.sim.config.as_ref().map(|p| p.display().to_string()),
         bskn: networks[0].display().to_string(),
         frn: networks[1].display().to_string(),
