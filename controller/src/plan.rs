@@ -238,12 +238,7 @@ pub fn plan(scene: &Scene, cfg: &PlanConfig) -> Plan {
     let (phase, target) = if aligned && along < 0.0 {
         (Phase::Kick, ball)
     } else if along > -cfg.behind_m {
-        let side = perp(kick_dir);
-        let side = if dot(from_ball, side) >= 0.0 {
-            side
-        } else {
-            scale(side, -1.0)
-        };
+        let side = across_toward(kick_dir, from_ball);
         let point = add(
             ball,
             add(scale(side, cfg.side_m), scale(kick_dir, -cfg.behind_m)),
@@ -252,17 +247,14 @@ pub fn plan(scene: &Scene, cfg: &PlanConfig) -> Plan {
     } else {
         (Phase::Approach, approach)
     };
+    let contested = |gw: &GiveWay, o: [f64; 2]| {
+        let d = norm(sub(ball, o));
+        d < gw.contest_m && d < norm(ball)
+    };
     let (phase, target) = match (cfg.give_way, opponent) {
-        (Some(gw), Some(o))
-            if norm(sub(ball, o)) < gw.contest_m && norm(sub(ball, o)) < norm(ball) =>
-        {
+        (Some(gw), Some(o)) if contested(&gw, o) => {
             let back = unit_or(sub(own_goal, ball), scale(field.ex, -1.0));
-            let side = perp(back);
-            let side = if dot(scale(ball, -1.0), side) >= 0.0 {
-                side
-            } else {
-                scale(side, -1.0)
-            };
+            let side = across_toward(back, from_ball);
             let guard = add(ball, add(scale(back, gw.guard_m), scale(side, gw.aside_m)));
             (Phase::GiveWay, field.clamp(guard, cfg).1)
         }
@@ -276,8 +268,9 @@ pub fn plan(scene: &Scene, cfg: &PlanConfig) -> Plan {
     }
 }
 
-/// The plan for a robot at `me` in the field's frame (the scene in that frame too): the planner is given the scene relative to the robot — it needs no heading, being
-/// built from vectors alone — and its points are moved back. For whoever sees the field from
+/// The plan for a robot at `me` in the field's frame (the scene in that frame too): the
+/// planner is given the scene relative to the robot — it needs no heading, being built from
+/// vectors alone — and its points are moved back. For whoever sees the field from
 /// above: the trainer's reward (from the truth), the live view and the recordings' drawing.
 pub fn field_plan(me: [f64; 2], scene: &Scene, cfg: &PlanConfig) -> Plan {
     let p = plan(&scene.moved(scale(me, -1.0)), cfg);
@@ -311,6 +304,16 @@ fn norm(a: [f64; 2]) -> f64 {
 /// `a` turned +90°.
 fn perp(a: [f64; 2]) -> [f64; 2] {
     [-a[1], a[0]]
+}
+
+/// `d` turned 90° toward the side of the line along `d` that `p` lies on (+90° when on it).
+fn across_toward(d: [f64; 2], p: [f64; 2]) -> [f64; 2] {
+    let side = perp(d);
+    if dot(p, side) >= 0.0 {
+        side
+    } else {
+        scale(side, -1.0)
+    }
 }
 
 fn rotate(a: [f64; 2], angle: f64) -> [f64; 2] {
@@ -558,8 +561,8 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// Wherever the robot, the ball, the goals and the opponent are: finite output, a unit kick direction
-        /// never toward the own goal, and planned points inside the walls.
+        /// Wherever the robot, the ball, the goals and the opponent are: finite output, a unit
+        /// kick direction never toward the own goal, and planned points inside the walls.
         #[test]
         fn the_plan_is_finite_and_stays_inside(
             x in -2.9f64..2.9, y in -1.9f64..1.9, yaw in -3.2f64..3.2,

@@ -12,12 +12,10 @@ static GLOBAL: common::Counting = common::Counting;
 #[test]
 fn tick_allocates_nothing_in_steady_state() {
     common::count_this_thread();
-    let mut config = tinker_controller::TickConfig::default();
-    config.plan.as_mut().unwrap().give_way = Some(tinker_controller::plan::GiveWay::default());
-    let mut c = tinker_controller::Controller::new(
-        config,
-        Box::new(tinker_controller::ZeroPolicy),
-        Box::new(tinker_controller::ZeroPolicy),
+    let mut c = common::controller();
+    assert!(
+        c.config().plan.is_some_and(|p| p.give_way.is_some()),
+        "giving way is on, so the ball phase runs it"
     );
     // Pre-build the inputs: standing, falling, fallen, bad, back up, and down long enough for
     // a get-up retry — every path of the tick.

@@ -357,11 +357,36 @@ impl tinker_controller::Policy for Seeing {
     }
 }
 
+/// Five ticks of `scene` with a [`Seeing`] BSKN reading `layout`: the last tick's plan and
+/// the observation the BSKN was shown.
+fn plan_and_observation(
+    config: tinker_controller::TickConfig,
+    layout: tinker_controller::observation::ObservationLayout,
+    scene: impl Fn(u64) -> RobotState,
+) -> (tinker_controller::plan::Plan, Vec<f32>) {
+    let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let bskn = Seeing {
+        layout,
+        seen: seen.clone(),
+    };
+    let mut c = tinker_controller::Controller::new(
+        config,
+        Box::new(bskn),
+        Box::new(tinker_controller::ZeroPolicy),
+    );
+    for k in 1..=5 {
+        tick(&mut c, &scene(k));
+    }
+    let plan = c.last_plan().expect("the plan is on and the ball seen");
+    let obs = seen.lock().unwrap().clone();
+    (plan, obs)
+}
+
 #[test]
 fn a_planned_bskn_sees_the_ball_and_the_plan_block_an_older_one_the_target_for_the_ball() {
+    use tinker_controller::TickConfig;
     use tinker_controller::observation::{BASE_OBS_DIM, ObservationLayout};
     use tinker_controller::plan::Phase;
-    use tinker_controller::{Controller, TickConfig, ZeroPolicy};
     use tinker_shared::messages::state_flags;
     // The ball 1 m ahead, the attacked goal behind the robot: the robot is on the wrong side.
     let scene = |k| {
@@ -373,20 +398,7 @@ fn a_planned_bskn_sees_the_ball_and_the_plan_block_an_older_one_the_target_for_t
         s.own_goal = [4.0, 0.0];
         s
     };
-    let run = |layout| {
-        let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
-        let bskn = Seeing {
-            layout,
-            seen: seen.clone(),
-        };
-        let mut c = Controller::new(TickConfig::default(), Box::new(bskn), Box::new(ZeroPolicy));
-        for k in 1..=5 {
-            tick(&mut c, &scene(k));
-        }
-        let plan = c.last_plan().expect("the plan is on and the ball seen");
-        let obs = seen.lock().unwrap().clone();
-        (plan, obs)
-    };
+    let run = |layout| plan_and_observation(TickConfig::default(), layout, scene);
     let (plan, planned) = run(ObservationLayout::Planned);
     assert_eq!(plan.phase, Phase::GoAround);
     assert_eq!(planned[41..43], [1.0, 0.0], "the ball where it is");
@@ -409,8 +421,9 @@ fn a_planned_bskn_sees_the_ball_and_the_plan_block_an_older_one_the_target_for_t
 
 #[test]
 fn with_the_opponent_at_the_ball_first_the_bskn_is_shown_the_guard_point() {
+    use tinker_controller::TickConfig;
+    use tinker_controller::observation::ObservationLayout;
     use tinker_controller::plan::Phase;
-    use tinker_controller::{Controller, TickConfig, ZeroPolicy};
     use tinker_shared::messages::state_flags;
     // The ball 1 m ahead on the way to the attacked goal, the opponent 0.3 m beyond it.
     let scene = |k, opponent_seen: bool| {
@@ -425,19 +438,8 @@ fn with_the_opponent_at_the_ball_first_the_bskn_is_shown_the_guard_point() {
         }
         s
     };
-    let run = |config: TickConfig, opponent_seen| {
-        let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
-        let bskn = Seeing {
-            layout: tinker_controller::observation::ObservationLayout::Base,
-            seen: seen.clone(),
-        };
-        let mut c = Controller::new(config, Box::new(bskn), Box::new(ZeroPolicy));
-        for k in 1..=5 {
-            tick(&mut c, &scene(k, opponent_seen));
-        }
-        let plan = c.last_plan().expect("the plan is on and the ball seen");
-        let obs = seen.lock().unwrap().clone();
-        (plan, obs)
+    let run = |config, opponent_seen| {
+        plan_and_observation(config, ObservationLayout::Base, |k| scene(k, opponent_seen))
     };
     let mut giving_way = TickConfig::default();
     giving_way.plan.as_mut().unwrap().give_way = Some(tinker_controller::plan::GiveWay::default());

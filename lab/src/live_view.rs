@@ -187,7 +187,8 @@ fn field<'a>(
                         ball: s.ball,
                         target_goal: spec.goal_centre(side),
                         own_goal: spec.goal_centre(side.other()),
-                        opponent: s.robots.get(1 - i % 2).filter(|_| i < 2).map(|o| o.xy),
+                        // Two robots on the field: the other one.
+                        opponent: (i < 2).then(|| s.robots.get(1 - i)).flatten().map(|o| o.xy),
                     };
                     let p = field_plan(r.xy, &scene, cfg);
                     let colour = ROBOT_COLOURS[i % 2];

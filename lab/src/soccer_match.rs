@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, ensure};
 use serde::Serialize;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, Lateness, stop_flag};
-use tinker_controller::plan::{GiveWay, PlanConfig};
+use tinker_controller::plan::PlanConfig;
 use tinker_shared::services::{match_robot_ids, validate_robot_id};
 use tinker_shared::transport;
 use tinker_sim::soccer::falls::FallTracker;
@@ -288,9 +288,12 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
         }
     }
     let mut exited: Vec<Option<ExitStatus>> = vec![None; controllers.len()];
-    let plan = (!args.no_plan).then(|| PlanConfig {
-        give_way: (!args.no_give_way).then(GiveWay::default),
-        ..PlanConfig::default()
+    let plan = (!args.no_plan).then(|| {
+        let default = PlanConfig::default();
+        PlanConfig {
+            give_way: default.give_way.filter(|_| !args.no_give_way),
+            ..default
+        }
     });
     let mut view = if live {
         LiveView::start(plan).ok()
