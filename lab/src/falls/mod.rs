@@ -17,6 +17,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use serde::Serialize;
 use tinker_controller::oscillator;
+use tinker_controller::plan::{Phase, PlanConfig, Scene, plan};
 use tinker_controller::posture::tilt_deg;
 use tinker_controller::tlog::{KIND_TICK, TlogReader};
 use tinker_shared::messages::{WirePosture, state_flags};
@@ -57,6 +58,8 @@ pub struct PoseTimes {
 /// How near counts as "near" in the second before a fall, m.
 const NEAR_OPPONENT_M: f64 = 0.5;
 const NEAR_WALL_M: f64 = 0.3;
+/// A ball this near a wall cannot roll away from a robot walking into it, m.
+const BALL_AT_WALL_M: f64 = 0.2;
 const NEAR_BALL_M: f64 = 0.3;
 /// The look-back window, ticks at 100 Hz.
 const WINDOW_TICKS: usize = 100;
@@ -77,6 +80,12 @@ pub struct Fall {
     pub opponent_m: Option<f64>,
     pub wall_m: Option<f64>,
     pub ball_m: Option<f64>,
+    /// The ball's least distance to a wall over the second before, m (`None`: not seen): a
+    /// ball the robot walks into against a wall cannot roll away.
+    pub ball_wall_m: Option<f64>,
+    /// What the planner asked of the robot at the onset (`None`: no plan, or no ball seen),
+    /// recomputed from the recorded state with the stream's own plan settings.
+    pub plan_phase: Option<Phase>,
     /// The torso at the last hand-over from fallen (`None`: up since the recording began).
     pub handed_over: Option<HandOver>,
     /// The legs over the half second before (`None`: the recording began less than that
@@ -109,12 +118,46 @@ pub struct Summary {
     pub near_ball: usize,
     /// Not after a get-up and nothing near.
     pub in_the_open: usize,
+    /// Not after a get-up, the ball at a wall (< [`BALL_AT_WALL_M`] from it).
+    pub ball_at_wall: usize,
+    /// The time up in which those falls happened, the same things near (at each tick, not
+    /// least over a second): what makes a count near a thing a rate.
+    pub time_up: TimeUp,
     /// Spells down longer than the match's recovery limit (to the hand-over, or to the end of
     /// the recording) — the unrecovered falls' spells — and of those, the ones the opponent
     /// spent most of (over half the ticks) standing near, or lying near.
     pub long_spells: usize,
     pub long_opponent_standing_near: usize,
     pub long_opponent_down_near: usize,
+}
+
+/// Seconds up (the posture not fallen), and of them near each thing.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct TimeUp {
+    pub total_s: f64,
+    pub near_opponent_s: f64,
+    pub near_wall_s: f64,
+    pub near_ball_s: f64,
+    pub ball_at_wall_s: f64,
+}
+
+impl TimeUp {
+    fn add(&mut self, seen: &Seen, dt: f64) {
+        let near = |d: Option<f64>, m: f64| if d.is_some_and(|d| d < m) { dt } else { 0.0 };
+        self.total_s += dt;
+        self.near_opponent_s += near(seen.opponent_m, NEAR_OPPONENT_M);
+        self.near_wall_s += near(seen.wall_m, NEAR_WALL_M);
+        self.near_ball_s += near(seen.ball_m, NEAR_BALL_M);
+        self.ball_at_wall_s += near(seen.ball_wall_m, BALL_AT_WALL_M);
+    }
+
+    fn merge(&mut self, other: &TimeUp) {
+        self.total_s += other.total_s;
+        self.near_opponent_s += other.near_opponent_s;
+        self.near_wall_s += other.near_wall_s;
+        self.near_ball_s += other.near_ball_s;
+        self.ball_at_wall_s += other.ball_at_wall_s;
+    }
 }
 
 #[derive(Debug, Serialize)]
@@ -140,6 +183,8 @@ struct Seen {
     opponent_m: Option<f64>,
     wall_m: Option<f64>,
     ball_m: Option<f64>,
+    ball_wall_m: Option<f64>,
+    plan_phase: Option<Phase>,
     legs: LegSample,
 }
 
@@ -157,6 +202,9 @@ struct Stream {
     /// Whether the stream has seen the ball yet: a stream that never does (the recovery
     /// evaluation's open ground) has its poses put at the field's centre.
     seen_ball_ever: bool,
+    /// The robot time of the stream's last tick, s.
+    last_t: Option<f64>,
+    time_up: TimeUp,
 }
 
 /// The legs over the window's last [`LEGS_WINDOW_TICKS`].
@@ -192,15 +240,21 @@ impl Summary {
         self.near_wall += w as usize;
         self.near_ball += b as usize;
         self.in_the_open += !(o || w || b) as usize;
+        self.ball_at_wall += near(f.ball_wall_m, BALL_AT_WALL_M) as usize;
     }
+}
+
+/// What a recording holds: every fall in file order, the poses asked for, and each stream's
+/// time up (robot name and [`TimeUp`]).
+pub struct Scanned {
+    pub falls: Vec<Fall>,
+    pub poses: Vec<RecordedStart>,
+    pub time_up: Vec<(String, TimeUp)>,
 }
 
 /// Every fall in the recording at `path`, in file order, and with `poses` the robot's pose
 /// through each spell down at those times (each with its spell's time down).
-pub fn falls_in(
-    path: &std::path::Path,
-    poses: Option<PoseTimes>,
-) -> anyhow::Result<(Vec<Fall>, Vec<RecordedStart>)> {
+pub fn falls_in(path: &std::path::Path, poses: Option<PoseTimes>) -> anyhow::Result<Scanned> {
     let mut reader =
         TlogReader::open(path).with_context(|| format!("opening {}", path.display()))?;
     let names: Vec<String> = reader
@@ -220,6 +274,12 @@ pub fn falls_in(
         .streams
         .iter()
         .map(|s| s.tick_config.t1)
+        .collect();
+    let plans: Vec<Option<PlanConfig>> = reader
+        .header
+        .streams
+        .iter()
+        .map(|s| s.tick_config.plan)
         .collect();
     let spec = FieldSpec::default();
     let mut falls = Vec::new();
@@ -249,14 +309,24 @@ pub fn falls_in(
         s.seen_ball_ever |= seen_ball;
         let seen_opponent = state.flags & state_flags::OPPONENT_VALID != 0;
         let norm = |v: [f64; 2]| ground_distance(v, [0.0, 0.0]);
-        let on_field = seen_ball.then(|| {
+        let pose = seen_ball.then(|| {
             let side = sides[frame.stream as usize];
-            pose_from_goals(&spec, side, state.target_goal, state.own_goal).0
+            pose_from_goals(&spec, side, state.target_goal, state.own_goal)
+        });
+        let on_field = pose.map(|(xy, _)| xy);
+        let ball_on_field = pose.map(|(xy, yaw)| {
+            let (sin, cos) = yaw.sin_cos();
+            let [x, y] = state.ball_position;
+            [xy[0] + cos * x - sin * y, xy[1] + sin * x + cos * y]
         });
         let seen = Seen {
             opponent_m: seen_opponent.then(|| norm(state.opponent_position)),
             ball_m: seen_ball.then(|| norm(state.ball_position)),
             wall_m: on_field.map(|xy| spec.distance_to_walls(xy)),
+            ball_wall_m: ball_on_field.map(|xy| spec.distance_to_walls(xy)),
+            plan_phase: plans[frame.stream as usize]
+                .zip(Scene::of_state(state))
+                .map(|(cfg, scene)| plan(&scene, &cfg).phase),
             legs: LegSample::new(
                 &state.joint_q,
                 &record.command.q_target,
@@ -269,6 +339,12 @@ pub fn falls_in(
             s.window.pop_front();
         }
         let fallen = record.command.posture == WirePosture::Fallen as u32;
+        if let Some(last) = s.last_t
+            && !fallen
+        {
+            s.time_up.add(&seen, t - last);
+        }
+        s.last_t = Some(t);
         match s.fallen {
             None => s.up_since = t,
             Some(true) if !fallen => {
@@ -296,6 +372,8 @@ pub fn falls_in(
                     opponent_m: least(&s.window, |x| x.opponent_m),
                     wall_m: least(&s.window, |x| x.wall_m),
                     ball_m: least(&s.window, |x| x.ball_m),
+                    ball_wall_m: least(&s.window, |x| x.ball_wall_m),
+                    plan_phase: s.window.back().and_then(|x| x.plan_phase),
                     handed_over: s.handed_over,
                     legs: legs_before(&s.window),
                     spell: Spell::default(),
@@ -338,7 +416,15 @@ pub fn falls_in(
             ..pose
         })
         .collect();
-    Ok((falls, poses))
+    let time_up = names
+        .into_iter()
+        .zip(streams.iter().map(|s| s.time_up))
+        .collect();
+    Ok(Scanned {
+        falls,
+        poses,
+        time_up,
+    })
 }
 
 /// Every fall in the recording, summarised (and the poses written, if asked).
@@ -362,7 +448,11 @@ pub fn run(args: FallsOptions) -> anyhow::Result<FallsReport> {
         "--poses-every-s must be finite and > 0, got {}",
         times.every_s
     );
-    let (list, poses) = falls_in(&args.file, args.poses.is_some().then_some(times))?;
+    let Scanned {
+        falls: list,
+        poses,
+        time_up,
+    } = falls_in(&args.file, args.poses.is_some().then_some(times))?;
     if let Some(out) = &args.poses {
         let text = serde_json::to_string_pretty(&poses).context("encoding the poses")?;
         std::fs::write(out, text).with_context(|| format!("writing {}", out.display()))?;
@@ -390,6 +480,19 @@ pub fn run(args: FallsOptions) -> anyhow::Result<FallsReport> {
             }
         };
         robots[i].1.add(f, args.after_getup_s);
+    }
+    for (robot, up) in &time_up {
+        summary.time_up.merge(up);
+        match robots.iter_mut().find(|(r, _)| r == robot) {
+            Some((_, s)) => s.time_up = *up,
+            None => robots.push((
+                robot.clone(),
+                Summary {
+                    time_up: *up,
+                    ..Summary::default()
+                },
+            )),
+        }
     }
     Ok(FallsReport {
         file: args.file.display().to_string(),
@@ -448,6 +551,33 @@ impl std::fmt::Display for FallsReport {
             s.near_ball,
             s.in_the_open
         )?;
+        let up = &s.time_up;
+        let rate = |n: usize, secs: f64| {
+            if secs > 0.0 {
+                format!("{:.2}", n as f64 * 60.0 / secs)
+            } else {
+                "-".to_string()
+            }
+        };
+        let rest = s.falls - s.after_getup;
+        let mut line = format!(
+            "{:.1} min up; falls per minute (not after a get-up) near / not near:",
+            up.total_s / 60.0
+        );
+        for (what, n, secs) in [
+            ("the opponent", s.near_opponent, up.near_opponent_s),
+            ("a wall", s.near_wall, up.near_wall_s),
+            ("the ball", s.near_ball, up.near_ball_s),
+            ("the ball at a wall", s.ball_at_wall, up.ball_at_wall_s),
+        ] {
+            line += &format!(
+                " {what} {} / {} ({:.0} % of the time),",
+                rate(n, secs),
+                rate(rest - n, up.total_s - secs),
+                100.0 * secs / up.total_s.max(1e-9)
+            );
+        }
+        writeln!(out, "{}", line.trim_end_matches(','))?;
         write!(
             out,
             "{} spells down longer than {RECOVERY_LIMIT_S} s: the opponent stood within \
@@ -455,5 +585,42 @@ impl std::fmt::Display for FallsReport {
             s.long_spells, s.long_opponent_standing_near, s.long_opponent_down_near
         )?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seen(wall_m: f64, ball_wall_m: Option<f64>) -> Seen {
+        Seen {
+            opponent_m: None,
+            wall_m: Some(wall_m),
+            ball_m: Some(1.0),
+            ball_wall_m,
+            plan_phase: None,
+            legs: LegSample::new(
+                &[0.0; 10],
+                &[0.0; 10],
+                &[0.0; 10],
+                &oscillator::phase(0, 30),
+            ),
+        }
+    }
+
+    #[test]
+    fn time_up_counts_each_tick_near_what_it_was_near() {
+        let mut up = TimeUp::default();
+        up.add(&seen(0.1, Some(0.05)), 0.01);
+        up.add(&seen(0.1, None), 0.01);
+        up.add(&seen(1.0, Some(0.5)), 0.02);
+        assert!((up.total_s - 0.04).abs() < 1e-12);
+        assert!((up.near_wall_s - 0.02).abs() < 1e-12);
+        assert!((up.ball_at_wall_s - 0.01).abs() < 1e-12);
+        assert_eq!(up.near_opponent_s, 0.0);
+        assert_eq!(up.near_ball_s, 0.0);
+        let mut both = up;
+        both.merge(&up);
+        assert!((both.total_s - 0.08).abs() < 1e-12);
     }
 }

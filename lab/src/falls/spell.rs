@@ -83,6 +83,8 @@ mod tests {
             opponent_m: Some(opponent_m),
             wall_m: Some(1.0),
             ball_m: None,
+            ball_wall_m: None,
+            plan_phase: None,
             legs: LegSample::new(
                 &[0.0; 10],
                 &[0.0; 10],
