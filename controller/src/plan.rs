@@ -35,6 +35,51 @@ pub struct PlanConfig {
     /// every recording made before this field existed ran with, `--no-give-way`).
     #[serde(default)]
     pub give_way: Option<GiveWay>,
+    /// Never send the ball toward the own goal's mouth (the default; `None`: what every
+    /// recording made before this field existed ran with).
+    #[serde(default)]
+    pub own_goal_mouth: Option<GoalMouth>,
+}
+
+/// The own goal's mouth, kept clear by the kick direction: along the own end line, the wall
+/// turns the kick sideways, and the side toward the middle walks the ball into the own goal
+/// (docs/soccer.md "The planned approach").
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GoalMouth {
+    /// Half the goal's width, m (the goal line runs ± this about the goal centre).
+    pub half_width_m: f64,
+    /// A kick direction is refused if, within `reach_m` of the ball along it, the ball would
+    /// come nearer the goal line than both this and where it lies now.
+    pub zone_m: f64,
+    pub reach_m: f64,
+}
+
+impl Default for GoalMouth {
+    /// The field's 1.5 m goal; a zone of 0.5 m and a reach of 1 m: a push, not a shot.
+    fn default() -> Self {
+        Self {
+            half_width_m: 0.75,
+            zone_m: 0.5,
+            reach_m: 1.0,
+        }
+    }
+}
+
+impl GoalMouth {
+    /// Whether the ball at `ball` (field frame), sent along `dir` (field frame, unit), comes
+    /// nearer the goal line at `x = -half_length` than both the zone and it lies now.
+    fn entered_by(&self, ball: [f64; 2], dir: [f64; 2], half_length: f64) -> bool {
+        const SAMPLES: u32 = 20;
+        let to_mouth = |p: [f64; 2]| {
+            let dy = (p[1].abs() - self.half_width_m).max(0.0);
+            (p[0] + half_length).max(0.0).hypot(dy)
+        };
+        let limit = self.zone_m.min(to_mouth(ball));
+        (1..=SAMPLES).any(|k| {
+            let s = self.reach_m * f64::from(k) / f64::from(SAMPLES);
+            to_mouth(add(ball, scale(dir, s))) < limit - 1e-9
+        })
+    }
 }
 
 /// When the opponent is at the ball first, wait goal-side of it instead of walking into it:
@@ -74,6 +119,7 @@ impl Default for PlanConfig {
             half_width_m: 2.0,
             wall_margin_m: 0.25,
             give_way: Some(GiveWay::default()),
+            own_goal_mouth: Some(GoalMouth::default()),
         }
     }
 }
@@ -209,8 +255,10 @@ pub fn plan(scene: &Scene, cfg: &PlanConfig) -> Plan {
     // The kick direction whose approach point the robot can reach: the ideal one if its
     // approach point is inside the walls (or less than a third of the approach distance out:
     // it is then moved in), else the smallest turn that brings it inside — or, in a corner
-    // where none does, the one that comes nearest — never toward the own goal.
+    // where none does, the one that comes nearest — never toward the own goal, and, where
+    // another will do, not along the own end line into its mouth.
     let tolerance = cfg.approach_m / 3.0;
+    let ball_f = field.field_of(ball);
     let mut best = (f64::INFINITY, ideal);
     for turn in TURNS {
         let d = rotate(ideal, turn);
@@ -219,11 +267,15 @@ pub fn plan(scene: &Scene, cfg: &PlanConfig) -> Plan {
         }
         let (outside, _) = field.clamp(sub(ball, scale(d, cfg.approach_m)), cfg);
         let excess = (outside - tolerance).max(0.0);
-        let cost = excess * 10.0 + turn.abs() * 1e-3;
+        let d_f = [dot(d, field.ex), dot(d, perp(field.ex))];
+        let into_mouth = cfg
+            .own_goal_mouth
+            .is_some_and(|m| m.entered_by(ball_f, d_f, field.half_length));
+        let cost = excess * 10.0 + turn.abs() * 1e-3 + if into_mouth { 100.0 } else { 0.0 };
         if cost < best.0 {
             best = (cost, d);
         }
-        if excess == 0.0 {
+        if excess == 0.0 && !into_mouth {
             break;
         }
     }
@@ -469,6 +521,64 @@ mod tests {
     }
 
     #[test]
+    fn along_its_own_end_line_the_kick_turns_away_from_the_own_goal() {
+        // The ball 0.1 m in front of the own (west) end line, beside the goal mouth: the wall
+        // behind it turns the kick along the line, and toward the middle is into the goal.
+        for (ball, away) in [([-2.9, 1.0], 1.0), ([-2.9, -1.0], -1.0), ([-2.8, 1.5], 1.0)] {
+            for robot in [robot(-2.0, 0.0, 0.0), robot(-2.5, 1.8 * away, 180.0)] {
+                let (p, target, kick) = robot.plan(ball);
+                assert!(
+                    kick[1] * away > 0.0,
+                    "ball {ball:?}: along the line away from the mouth, {kick:?}"
+                );
+                assert!(kick[0] >= -1e-9, "ball {ball:?}: {kick:?}");
+                assert!(inside(robot.field(p.approach)), "ball {ball:?}");
+                assert!(inside(target) || p.phase == Phase::Kick, "ball {ball:?}");
+            }
+            // What it did before the mouth was kept clear (a recording from before).
+            let scene = Scene {
+                ball,
+                target_goal: [3.0, 0.0],
+                own_goal: [-3.0, 0.0],
+                opponent: None,
+            };
+            let before = PlanConfig {
+                own_goal_mouth: None,
+                ..PlanConfig::default()
+            };
+            let kick = field_plan([-2.0, 0.0], &scene, &before).kick_dir;
+            assert!(kick[1] * away < 0.0, "ball {ball:?}: {kick:?}");
+        }
+        // Far from the own goal the mouth changes nothing: the same plan with it and without.
+        let scene = Scene {
+            ball: [2.9, 1.0],
+            target_goal: [3.0, 0.0],
+            own_goal: [-3.0, 0.0],
+            opponent: None,
+        };
+        let without = PlanConfig {
+            own_goal_mouth: None,
+            ..PlanConfig::default()
+        };
+        assert_eq!(
+            field_plan([1.0, 0.0], &scene, &PlanConfig::default()),
+            field_plan([1.0, 0.0], &scene, &without)
+        );
+    }
+
+    #[test]
+    fn a_path_into_the_mouth_is_one_that_comes_nearer_its_line() {
+        let m = GoalMouth::default();
+        // Along the line toward the middle: in; away from it, or up the field: out.
+        assert!(m.entered_by([-2.9, 1.0], [0.0, -1.0], 3.0));
+        assert!(!m.entered_by([-2.9, 1.0], [0.0, 1.0], 3.0));
+        assert!(!m.entered_by([-2.9, 1.0], [1.0, 0.0], 3.0));
+        // From farther than the zone, a path that ends 0.6 m off the line never enters it.
+        assert!(!m.entered_by([-1.4, 0.0], [-1.0, 0.0], 3.0));
+        assert!(m.entered_by([-1.4, 0.0], [-1.0, 0.0], 2.0));
+    }
+
+    #[test]
     fn in_every_corner_the_planned_points_stay_inside_and_the_kick_leaves_the_corner() {
         for corner in [[2.8, 1.8], [2.8, -1.8], [-2.8, 1.8], [-2.8, -1.8]] {
             for robot in [
@@ -545,8 +655,10 @@ mod tests {
             "half_width_m":2.0,"wall_margin_m":0.25}"#;
         let cfg: PlanConfig = serde_json::from_str(old).unwrap();
         assert_eq!(cfg.give_way, None);
+        assert_eq!(cfg.own_goal_mouth, None);
         let on = PlanConfig::default();
         assert_eq!(on.give_way, Some(GiveWay::default()));
+        assert_eq!(on.own_goal_mouth, Some(GoalMouth::default()));
         let back: PlanConfig = serde_json::from_str(&serde_json::to_string(&on).unwrap()).unwrap();
         assert_eq!(back, on);
     }
