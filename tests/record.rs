@@ -94,7 +94,7 @@ fn the_falls_of_a_recorded_match_are_found_and_sorted() {
     let m = tinker(&[
         "match",
         "--seconds",
-        "40",
+        "120",
         "--lockstep",
         "--seed",
         "1",
@@ -127,6 +127,21 @@ fn the_falls_of_a_recorded_match_are_found_and_sorted() {
         assert!(count(s, "falls") >= m["robots"][i]["falls"]["falls"].as_u64().unwrap());
     }
     assert_eq!(total, n);
+    // The time up: some of both robots' play, never more than all of it, and the times near
+    // each thing within it.
+    let up = &summary["time_up"];
+    let total_s = up["total_s"].as_f64().unwrap();
+    let played = 2.0 * m["sim_seconds"].as_f64().unwrap();
+    assert!(total_s > 0.5 * played && total_s <= played + 1e-6, "{up}");
+    for k in [
+        "near_opponent_s",
+        "near_wall_s",
+        "near_ball_s",
+        "ball_at_wall_s",
+    ] {
+        let v = up[k].as_f64().unwrap();
+        assert!((0.0..=total_s).contains(&v), "{k}: {up}");
+    }
     let half_width = 2.0;
     for (i, f) in list.iter().enumerate() {
         assert!(f["standing_s"].as_f64().unwrap() >= 0.0, "{f}");
@@ -149,6 +164,9 @@ fn the_falls_of_a_recorded_match_are_found_and_sorted() {
         // Negative only inside a goal (0.6 m deep).
         assert!((-0.6..=half_width).contains(&wall), "{f}");
         assert!(f["opponent_m"].as_f64().unwrap() >= 0.0, "{f}");
+        // The plan is on by default, and the ball on the wire: each fall has its phase.
+        assert!(f["plan_phase"].is_string(), "{f}");
+        assert!(f["ball_wall_m"].as_f64().is_some(), "{f}");
         // The spell's tally: a tick per 10 ms down, to the hand-over (or the end), and the
         // opponent's near / down ticks among them.
         let spell = &f["spell"];
