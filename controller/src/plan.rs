@@ -524,6 +524,16 @@ mod tests {
     fn along_its_own_end_line_the_kick_turns_away_from_the_own_goal() {
         // The ball 0.1 m in front of the own (west) end line, beside the goal mouth: the wall
         // behind it turns the kick along the line, and toward the middle is into the goal.
+        let field_scene = |ball| Scene {
+            ball,
+            target_goal: [3.0, 0.0],
+            own_goal: [-3.0, 0.0],
+            opponent: None,
+        };
+        let without = PlanConfig {
+            own_goal_mouth: None,
+            ..PlanConfig::default()
+        };
         for (ball, away) in [([-2.9, 1.0], 1.0), ([-2.9, -1.0], -1.0), ([-2.8, 1.5], 1.0)] {
             for robot in [robot(-2.0, 0.0, 0.0), robot(-2.5, 1.8 * away, 180.0)] {
                 let (p, target, kick) = robot.plan(ball);
@@ -536,30 +546,11 @@ mod tests {
                 assert!(inside(target) || p.phase == Phase::Kick, "ball {ball:?}");
             }
             // What it did before the mouth was kept clear (a recording from before).
-            let scene = Scene {
-                ball,
-                target_goal: [3.0, 0.0],
-                own_goal: [-3.0, 0.0],
-                opponent: None,
-            };
-            let before = PlanConfig {
-                own_goal_mouth: None,
-                ..PlanConfig::default()
-            };
-            let kick = field_plan([-2.0, 0.0], &scene, &before).kick_dir;
+            let kick = field_plan([-2.0, 0.0], &field_scene(ball), &without).kick_dir;
             assert!(kick[1] * away < 0.0, "ball {ball:?}: {kick:?}");
         }
         // Far from the own goal the mouth changes nothing: the same plan with it and without.
-        let scene = Scene {
-            ball: [2.9, 1.0],
-            target_goal: [3.0, 0.0],
-            own_goal: [-3.0, 0.0],
-            opponent: None,
-        };
-        let without = PlanConfig {
-            own_goal_mouth: None,
-            ..PlanConfig::default()
-        };
+        let scene = field_scene([2.9, 1.0]);
         assert_eq!(
             field_plan([1.0, 0.0], &scene, &PlanConfig::default()),
             field_plan([1.0, 0.0], &scene, &without)
