@@ -184,7 +184,6 @@ struct Seen {
     wall_m: Option<f64>,
     ball_m: Option<f64>,
     ball_wall_m: Option<f64>,
-    plan_phase: Option<Phase>,
     legs: LegSample,
 }
 
@@ -324,9 +323,6 @@ pub fn falls_in(path: &std::path::Path, poses: Option<PoseTimes>) -> anyhow::Res
             ball_m: seen_ball.then(|| norm(state.ball_position)),
             wall_m: on_field.map(|xy| spec.distance_to_walls(xy)),
             ball_wall_m: ball_on_field.map(|xy| spec.distance_to_walls(xy)),
-            plan_phase: plans[frame.stream as usize]
-                .zip(Scene::of_state(state))
-                .map(|(cfg, scene)| plan(&scene, &cfg).phase),
             legs: LegSample::new(
                 &state.joint_q,
                 &record.command.q_target,
@@ -373,7 +369,9 @@ pub fn falls_in(path: &std::path::Path, poses: Option<PoseTimes>) -> anyhow::Res
                     wall_m: least(&s.window, |x| x.wall_m),
                     ball_m: least(&s.window, |x| x.ball_m),
                     ball_wall_m: least(&s.window, |x| x.ball_wall_m),
-                    plan_phase: s.window.back().and_then(|x| x.plan_phase),
+                    plan_phase: plans[frame.stream as usize]
+                        .zip(Scene::of_state(state))
+                        .map(|(cfg, scene)| plan(&scene, &cfg).phase),
                     handed_over: s.handed_over,
                     legs: legs_before(&s.window),
                     spell: Spell::default(),
@@ -598,7 +596,6 @@ mod tests {
             wall_m: Some(wall_m),
             ball_m: Some(1.0),
             ball_wall_m,
-            plan_phase: None,
             legs: LegSample::new(
                 &[0.0; 10],
                 &[0.0; 10],

@@ -84,7 +84,6 @@ mod tests {
             wall_m: Some(1.0),
             ball_m: None,
             ball_wall_m: None,
-            plan_phase: None,
             legs: LegSample::new(
                 &[0.0; 10],
                 &[0.0; 10],
