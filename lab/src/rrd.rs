@@ -19,7 +19,7 @@ use rerun::RecordingStream;
 use tinker_controller::plan;
 use tinker_controller::tlog::{KIND_EVENT, KIND_TICK, TlogReader};
 use tinker_shared::messages::{WirePolicy, state_flags};
-use tinker_sim::soccer::perception::{heading, pose_from_goals};
+use tinker_sim::soccer::perception::{from_heading_frame, heading, pose_from_goals};
 use tinker_sim::{FieldSpec, GoalSide, RobotModel};
 
 use crate::live_view::KICK_LINE_M;
@@ -291,13 +291,9 @@ pub fn convert(
                 ),
             )?;
         }
-        let (sn, cs) = yaw.sin_cos();
         let to_world = |p: [f64; 2]| -> [f32; 3] {
-            [
-                (xy[0] + cs * p[0] - sn * p[1]) as f32,
-                (xy[1] + sn * p[0] + cs * p[1]) as f32,
-                0.01,
-            ]
+            let w = from_heading_frame(yaw, p);
+            [(xy[0] + w[0]) as f32, (xy[1] + w[1]) as f32, 0.01]
         };
         // The plan the robot's tick made from what it saw (the planner is pure: recomputed
         // here, not carried on the wire), while its walking network had the robot.

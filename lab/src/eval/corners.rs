@@ -23,7 +23,7 @@ use tinker_controller::tlog::{PolicySource, StreamHeader, TickRecord};
 use tinker_controller::{Controller, TickConfig};
 use tinker_sim::soccer::falls::FallTracker;
 use tinker_sim::soccer::field::{CORNERS, ground_distance};
-use tinker_sim::soccer::perception::heading;
+use tinker_sim::soccer::perception::{from_heading_frame, heading};
 use tinker_sim::{FieldSpec, GoalSide, Scene, SimWorld};
 use tinker_train::bskn::SHOT_GAIN_M;
 use tinker_train::env::control_traced;
@@ -287,13 +287,8 @@ pub fn run(args: CornersOptions) -> anyhow::Result<CornersReport> {
                         && p.phase != Phase::Kick
                     {
                         // The plan is in the heading frame the robot's state was given in.
-                        let yaw = heading(truth.base_orientation);
-                        let (s, c) = yaw.sin_cos();
-                        let [x, y] = p.target;
-                        trial
-                            .paths
-                            .targets
-                            .push((r[0] + c * x - s * y, r[1] + s * x + c * y));
+                        let t = from_heading_frame(heading(truth.base_orientation), p.target);
+                        trial.paths.targets.push((r[0] + t[0], r[1] + t[1]));
                     }
                 }
                 if trial.shot_s.is_none()

@@ -23,7 +23,7 @@ use tinker_controller::tlog::{KIND_TICK, TlogReader};
 use tinker_shared::messages::{WirePosture, state_flags};
 use tinker_sim::soccer::falls::RECOVERY_LIMIT_S;
 use tinker_sim::soccer::field::ground_distance;
-use tinker_sim::soccer::perception::pose_from_goals;
+use tinker_sim::soccer::perception::{from_heading_frame, pose_from_goals};
 use tinker_sim::{FieldSpec, GoalSide};
 use tinker_train::recorded::RecordedStart;
 
@@ -314,9 +314,8 @@ pub fn falls_in(path: &std::path::Path, poses: Option<PoseTimes>) -> anyhow::Res
         });
         let on_field = pose.map(|(xy, _)| xy);
         let ball_on_field = pose.map(|(xy, yaw)| {
-            let (sin, cos) = yaw.sin_cos();
-            let [x, y] = state.ball_position;
-            [xy[0] + cos * x - sin * y, xy[1] + sin * x + cos * y]
+            let b = from_heading_frame(yaw, state.ball_position);
+            [xy[0] + b[0], xy[1] + b[1]]
         });
         let seen = Seen {
             opponent_m: seen_opponent.then(|| norm(state.opponent_position)),

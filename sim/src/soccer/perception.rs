@@ -21,6 +21,13 @@ pub fn to_heading_frame(yaw: f64, v: [f64; 2]) -> [f64; 2] {
     [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
 }
 
+/// A heading-frame ground vector of yaw `yaw` in the world: the inverse of
+/// [`to_heading_frame`].
+pub fn from_heading_frame(yaw: f64, v: [f64; 2]) -> [f64; 2] {
+    let (s, c) = yaw.sin_cos();
+    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+}
+
 /// The inverse of [`observe`]'s goal fields: where a robot attacking `side` stands on the
 /// field and which way it heads, from where it saw the goal it attacks and the one it defends
 /// (heading frame). Lets a recording — which holds only what the controller saw — say where on
@@ -35,11 +42,7 @@ pub fn pose_from_goals(
     let world = (gt[1] - go[1]).atan2(gt[0] - go[0]);
     let seen = (target_goal[1] - own_goal[1]).atan2(target_goal[0] - own_goal[0]);
     let yaw = world - seen;
-    let (s, c) = yaw.sin_cos();
-    let r = [
-        c * target_goal[0] - s * target_goal[1],
-        s * target_goal[0] + c * target_goal[1],
-    ];
+    let r = from_heading_frame(yaw, target_goal);
     ([gt[0] - r[0], gt[1] - r[1]], yaw)
 }
 
