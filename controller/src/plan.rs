@@ -426,11 +426,7 @@ mod tests {
                 own_goal: self.see([-3.0, 0.0]),
                 opponent: opponent.map(|o| self.see(o)),
             };
-            let cfg = PlanConfig {
-                give_way: Some(GiveWay::default()),
-                ..PlanConfig::default()
-            };
-            let p = plan(&scene, &cfg);
+            let p = plan(&scene, &PlanConfig::default());
             let kick = rotate(p.kick_dir, self.yaw);
             (p, self.field(p.target), kick)
         }
@@ -684,10 +680,7 @@ mod tests {
 
     #[test]
     fn the_field_plan_is_the_heading_frame_plan_turned_and_moved() {
-        let cfg = PlanConfig {
-            give_way: Some(GiveWay::default()),
-            ..PlanConfig::default()
-        };
+        let cfg = PlanConfig::default();
         let (me, yaw) = ([0.7, -0.4], 2.1_f64);
         let (ball, goal, own) = ([1.6, 1.2], [2.5, 0.0], [-2.5, 0.0]);
         let opponent = Some([1.9, 1.0]);

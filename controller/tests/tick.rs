@@ -441,8 +441,12 @@ fn with_the_opponent_at_the_ball_first_the_bskn_is_shown_the_guard_point() {
     let run = |config, opponent_seen| {
         plan_and_observation(config, ObservationLayout::Base, |k| scene(k, opponent_seen))
     };
-    let mut giving_way = TickConfig::default();
-    giving_way.plan.as_mut().unwrap().give_way = Some(tinker_controller::plan::GiveWay::default());
+    let giving_way = TickConfig::default();
+    assert_eq!(
+        giving_way.plan.and_then(|p| p.give_way),
+        Some(tinker_controller::plan::GiveWay::default()),
+        "on by default"
+    );
     let (plan, obs) = run(giving_way.clone(), true);
     assert_eq!(plan.phase, Phase::GiveWay);
     // 0.8 m back toward the own goal, 0.4 m aside (the robot on the line: the right side).
@@ -452,7 +456,6 @@ fn with_the_opponent_at_the_ball_first_the_bskn_is_shown_the_guard_point() {
         [plan.target[0] as f32, plan.target[1] as f32, 0.0, 0.0],
         "the guard point at rest in place of the ball"
     );
-    assert_eq!(giving_way, TickConfig::default(), "on by default");
     // Unseen, or with giving way off, the robot kicks.
     let (plan, _) = run(giving_way, false);
     assert_eq!(plan.phase, Phase::Kick);
