@@ -266,9 +266,12 @@ fn train_bskn_smoke_writes_a_loadable_policy_and_its_curve() {
 fn a_fine_tune_of_the_shipped_bskn_says_so_and_resumes_as_one() {
     let dir = scratch("bskn-fine-tune");
     let out = dir.join("ft.onnx");
+    // On the plan: the shipped 58-input network is shown the plan's target in place of the
+    // ball, and keeps reading 58 values when resumed.
     run_tinker(&[
         "train",
         "bskn",
+        "--plan",
         "--init-policy",
         "assets/policies/bskn.onnx",
         "--init-log-std",
@@ -301,6 +304,7 @@ fn a_fine_tune_of_the_shipped_bskn_says_so_and_resumes_as_one() {
     run_tinker(&[
         "train",
         "bskn",
+        "--plan",
         "--resume",
         "--steps",
         "3200",
@@ -313,6 +317,12 @@ fn a_fine_tune_of_the_shipped_bskn_says_so_and_resumes_as_one() {
     assert!(
         doc.contains("env steps of a fine-tune of assets/policies/bskn.onnx"),
         "{doc}"
+    );
+    let (policy, _) = tinker_controller::onnx::load_policy(&out).unwrap();
+    assert_eq!(
+        policy.layout(),
+        tinker_controller::observation::ObservationLayout::Base,
+        "the resumed fine-tune reads what it started with"
     );
     let state: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("ft_ckpt/state.json")).unwrap())

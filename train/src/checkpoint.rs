@@ -60,6 +60,14 @@ struct State {
     curriculum: serde_json::Value,
 }
 
+/// The observation values the checkpoint in `dir` was written for (its normaliser's length),
+/// if it can be read: what a resumed run's networks must be built to read.
+pub fn saved_inputs(dir: &Path) -> Option<usize> {
+    let text = std::fs::read_to_string(dir.join("state.json")).ok()?;
+    let state: State = serde_json::from_str(&text).ok()?;
+    Some(state.norm_mean.len())
+}
+
 impl<T: Task> Trainer<T> {
     /// Writes the checkpoint into `dir` (created if missing); `state.json` last and by rename,
     /// so a crash mid-write leaves the previous checkpoint readable.

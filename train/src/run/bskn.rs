@@ -10,8 +10,8 @@ use tinker_sim::{FieldSpec, Placement, Scene};
 
 use super::curve::CurveKind;
 use super::{
-    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ensure, load_frozen, train_loop,
-    trainer,
+    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ensure, load_frozen, resuming,
+    train_loop, trainer,
 };
 use crate::bskn::{BsknEpisode, BsknTask, BsknWeights};
 use crate::env::{Env, scene_builder};
@@ -222,6 +222,7 @@ pub fn train_bskn(
     };
     let (trainer, steps) = trainer(
         common,
+        resuming(common, &files),
         30_000_000,
         -0.5,
         observation,

@@ -9,8 +9,8 @@ use tinker_sim::{FieldSpec, Scene};
 
 use super::curve::CurveKind;
 use super::{
-    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ensure, load_frozen, train_loop,
-    trainer,
+    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ensure, load_frozen, resuming,
+    train_loop, trainer,
 };
 use crate::curriculum::{Assist, AssistCurriculum};
 use crate::env::{Env, scene_builder};
@@ -189,35 +189,43 @@ pub fn train_frn(
     };
     let handover_bskn = args.handover_bskn.as_deref().map(load_frozen).transpose()?;
     let base = tinker_controller::observation::ObservationLayout::Base;
-    let (trainer, steps) = trainer(common, 8_000_000, 0.0, base, progress, |i, sampler| {
-        let site = match &recorded {
-            Some(starts) if i < args.recorded_envs => {
-                Site::RecordedWhereItLay(field, starts.clone())
-            }
-            _ => Site::Open,
-        };
-        let scene = Scene {
-            field: site.field().or(handover_bskn.is_some().then_some(field)),
-            ..Scene::default()
-        };
-        let world = scene_builder(&common.model, &common.config, scene);
-        let mut task = FrnTask::new(assist.clone());
-        task.site = site;
-        task.handover_bskn = handover_bskn.clone();
-        task.fallen_cost = args.fallen_cost;
-        task.action_weight = args.action_weight;
-        task.weak_share = args.weak_share;
-        task.friction = args.friction;
-        task.success_hold_ticks = args.success_hold_ticks;
-        task.rise = common.rise;
-        Env::new(
-            world,
-            task,
-            sampler,
-            1000,
-            common.seed.wrapping_mul(7919).wrapping_add(i as u64),
-        )
-    })?;
+    let (trainer, steps) = trainer(
+        common,
+        resuming(common, &files),
+        8_000_000,
+        0.0,
+        base,
+        progress,
+        |i, sampler| {
+            let site = match &recorded {
+                Some(starts) if i < args.recorded_envs => {
+                    Site::RecordedWhereItLay(field, starts.clone())
+                }
+                _ => Site::Open,
+            };
+            let scene = Scene {
+                field: site.field().or(handover_bskn.is_some().then_some(field)),
+                ..Scene::default()
+            };
+            let world = scene_builder(&common.model, &common.config, scene);
+            let mut task = FrnTask::new(assist.clone());
+            task.site = site;
+            task.handover_bskn = handover_bskn.clone();
+            task.fallen_cost = args.fallen_cost;
+            task.action_weight = args.action_weight;
+            task.weak_share = args.weak_share;
+            task.friction = args.friction;
+            task.success_hold_ticks = args.success_hold_ticks;
+            task.rise = common.rise;
+            Env::new(
+                world,
+                task,
+                sampler,
+                1000,
+                common.seed.wrapping_mul(7919).wrapping_add(i as u64),
+            )
+        },
+    )?;
     let mut curriculum = AssistCurriculum::new(
         assist.clone(),
         args.promote_at,

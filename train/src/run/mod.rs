@@ -22,7 +22,7 @@ use tinker_controller::onnx::{load_mlp, model_doc};
 use tinker_controller::posture::RiseRule;
 use tinker_sim::{RobotModel, SimConfig};
 
-use crate::checkpoint::CheckpointError;
+use crate::checkpoint::{self, CheckpointError};
 use crate::env::{Env, Sampler, Task};
 use crate::export::mlp_to_onnx;
 use crate::ppo::{IterationStats, PpoConfig, Trainer};
@@ -242,9 +242,10 @@ pub(crate) trait Run<T: Task> {
 /// The trainer built from the common settings, and the run's target in env steps. Fresh
 /// networks read `observation`; a warm start reads what its policy reads — a 58-input one also
 /// under a planned task (the tick then shows it the plan's target in place of the ball), a
-/// 68-input one only there.
+/// 68-input one only there; a resumed run (`resume_from`: its checkpoint) what it read before.
 pub(crate) fn trainer<T: Task>(
     common: &RunOptions,
+    resume_from: Option<&Path>,
     default_steps: u64,
     init_log_std: f32,
     observation: ObservationLayout,
@@ -313,6 +314,12 @@ pub(crate) fn trainer<T: Task>(
         None => None,
     };
     ppo.observation = observation;
+    // A resumed warm start of a 58-input policy under a planned task carries on reading 58.
+    if observation == ObservationLayout::Planned
+        && resume_from.and_then(checkpoint::saved_inputs) == Some(ObservationLayout::Base.dim())
+    {
+        ppo.observation = ObservationLayout::Base;
+    }
     if let Some((path, policy)) = &init {
         ensure(
             policy.layout() == observation || policy.layout() == ObservationLayout::Base,
@@ -393,6 +400,11 @@ impl RunFiles {
             ckpt,
         })
     }
+}
+
+/// The checkpoint a run carries on from, if it resumes.
+pub(crate) fn resuming<'f>(common: &RunOptions, files: &'f RunFiles) -> Option<&'f Path> {
+    common.resume.then_some(files.ckpt.as_path())
 }
 
 /// The curve file to write to: a fresh one with `header`, or (resuming) the old one with the
