@@ -9,8 +9,10 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use anyhow::{Context, bail, ensure};
 use serde::Serialize;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, stop_flag};
+use tinker_sim::soccer::field::FieldSpec;
 
 use crate::SimFiles;
+use crate::eval::own_goals::OwnGoalKinds;
 use crate::options::required_policy;
 use crate::soccer_match::{self, MatchOptions, MatchReport};
 
@@ -44,6 +46,7 @@ pub struct MatchLine {
     pub score: [u32; 2],
     pub goals: u64,
     pub own_goals: u64,
+    pub own_goal_kinds: OwnGoalKinds,
     pub falls: u64,
     pub unrecovered_falls: u64,
     pub mean_recovery_s: Option<f64>,
@@ -64,6 +67,8 @@ pub struct MatchesReport {
     pub unrecovered_falls: u64,
     pub matches_with_unrecovered: usize,
     pub own_goals: u64,
+    /// The own goals by how the defender's last touch came about (`eval::own_goals`).
+    pub own_goal_kinds: OwnGoalKinds,
     /// Over every recovered fall of every match, s.
     pub mean_recovery_s: Option<f64>,
     pub seed: u64,
@@ -81,12 +86,15 @@ impl fmt::Display for MatchesReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} matches, {:.1} min: {} goals ({:.2}/min, {} own), {} falls ({:.2} per robot-min), {} unrecovered in {} matches, mean recovery {}",
+            "{} matches, {:.1} min: {} goals ({:.2}/min, {} own: {} by a defender down, {} deflected, {} walked in), {} falls ({:.2} per robot-min), {} unrecovered in {} matches, mean recovery {}",
             self.matches,
             self.minutes,
             self.goals,
             self.goals_per_min,
             self.own_goals,
+            self.own_goal_kinds.defender_down,
+            self.own_goal_kinds.deflected,
+            self.own_goal_kinds.walked_in,
             self.falls,
             self.falls_per_robot_min,
             self.unrecovered_falls,
@@ -191,6 +199,7 @@ fn aggregate(
             score: r.score,
             goals: r.goals.len() as u64,
             own_goals: r.own_goals,
+            own_goal_kinds: OwnGoalKinds::of(&r.goals, &FieldSpec::default()),
             falls: r.falls,
             unrecovered_falls: r.unrecovered_falls,
             mean_recovery_s: r.mean_recovery_s,
@@ -216,6 +225,9 @@ fn aggregate(
         unrecovered_falls: per_match.iter().map(|m| m.unrecovered_falls).sum(),
         matches_with_unrecovered: per_match.iter().filter(|m| m.unrecovered_falls > 0).count(),
         own_goals: per_match.iter().map(|m| m.own_goals).sum(),
+        own_goal_kinds: per_match
+            .iter()
+            .fold(OwnGoalKinds::default(), |sum, m| sum.plus(m.own_goal_kinds)),
         mean_recovery_s: (!times.is_empty())
             .then(|| times.iter().sum::<f64>() / times.len() as f64),
         seed: args.seed,

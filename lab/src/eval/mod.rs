@@ -3,4 +3,5 @@
 
 pub mod corners;
 pub mod matches;
+pub mod own_goals;
 pub mod recovery;

@@ -34,6 +34,8 @@ pub struct MatchHook {
     pub put_back: Vec<u32>,
     /// The newest posture and policy codes each controller sent.
     said: Vec<(u32, u32)>,
+    /// The ball's ground velocity after the step before this one (what a touch met).
+    ball_velocity_before: [f64; 2],
     /// Print a status line on stderr this often (wall clock), if set.
     pub status_every: Option<Duration>,
     last_status: Instant,
@@ -102,6 +104,7 @@ impl MatchHook {
             kickoffs: 0,
             put_back: vec![0; robots],
             said: vec![(WirePosture::Standing as u32, WirePolicy::Bskn as u32); robots],
+            ball_velocity_before: [0.0; 2],
             status_every: None,
             last_status: Instant::now(),
             view_every: None,
@@ -212,11 +215,15 @@ impl SceneHook for MatchHook {
             }
         }
         self.put_back_off_field(world);
+        let ball_xy = [ball.position[0], ball.position[1]];
         for (robot, touching) in world.ball_touched_by().into_iter().enumerate() {
             if touching {
-                self.referee.touched(robot);
+                let down = self.falls.get(robot).is_some_and(FallTracker::is_down);
+                self.referee
+                    .touched(robot, t, ball_xy, self.ball_velocity_before, down);
             }
         }
+        self.ball_velocity_before = [ball.velocity[0], ball.velocity[1]];
         match self.referee.observe(&self.field, t, ball.position) {
             Call::Play | Call::Goal(_) => {}
             Call::KickOff => {

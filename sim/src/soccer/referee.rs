@@ -46,6 +46,44 @@ pub struct Goal {
     /// The last robot to touch the ball before it went in was the defending one.
     #[serde(default)]
     pub own_goal: bool,
+    /// That last touch (None: nobody touched the ball since the kick-off; absent in reports
+    /// from before it was recorded).
+    #[serde(default)]
+    pub last_touch: Option<Touch>,
+}
+
+/// A robot's spell of contact with the ball, as the referee saw it begin: what tells a ball
+/// walked into a goal from a shot that glanced off the robot on its way in.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+pub struct Touch {
+    pub robot: usize,
+    /// When the spell began, sim s.
+    pub t: f64,
+    /// The ball's ground position then, m.
+    pub ball_xy: [f64; 2],
+    /// The ball's ground velocity in the step before the contact, m/s.
+    pub ball_velocity: [f64; 2],
+    /// The toucher's controller said it was fallen.
+    pub toucher_down: bool,
+}
+
+/// Contact gaps shorter than this are one spell of touching, s (a foot that rolls the ball
+/// loses and regains contact within a few steps).
+pub const TOUCH_GAP_S: f64 = 0.05;
+
+impl Goal {
+    /// How fast the ball was rolling toward the centre of the goal it went into, m/s, in the
+    /// step before the last touch began (None without one). Positive: already on its way in.
+    pub fn ball_goalward_before_touch(&self, field: &FieldSpec) -> Option<f64> {
+        let touch = self.last_touch?;
+        let goal = field.goal_centre(GoalSide::attacked_by(self.by));
+        let d = [goal[0] - touch.ball_xy[0], goal[1] - touch.ball_xy[1]];
+        let n = d[0].hypot(d[1]);
+        if n < 1e-9 {
+            return Some(0.0);
+        }
+        Some((touch.ball_velocity[0] * d[0] + touch.ball_velocity[1] * d[1]) / n)
+    }
 }
 
 /// What the referee says after a step.
@@ -67,8 +105,9 @@ pub struct Referee {
     goals: Vec<Goal>,
     kickoff_at: Option<f64>,
     over: bool,
-    /// The robot that touched the ball last since the last goal (None: nobody yet).
-    last_touch: Option<usize>,
+    /// The last spell of contact since the last goal (None: nobody yet), and when it was last
+    /// seen going on.
+    last_touch: Option<(Touch, f64)>,
 }
 
 impl Referee {
@@ -83,9 +122,32 @@ impl Referee {
         }
     }
 
-    /// Robot `robot` touches the ball now.
-    pub fn touched(&mut self, robot: usize) {
-        self.last_touch = Some(robot);
+    /// Robot `robot` touches the ball at `time`: a new spell of contact unless the same robot
+    /// touched it within [`TOUCH_GAP_S`]. `ball_xy` and `ball_velocity` are the ball's now and
+    /// in the step before; `down`, whether the robot's controller says it is fallen.
+    pub fn touched(
+        &mut self,
+        robot: usize,
+        time: f64,
+        ball_xy: [f64; 2],
+        ball_velocity: [f64; 2],
+        down: bool,
+    ) {
+        match &mut self.last_touch {
+            Some((touch, seen)) if touch.robot == robot && time - *seen <= TOUCH_GAP_S => {
+                *seen = time;
+            }
+            _ => {
+                let touch = Touch {
+                    robot,
+                    t: time,
+                    ball_xy,
+                    ball_velocity,
+                    toucher_down: down,
+                };
+                self.last_touch = Some((touch, time));
+            }
+        }
     }
 
     /// Looks at the ball after the step that ended at `time`.
@@ -109,10 +171,12 @@ impl Referee {
             return Call::Play;
         };
         let by = side.scorer();
+        let last_touch = self.last_touch.map(|(touch, _)| touch);
         let goal = Goal {
             t: time,
             by,
-            own_goal: self.last_touch.is_some_and(|r| r != by),
+            own_goal: last_touch.is_some_and(|touch| touch.robot != by),
+            last_touch,
         };
         self.last_touch = None;
         self.score[goal.by] += 1;
@@ -226,7 +290,8 @@ mod tests {
             Call::Goal(Goal {
                 t: 2.0,
                 by: 0,
-                own_goal: false
+                own_goal: false,
+                last_touch: None,
             })
         );
         // The ball still sits in the goal: no second goal, and no kick-off before 1 s.
@@ -238,7 +303,8 @@ mod tests {
             Call::Goal(Goal {
                 t: 9.0,
                 by: 1,
-                own_goal: false
+                own_goal: false,
+                last_touch: None,
             })
         );
         assert_eq!(r.score(), [1, 1]);
@@ -250,12 +316,13 @@ mod tests {
         let f = FieldSpec::default();
         let mut r = Referee::new(MatchRules::default());
         // Robot 1 defends the east goal; it touched the ball last.
-        r.touched(0);
-        r.touched(1);
+        r.touched(0, 1.0, [0.0, 0.0], [0.0, 0.0], false);
+        r.touched(1, 1.5, [2.0, 0.0], [1.0, 0.0], false);
         let Call::Goal(g) = r.observe(&f, 2.0, IN_EAST) else {
             panic!("a goal")
         };
         assert_eq!((g.by, g.own_goal), (0, true));
+        assert_eq!(g.last_touch.map(|t| (t.robot, t.t)), Some((1, 1.5)));
         // After the kick-off nobody has touched the ball: not an own goal.
         assert_eq!(r.observe(&f, 3.0, IN_EAST), Call::KickOff);
         let Call::Goal(g) = r.observe(&f, 9.0, IN_WEST) else {
@@ -265,11 +332,43 @@ mod tests {
         // The attacker's own touch: a goal like any other.
         r.observe(&f, 10.0, IN_WEST);
         r.observe(&f, 10.01, CENTRE);
-        r.touched(0);
+        r.touched(0, 11.0, [0.0, 0.0], [0.0, 0.0], false);
         let Call::Goal(g) = r.observe(&f, 12.0, IN_EAST) else {
             panic!("a goal")
         };
         assert_eq!((g.by, g.own_goal), (0, false));
+    }
+
+    #[test]
+    fn a_touch_is_dated_from_its_first_contact_and_says_how_the_ball_came() {
+        let f = FieldSpec::default();
+        let mut r = Referee::new(MatchRules::default());
+        // Robot 1 (defending east) meets a ball rolling east at 0.8 m/s and stays on it.
+        for k in 0..10 {
+            let t = 1.0 + 0.01 * k as f64;
+            r.touched(1, t, [2.0, 0.0], [0.8, 0.0], false);
+        }
+        // A gap longer than a spell's: a new touch, by the same robot, of a still ball.
+        r.touched(1, 1.2, [2.5, 0.0], [0.0, 0.0], true);
+        let Call::Goal(g) = r.observe(&f, 2.0, IN_EAST) else {
+            panic!("a goal")
+        };
+        let touch = g.last_touch.unwrap();
+        assert_eq!((touch.t, touch.toucher_down), (1.2, true));
+        assert_eq!(g.ball_goalward_before_touch(&f), Some(0.0));
+
+        r.observe(&f, 3.0, IN_EAST);
+        r.observe(&f, 3.01, CENTRE);
+        for k in 0..10 {
+            let t = 4.0 + 0.01 * k as f64;
+            r.touched(1, t, [2.0, 0.0], [0.8, 0.0], false);
+        }
+        let Call::Goal(g) = r.observe(&f, 5.0, IN_EAST) else {
+            panic!("a goal")
+        };
+        assert_eq!(g.last_touch.unwrap().t, 4.0);
+        let goalward = g.ball_goalward_before_touch(&f).unwrap();
+        assert!((goalward - 0.8).abs() < 1e-9, "{goalward}");
     }
 
     #[test]
