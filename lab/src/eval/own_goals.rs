@@ -70,6 +70,7 @@ mod tests {
                 t: 9.0,
                 ball_xy: [2.0, 0.0],
                 ball_velocity,
+                toucher_xy: [1.8, 0.0],
                 toucher_down,
             }),
         }

@@ -15,7 +15,8 @@ use crate::soccer::falls::{self, FallTracker};
 use crate::soccer::field::FieldSpec;
 use crate::soccer::perception::heading;
 use crate::soccer::referee::{
-    Call, Goal, MatchRules, Referee, is_off_field, kickoff_placement, put_back_placement,
+    Call, Goal, MatchRules, Referee, TouchScene, is_off_field, kickoff_placement,
+    put_back_placement,
 };
 use crate::world::SimWorld;
 
@@ -218,9 +219,14 @@ impl SceneHook for MatchHook {
         let ball_xy = [ball.position[0], ball.position[1]];
         for (robot, touching) in world.ball_touched_by().into_iter().enumerate() {
             if touching {
-                let down = self.falls.get(robot).is_some_and(FallTracker::is_down);
-                self.referee
-                    .touched(robot, t, ball_xy, self.ball_velocity_before, down);
+                let p = world.robot(robot).readings().truth.base_position;
+                let scene = TouchScene {
+                    ball_xy,
+                    ball_velocity: self.ball_velocity_before,
+                    toucher_xy: [p[0], p[1]],
+                    toucher_down: self.falls.get(robot).is_some_and(FallTracker::is_down),
+                };
+                self.referee.touched(robot, t, scene);
             }
         }
         self.ball_velocity_before = [ball.velocity[0], ball.velocity[1]];

@@ -63,7 +63,20 @@ pub struct Touch {
     pub ball_xy: [f64; 2],
     /// The ball's ground velocity in the step before the contact, m/s.
     pub ball_velocity: [f64; 2],
+    /// The toucher's torso, ground position, m.
+    pub toucher_xy: [f64; 2],
     /// The toucher's controller said it was fallen.
+    pub toucher_down: bool,
+}
+
+/// What the sim knows as a robot touches the ball: the ball's place and velocity, the robot's
+/// place and whether it is down.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TouchScene {
+    pub ball_xy: [f64; 2],
+    /// The ball's velocity in the step before, m/s.
+    pub ball_velocity: [f64; 2],
+    pub toucher_xy: [f64; 2],
     pub toucher_down: bool,
 }
 
@@ -122,17 +135,9 @@ impl Referee {
         }
     }
 
-    /// Robot `robot` touches the ball at `time`: a new spell of contact unless the same robot
-    /// touched it within [`TOUCH_GAP_S`]. `ball_xy` and `ball_velocity` are the ball's now and
-    /// in the step before; `down`, whether the robot's controller says it is fallen.
-    pub fn touched(
-        &mut self,
-        robot: usize,
-        time: f64,
-        ball_xy: [f64; 2],
-        ball_velocity: [f64; 2],
-        down: bool,
-    ) {
+    /// Robot `robot` touches the ball at `time`, in `scene`: a new spell of contact unless the
+    /// same robot touched it within [`TOUCH_GAP_S`].
+    pub fn touched(&mut self, robot: usize, time: f64, scene: TouchScene) {
         match &mut self.last_touch {
             Some((touch, seen)) if touch.robot == robot && time - *seen <= TOUCH_GAP_S => {
                 *seen = time;
@@ -141,9 +146,10 @@ impl Referee {
                 let touch = Touch {
                     robot,
                     t: time,
-                    ball_xy,
-                    ball_velocity,
-                    toucher_down: down,
+                    ball_xy: scene.ball_xy,
+                    ball_velocity: scene.ball_velocity,
+                    toucher_xy: scene.toucher_xy,
+                    toucher_down: scene.toucher_down,
                 };
                 self.last_touch = Some((touch, time));
             }
@@ -276,6 +282,15 @@ mod tests {
         assert_eq!(put_back_placement(&field, 0, [0.8, 2.49]).xy, [0.8, 1.6]);
     }
 
+    fn scene(ball_xy: [f64; 2], ball_velocity: [f64; 2], toucher_down: bool) -> TouchScene {
+        TouchScene {
+            ball_xy,
+            ball_velocity,
+            toucher_xy: [ball_xy[0] - 0.2, ball_xy[1]],
+            toucher_down,
+        }
+    }
+
     const IN_EAST: [f64; 3] = [3.2, 0.0, 0.07];
     const IN_WEST: [f64; 3] = [-3.2, 0.0, 0.07];
     const CENTRE: [f64; 3] = [0.0, 0.0, 0.07];
@@ -316,8 +331,8 @@ mod tests {
         let f = FieldSpec::default();
         let mut r = Referee::new(MatchRules::default());
         // Robot 1 defends the east goal; it touched the ball last.
-        r.touched(0, 1.0, [0.0, 0.0], [0.0, 0.0], false);
-        r.touched(1, 1.5, [2.0, 0.0], [1.0, 0.0], false);
+        r.touched(0, 1.0, scene([0.0, 0.0], [0.0, 0.0], false));
+        r.touched(1, 1.5, scene([2.0, 0.0], [1.0, 0.0], false));
         let Call::Goal(g) = r.observe(&f, 2.0, IN_EAST) else {
             panic!("a goal")
         };
@@ -332,7 +347,7 @@ mod tests {
         // The attacker's own touch: a goal like any other.
         r.observe(&f, 10.0, IN_WEST);
         r.observe(&f, 10.01, CENTRE);
-        r.touched(0, 11.0, [0.0, 0.0], [0.0, 0.0], false);
+        r.touched(0, 11.0, scene([0.0, 0.0], [0.0, 0.0], false));
         let Call::Goal(g) = r.observe(&f, 12.0, IN_EAST) else {
             panic!("a goal")
         };
@@ -346,10 +361,10 @@ mod tests {
         // Robot 1 (defending east) meets a ball rolling east at 0.8 m/s and stays on it.
         for k in 0..10 {
             let t = 1.0 + 0.01 * k as f64;
-            r.touched(1, t, [2.0, 0.0], [0.8, 0.0], false);
+            r.touched(1, t, scene([2.0, 0.0], [0.8, 0.0], false));
         }
         // A gap longer than a spell's: a new touch, by the same robot, of a still ball.
-        r.touched(1, 1.2, [2.5, 0.0], [0.0, 0.0], true);
+        r.touched(1, 1.2, scene([2.5, 0.0], [0.0, 0.0], true));
         let Call::Goal(g) = r.observe(&f, 2.0, IN_EAST) else {
             panic!("a goal")
         };
@@ -361,7 +376,7 @@ mod tests {
         r.observe(&f, 3.01, CENTRE);
         for k in 0..10 {
             let t = 4.0 + 0.01 * k as f64;
-            r.touched(1, t, [2.0, 0.0], [0.8, 0.0], false);
+            r.touched(1, t, scene([2.0, 0.0], [0.8, 0.0], false));
         }
         let Call::Goal(g) = r.observe(&f, 5.0, IN_EAST) else {
             panic!("a goal")
