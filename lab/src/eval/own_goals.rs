@@ -72,6 +72,7 @@ mod tests {
                 ball_velocity,
                 toucher_xy: [1.8, 0.0],
                 toucher_down,
+                other_xy: None,
             }),
         }
     }

@@ -219,12 +219,16 @@ impl SceneHook for MatchHook {
         let ball_xy = [ball.position[0], ball.position[1]];
         for (robot, touching) in world.ball_touched_by().into_iter().enumerate() {
             if touching {
-                let p = world.robot(robot).readings().truth.base_position;
+                let at = |i: usize| {
+                    let p = world.robot(i).readings().truth.base_position;
+                    [p[0], p[1]]
+                };
                 let scene = TouchScene {
                     ball_xy,
                     ball_velocity: self.ball_velocity_before,
-                    toucher_xy: [p[0], p[1]],
+                    toucher_xy: at(robot),
                     toucher_down: self.falls.get(robot).is_some_and(FallTracker::is_down),
+                    other_xy: (0..world.robot_count()).find(|&i| i != robot).map(at),
                 };
                 self.referee.touched(robot, t, scene);
             }

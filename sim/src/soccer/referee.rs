@@ -67,10 +67,13 @@ pub struct Touch {
     pub toucher_xy: [f64; 2],
     /// The toucher's controller said it was fallen.
     pub toucher_down: bool,
+    /// The other robot's torso then, if there is one.
+    #[serde(default)]
+    pub other_xy: Option<[f64; 2]>,
 }
 
 /// What the sim knows as a robot touches the ball: the ball's place and velocity, the robot's
-/// place and whether it is down.
+/// place and whether it is down, and where the other robot is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TouchScene {
     pub ball_xy: [f64; 2],
@@ -78,6 +81,7 @@ pub struct TouchScene {
     pub ball_velocity: [f64; 2],
     pub toucher_xy: [f64; 2],
     pub toucher_down: bool,
+    pub other_xy: Option<[f64; 2]>,
 }
 
 /// Contact gaps shorter than this are one spell of touching, s (a foot that rolls the ball
@@ -150,6 +154,7 @@ impl Referee {
                     ball_velocity: scene.ball_velocity,
                     toucher_xy: scene.toucher_xy,
                     toucher_down: scene.toucher_down,
+                    other_xy: scene.other_xy,
                 };
                 self.last_touch = Some((touch, time));
             }
@@ -288,6 +293,7 @@ mod tests {
             ball_velocity,
             toucher_xy: [ball_xy[0] - 0.2, ball_xy[1]],
             toucher_down,
+            other_xy: None,
         }
     }
 
