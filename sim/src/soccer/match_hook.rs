@@ -15,8 +15,7 @@ use crate::soccer::falls::{self, FallTracker};
 use crate::soccer::field::FieldSpec;
 use crate::soccer::perception::heading;
 use crate::soccer::referee::{
-    Call, Goal, MatchRules, Referee, TouchScene, is_off_field, kickoff_placement,
-    put_back_placement,
+    Call, Goal, MatchRules, Referee, Touch, is_off_field, kickoff_placement, put_back_placement,
 };
 use crate::world::SimWorld;
 
@@ -223,14 +222,15 @@ impl SceneHook for MatchHook {
                     let p = world.robot(i).readings().truth.base_position;
                     [p[0], p[1]]
                 };
-                let scene = TouchScene {
+                self.referee.touched(Touch {
+                    robot,
+                    t,
                     ball_xy,
                     ball_velocity: self.ball_velocity_before,
                     toucher_xy: at(robot),
                     toucher_down: self.falls.get(robot).is_some_and(FallTracker::is_down),
                     other_xy: (0..world.robot_count()).find(|&i| i != robot).map(at),
-                };
-                self.referee.touched(robot, t, scene);
+                });
             }
         }
         self.ball_velocity_before = [ball.velocity[0], ball.velocity[1]];

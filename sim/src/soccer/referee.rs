@@ -72,18 +72,6 @@ pub struct Touch {
     pub other_xy: Option<[f64; 2]>,
 }
 
-/// What the sim knows as a robot touches the ball: the ball's place and velocity, the robot's
-/// place and whether it is down, and where the other robot is.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TouchScene {
-    pub ball_xy: [f64; 2],
-    /// The ball's velocity in the step before, m/s.
-    pub ball_velocity: [f64; 2],
-    pub toucher_xy: [f64; 2],
-    pub toucher_down: bool,
-    pub other_xy: Option<[f64; 2]>,
-}
-
 /// Contact gaps shorter than this are one spell of touching, s (a foot that rolls the ball
 /// loses and regains contact within a few steps).
 pub const TOUCH_GAP_S: f64 = 0.05;
@@ -139,25 +127,14 @@ impl Referee {
         }
     }
 
-    /// Robot `robot` touches the ball at `time`, in `scene`: a new spell of contact unless the
-    /// same robot touched it within [`TOUCH_GAP_S`].
-    pub fn touched(&mut self, robot: usize, time: f64, scene: TouchScene) {
+    /// A robot touches the ball, as `now` describes it at `now.t`: a new spell of contact
+    /// unless the same robot touched it within [`TOUCH_GAP_S`], when the spell's start is kept.
+    pub fn touched(&mut self, now: Touch) {
         match &mut self.last_touch {
-            Some((touch, seen)) if touch.robot == robot && time - *seen <= TOUCH_GAP_S => {
-                *seen = time;
+            Some((touch, seen)) if touch.robot == now.robot && now.t - *seen <= TOUCH_GAP_S => {
+                *seen = now.t;
             }
-            _ => {
-                let touch = Touch {
-                    robot,
-                    t: time,
-                    ball_xy: scene.ball_xy,
-                    ball_velocity: scene.ball_velocity,
-                    toucher_xy: scene.toucher_xy,
-                    toucher_down: scene.toucher_down,
-                    other_xy: scene.other_xy,
-                };
-                self.last_touch = Some((touch, time));
-            }
+            _ => self.last_touch = Some((now, now.t)),
         }
     }
 
@@ -287,8 +264,16 @@ mod tests {
         assert_eq!(put_back_placement(&field, 0, [0.8, 2.49]).xy, [0.8, 1.6]);
     }
 
-    fn scene(ball_xy: [f64; 2], ball_velocity: [f64; 2], toucher_down: bool) -> TouchScene {
-        TouchScene {
+    fn touch(
+        robot: usize,
+        t: f64,
+        ball_xy: [f64; 2],
+        ball_velocity: [f64; 2],
+        toucher_down: bool,
+    ) -> Touch {
+        Touch {
+            robot,
+            t,
             ball_xy,
             ball_velocity,
             toucher_xy: [ball_xy[0] - 0.2, ball_xy[1]],
@@ -337,8 +322,8 @@ mod tests {
         let f = FieldSpec::default();
         let mut r = Referee::new(MatchRules::default());
         // Robot 1 defends the east goal; it touched the ball last.
-        r.touched(0, 1.0, scene([0.0, 0.0], [0.0, 0.0], false));
-        r.touched(1, 1.5, scene([2.0, 0.0], [1.0, 0.0], false));
+        r.touched(touch(0, 1.0, [0.0, 0.0], [0.0, 0.0], false));
+        r.touched(touch(1, 1.5, [2.0, 0.0], [1.0, 0.0], false));
         let Call::Goal(g) = r.observe(&f, 2.0, IN_EAST) else {
             panic!("a goal")
         };
@@ -353,7 +338,7 @@ mod tests {
         // The attacker's own touch: a goal like any other.
         r.observe(&f, 10.0, IN_WEST);
         r.observe(&f, 10.01, CENTRE);
-        r.touched(0, 11.0, scene([0.0, 0.0], [0.0, 0.0], false));
+        r.touched(touch(0, 11.0, [0.0, 0.0], [0.0, 0.0], false));
         let Call::Goal(g) = r.observe(&f, 12.0, IN_EAST) else {
             panic!("a goal")
         };
@@ -367,22 +352,22 @@ mod tests {
         // Robot 1 (defending east) meets a ball rolling east at 0.8 m/s and stays on it.
         for k in 0..10 {
             let t = 1.0 + 0.01 * k as f64;
-            r.touched(1, t, scene([2.0, 0.0], [0.8, 0.0], false));
+            r.touched(touch(1, t, [2.0, 0.0], [0.8, 0.0], false));
         }
         // A gap longer than a spell's: a new touch, by the same robot, of a still ball.
-        r.touched(1, 1.2, scene([2.5, 0.0], [0.0, 0.0], true));
+        r.touched(touch(1, 1.2, [2.5, 0.0], [0.0, 0.0], true));
         let Call::Goal(g) = r.observe(&f, 2.0, IN_EAST) else {
             panic!("a goal")
         };
-        let touch = g.last_touch.unwrap();
-        assert_eq!((touch.t, touch.toucher_down), (1.2, true));
+        let last = g.last_touch.unwrap();
+        assert_eq!((last.t, last.toucher_down), (1.2, true));
         assert_eq!(g.ball_goalward_before_touch(&f), Some(0.0));
 
         r.observe(&f, 3.0, IN_EAST);
         r.observe(&f, 3.01, CENTRE);
         for k in 0..10 {
             let t = 4.0 + 0.01 * k as f64;
-            r.touched(1, t, scene([2.0, 0.0], [0.8, 0.0], false));
+            r.touched(touch(1, t, [2.0, 0.0], [0.8, 0.0], false));
         }
         let Call::Goal(g) = r.observe(&f, 5.0, IN_EAST) else {
             panic!("a goal")
