@@ -60,6 +60,11 @@ pub struct ControllerArgs {
     /// fall rule's 25°; 25 is the paper's rule alone; why 22: `posture::RISE_TILT_DEG`).
     #[arg(long, default_value_t = crate::posture::RISE_TILT_DEG)]
     pub rise_tilt_deg: f64,
+    /// After a get-up the FRN keeps the robot this many ticks before the switch to the BSKN
+    /// (0: at once; what the FRN was trained with: `tick::SETTLE_TICKS` for the shipped one).
+    #[arg(long, default_value_t = crate::tick::SETTLE_TICKS,
+          value_parser = clap::value_parser!(u32).range(..=i64::from(crate::tick::MAX_SETTLE_TICKS)))]
+    pub settle_ticks: u32,
     /// …and only above this base height, m (default 0.22: the fall rule's).
     #[arg(long, default_value_t = crate::posture::FALL_HEIGHT_M)]
     pub rise_height_m: f64,
@@ -328,6 +333,7 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
     };
     let mut config = TickConfig {
         blend_ticks: args.blend_ticks,
+        settle_ticks: args.settle_ticks,
         rise: rise_rule(args.rise_tilt_deg, args.rise_height_m)?,
         ..base
     };

@@ -1,8 +1,9 @@
 //! The controller tick: one pure step over (state, clock, internal state) → command.
 //!
 //! Order, as in the paper's method (docs/sources.md §3): check the newest state; posture (debounced); oscillator phase from the
-//! tick index; observation; policy (both during a switch, blended; the FRN's action held at
-//! zero while a get-up is retried, `retry`); low-pass the action;
+//! tick index; observation; policy (the FRN kept on for a settle after a get-up, both during a
+//! switch, blended; the FRN's action held at zero while a get-up is retried, `retry`); low-pass
+//! the action;
 //! targets θ = d_h·u_f + d_0 + k·u, clamped to the limits and rate-limited; the command.
 //! No I/O, no clock reads, no allocation after construction, no panics on any input: the same
 //! code runs against the simulator, the real robot and unit tests.
@@ -18,6 +19,14 @@ use crate::posture::{Posture, PostureFsm, RiseRule};
 use crate::retry::GetUpRetry;
 use crate::safety::{self, Rejection, RejectionCounts};
 
+/// The settle after a get-up, ticks: what the shipped FRN was trained with (none: it hands
+/// over at the rise line). An FRN trained to hand over at once throws a robot it keeps over
+/// again, so the settle and the FRN go together (docs/experiments.md "The FRN kept on after
+/// the rise line").
+pub const SETTLE_TICKS: u32 = 0;
+/// The longest settle an option takes, ticks (1 s: the hold a get-up is judged by).
+pub const MAX_SETTLE_TICKS: u32 = 100;
+
 /// Tunable figures of the tick (serialisable: a recording's header carries them, so a replay
 /// rebuilds the very tick that ran).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -32,6 +41,12 @@ pub struct TickConfig {
     pub fallen_mode: OscillatorMode,
     /// Policy switch interpolation window, ticks.
     pub blend_ticks: u32,
+    /// After a get-up (the rise rule met), the FRN keeps the robot this many ticks before the
+    /// switch to the BSKN, the posture already standing: the get-up's own last stage
+    /// ([`SETTLE_TICKS`]; 0: the switch at once, what every recording made before this field
+    /// existed ran with).
+    #[serde(default)]
+    pub settle_ticks: u32,
     /// Stiffness per joint kind, N·m/rad.
     pub kp: [f64; 5],
     /// Damping per joint kind, N·m·s/rad.
@@ -66,6 +81,7 @@ impl Default for TickConfig {
             standing_mode: oscillator::STAND,
             fallen_mode: oscillator::RECOVERY,
             blend_ticks: 20,
+            settle_ticks: SETTLE_TICKS,
             kp: [100.0; 5],
             kd: [3.0; 5],
             max_target_rate: 20.0,
@@ -163,6 +179,8 @@ pub struct Controller {
     act_b: [f32; NUM_JOINTS],
     /// Ticks since the posture turned fallen (0 while standing).
     fallen_ticks: u32,
+    /// Ticks of the settle left (`TickConfig::settle_ticks`; 0: none under way).
+    settle_left: u32,
 }
 
 impl Controller {
@@ -197,6 +215,7 @@ impl Controller {
             act_a: [0.0; NUM_JOINTS],
             act_b: [0.0; NUM_JOINTS],
             fallen_ticks: 0,
+            settle_left: 0,
         }
     }
 
@@ -235,6 +254,15 @@ impl Controller {
         }
     }
 
+    /// The policy in charge: the posture's, or the FRN during a settle.
+    fn acting(&self) -> WirePolicy {
+        if self.settle_left > 0 {
+            WirePolicy::Frn
+        } else {
+            Self::policy_for(self.fsm.state())
+        }
+    }
+
     /// Runs one tick.
     pub fn tick(&mut self, input: &TickInput) -> JointCommand {
         self.stats.ticks += 1;
@@ -259,19 +287,33 @@ impl Controller {
         let before = Self::policy_for(self.fsm.state());
         if self.fsm.update(raw_fallen) {
             self.stats.posture_switches += 1;
-            self.switch = Some(Switch {
-                from: before,
-                elapsed: 0,
-            });
+            // A re-fall during a settle finds the FRN acting already: no switch.
+            let settling = std::mem::take(&mut self.settle_left) > 0;
+            if self.fsm.state() == Posture::Standing && self.config.settle_ticks > 0 {
+                self.settle_left = self.config.settle_ticks;
+            } else if !settling {
+                self.switch = Some(Switch {
+                    from: before,
+                    elapsed: 0,
+                });
+            }
             match Self::policy_for(self.fsm.state()) {
                 WirePolicy::Bskn => self.bskn.reset(),
                 WirePolicy::Frn => self.frn.reset(),
             }
+        } else if self.settle_left > 0 {
+            self.settle_left -= 1;
+            if self.settle_left == 0 {
+                self.switch = Some(Switch {
+                    from: WirePolicy::Frn,
+                    elapsed: 0,
+                });
+            }
         }
-        let active = Self::policy_for(self.fsm.state());
-        self.fallen_ticks = match active {
-            WirePolicy::Frn => self.fallen_ticks.saturating_add(1),
-            WirePolicy::Bskn => 0,
+        let active = self.acting();
+        self.fallen_ticks = match self.fsm.state() {
+            Posture::Fallen => self.fallen_ticks.saturating_add(1),
+            Posture::Standing => 0,
         };
 
         // Phase, observation, policies.
@@ -432,6 +474,7 @@ impl Controller {
             Posture::Standing
         });
         self.switch = None;
+        self.settle_left = 0;
         self.u = [0.0; NUM_JOINTS];
         let mut q = state.joint_q;
         for (qi, j) in q.iter_mut().zip(JOINTS.iter()) {
@@ -496,7 +539,7 @@ impl Controller {
             Posture::Standing => WirePosture::Standing as u32,
             Posture::Fallen => WirePosture::Fallen as u32,
         };
-        cmd.active_policy = Self::policy_for(self.fsm.state()) as u32;
+        cmd.active_policy = self.acting() as u32;
         cmd.blend = 1.0;
         cmd
     }

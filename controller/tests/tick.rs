@@ -73,6 +73,7 @@ fn with_a_rise_rule_the_fallen_network_keeps_the_robot_until_it_is_upright() {
     let (down, up) = (FALL_TILT_DEG + 15.0, rise.tilt_deg - 5.0);
     let config = TickConfig {
         rise,
+        settle_ticks: 0,
         ..TickConfig::default()
     };
     let mut c = Controller::new(config, Box::new(ZeroPolicy), Box::new(ZeroPolicy));
@@ -109,6 +110,60 @@ fn with_a_rise_rule_the_fallen_network_keeps_the_robot_until_it_is_upright() {
     assert_eq!(back.posture, s);
     assert_eq!(back.active_policy, WirePolicy::Bskn as u32);
     assert_eq!(c.stats().posture_switches, 2);
+}
+
+#[test]
+fn after_a_get_up_the_frn_keeps_the_robot_for_the_settle_then_hands_over() {
+    use tinker_controller::{Controller, TickConfig, ZeroPolicy};
+    let config = TickConfig {
+        settle_ticks: 30,
+        ..TickConfig::default()
+    };
+    let settle = config.settle_ticks as usize;
+    let blend = config.blend_ticks as usize;
+    let mut c = Controller::new(config, Box::new(ZeroPolicy), Box::new(ZeroPolicy));
+    let mut k = 1;
+    let mut run = |c: &mut Controller, deg: f64, n: usize| {
+        (0..n)
+            .map(|_| {
+                let cmd = tick(c, &tilted(k, deg));
+                k += 1;
+                cmd
+            })
+            .collect::<Vec<_>>()
+    };
+    let (s, f) = (WirePosture::Standing as u32, WirePosture::Fallen as u32);
+    let (bskn, frn) = (WirePolicy::Bskn as u32, WirePolicy::Frn as u32);
+    run(&mut c, 0.0, 10);
+    assert_eq!(run(&mut c, 90.0, 40).last().unwrap().posture, f);
+    // Up again on the third upright tick: the posture says standing from there on, and the
+    // FRN acts alone for the settle, then the blend hands over to the BSKN.
+    let up = run(&mut c, 0.0, 2 + settle + blend + 5);
+    assert!(up[..2].iter().all(|cmd| cmd.posture == f));
+    let up = &up[2..];
+    assert!(up.iter().all(|cmd| cmd.posture == s));
+    assert!(
+        up[..settle]
+            .iter()
+            .all(|cmd| cmd.active_policy == frn && cmd.blend == 1.0),
+        "the settle is the FRN's alone"
+    );
+    let handing = &up[settle..settle + blend];
+    assert!(handing.iter().all(|cmd| cmd.active_policy == bskn));
+    assert!(handing[0].blend > 0.0 && handing[0].blend < 1.0);
+    assert!(handing.windows(2).all(|w| w[1].blend >= w[0].blend));
+    assert!(up[settle + blend..].iter().all(|cmd| cmd.blend == 1.0));
+    assert_eq!(c.stats().posture_switches, 2);
+    // A re-fall during the settle: the FRN goes on, nothing to blend from.
+    run(&mut c, 90.0, 40);
+    run(&mut c, 0.0, 3 + settle / 2);
+    let again = run(&mut c, 90.0, 3 + blend);
+    assert!(again.iter().all(|cmd| cmd.active_policy == frn));
+    assert_eq!(again[2].posture, f);
+    assert!(
+        again.iter().all(|cmd| cmd.blend == 1.0),
+        "no switch from the FRN to itself"
+    );
 }
 
 #[test]

@@ -124,6 +124,10 @@ pub struct MatchesArgs {
     /// Fall-recovery policy of both robots (default: the shipped one).
     #[arg(long)]
     frn: Option<PathBuf>,
+    /// Both controllers: after a get-up the FRN keeps the robot this many ticks before the
+    /// switch to the BSKN (default: the controller's, what the shipped FRN was trained with).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(..=i64::from(tinker_controller::tick::MAX_SETTLE_TICKS)))]
+    settle_ticks: Option<u32>,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -142,6 +146,7 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
                 bskn: a.bskn,
                 zero_stand: a.zero_stand,
                 rise_tilt_deg: a.rise.rise_tilt_deg,
+                settle_ticks: a.rise.settle_ticks,
                 getup_retry_s: a.retry.getup_retry_s,
                 progress: !a.json,
                 plot: a.plot,
@@ -153,6 +158,7 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
             let report = corners::run(CornersOptions {
                 sim: a.sim.files(),
                 rise_tilt_deg: a.rise.rise_tilt_deg,
+                settle_ticks: a.rise.settle_ticks,
                 getup_retry_s: a.retry.getup_retry_s,
                 no_plan: a.no_plan,
                 trials_per_corner: a.trials_per_corner,
@@ -175,6 +181,7 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
                 no_give_way: a.no_give_way,
                 bskn: a.bskn,
                 frn: a.frn,
+                settle_ticks: a.settle_ticks,
                 progress: !a.json,
             })?;
             print_report(&report, a.json)

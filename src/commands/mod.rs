@@ -21,8 +21,8 @@ use anyhow::Context;
 use tinker_lab::SimFiles;
 use tinker_sim::{RobotModel, SimConfig};
 
-/// The controller's rise rule, for the commands that build their own tick (training, the corner
-/// scenario) or pass it to a controller (the recovery evaluation).
+/// The controller's rise rule and settle after a get-up, for the commands that build their own
+/// tick (training, the corner scenario) or pass it to a controller (the recovery evaluation).
 #[derive(clap::Args, Debug, Clone)]
 pub struct RiseArgs {
     /// Fallen counts as up again only at or below this tilt, degrees (default 22, the
@@ -30,6 +30,11 @@ pub struct RiseArgs {
     /// under).
     #[arg(long, default_value_t = tinker_controller::posture::RISE_TILT_DEG)]
     pub rise_tilt_deg: f64,
+    /// After a get-up the FRN keeps the robot this many ticks before the switch to the BSKN
+    /// (0: at once; the default is what the shipped FRN was trained with).
+    #[arg(long, default_value_t = tinker_controller::tick::SETTLE_TICKS,
+          value_parser = clap::value_parser!(u32).range(..=i64::from(tinker_controller::tick::MAX_SETTLE_TICKS)))]
+    pub settle_ticks: u32,
 }
 
 impl RiseArgs {

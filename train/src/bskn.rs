@@ -148,6 +148,9 @@ pub struct BsknTask {
     /// The controller's rise rule (when a fallen robot counts as up again; the shipped BSKN's
     /// runs were trained under `RiseRule::PAPER`).
     pub rise: RiseRule,
+    /// The tick's settle after a get-up (`TickConfig::settle_ticks`): the frozen FRN of the
+    /// get-up starts keeps the robot that long once up, as in the runtime.
+    pub settle_ticks: u32,
     /// The second robot, when this environment's scene has one.
     pub opponent: Option<Opponent>,
     /// The frozen FRN in the fallen slot, and the share of episodes that start lying.
@@ -183,6 +186,7 @@ impl BsknTask {
             wall_start_share: 0.0,
             seek_clearance: None,
             rise: RiseRule::default(),
+            settle_ticks: tinker_controller::tick::SETTLE_TICKS,
             opponent: None,
             getup: None,
             plan: None,
@@ -415,6 +419,7 @@ impl Task for BsknTask {
     fn tick_config(&self) -> TickConfig {
         TickConfig {
             rise: self.rise,
+            settle_ticks: self.settle_ticks,
             ..TickConfig::walking()
         }
     }

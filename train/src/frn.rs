@@ -70,6 +70,9 @@ pub struct FrnTask {
     /// The controller's rise rule: the line R_stand and the assist's release follow, and the
     /// tick's own (the predecessor FRN was trained under `RiseRule::PAPER`).
     pub rise: RiseRule,
+    /// The tick's settle after a get-up (`TickConfig::settle_ticks`): the policy keeps the
+    /// robot that long once the rise line is met, before the stand takes over.
+    pub settle_ticks: u32,
     /// Where the episodes start (the world must be built with the site's field).
     pub site: Site,
     /// Episodes from a recorded start left where it lay that reached past a wall line (dropped
@@ -121,6 +124,7 @@ impl FrnTask {
             weak_share: 0.0,
             friction: None,
             rise: RiseRule::default(),
+            settle_ticks: tinker_controller::tick::SETTLE_TICKS,
             site: Site::Open,
             starts_on_a_wall: 0,
             handover_bskn: None,
@@ -370,6 +374,7 @@ impl Task for FrnTask {
         };
         TickConfig {
             rise: self.rise,
+            settle_ticks: self.settle_ticks,
             ..base
         }
     }

@@ -41,6 +41,8 @@ pub struct CornersOptions {
     /// The controller's rise rule tilt, degrees, and get-up retry, s.
     pub rise_tilt_deg: f64,
     pub getup_retry_s: f64,
+    /// The FRN's settle after a get-up, ticks.
+    pub settle_ticks: u32,
     /// Show the BSKN the real ball, not the planned approach.
     pub no_plan: bool,
     pub trials_per_corner: u32,
@@ -197,6 +199,7 @@ pub fn run(args: CornersOptions) -> anyhow::Result<CornersReport> {
             tinker_controller::posture::FALL_HEIGHT_M,
         )?,
         getup_retry: getup_retry(args.getup_retry_s)?,
+        settle_ticks: args.settle_ticks,
         ..TickConfig::walking()
     };
     let tick_config = TickConfig {

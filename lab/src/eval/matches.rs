@@ -34,6 +34,8 @@ pub struct MatchesOptions {
     /// Both robots' networks (None: the shipped ones).
     pub bskn: Option<PathBuf>,
     pub frn: Option<PathBuf>,
+    /// Both controllers' settle after a get-up, ticks (None: the controller's).
+    pub settle_ticks: Option<u32>,
     /// A line per match on stderr.
     pub progress: bool,
 }
@@ -79,6 +81,8 @@ pub struct MatchesReport {
     /// The networks both robots played with.
     pub bskn: String,
     pub frn: String,
+    /// The settle after a get-up both controllers ran with, ticks.
+    pub settle_ticks: u32,
     pub per_match: Vec<MatchLine>,
 }
 
@@ -148,6 +152,7 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
                         no_give_way: args.no_give_way,
                         bskn: Some(bskn.clone()),
                         frn: Some(frn.clone()),
+                        settle_ticks: args.settle_ticks,
                         quiet: true,
                         ..MatchOptions::default()
                     });
@@ -236,6 +241,9 @@ fn aggregate(
         config: args.sim.config.as_ref().map(|p| p.display().to_string()),
         bskn: networks[0].display().to_string(),
         frn: networks[1].display().to_string(),
+        settle_ticks: args
+            .settle_ticks
+            .unwrap_or(tinker_controller::tick::SETTLE_TICKS),
         per_match,
     }
 }

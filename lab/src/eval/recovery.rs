@@ -52,6 +52,8 @@ pub struct RecoveryOptions {
     /// The controller's rise rule tilt, degrees, and get-up retry, s.
     pub rise_tilt_deg: f64,
     pub getup_retry_s: f64,
+    /// The FRN's settle after a get-up, ticks.
+    pub settle_ticks: u32,
     /// A line per trial on stderr.
     pub progress: bool,
     /// Write a histogram of the recovery times (PNG).
@@ -465,6 +467,8 @@ fn run_trial(
         args.rise_tilt_deg.to_string(),
         "--getup-retry-s".into(),
         args.getup_retry_s.to_string(),
+        "--settle-ticks".into(),
+        args.settle_ticks.to_string(),
     ];
     if let Some(f) = &args.frn {
         ctl_flags.push("--frn".into());

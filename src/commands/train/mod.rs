@@ -112,6 +112,7 @@ impl CommonArgs {
     fn options(&self) -> anyhow::Result<RunOptions> {
         Ok(RunOptions {
             rise: self.rise.rule()?,
+            settle_ticks: self.rise.settle_ticks,
             steps: self.steps,
             envs: self.envs,
             out: self.out.clone(),

@@ -235,6 +235,7 @@ pub fn train_bskn(
                 .map(|(bskn, frn)| {
                     let config = TickConfig {
                         rise: common.rise,
+                        settle_ticks: common.settle_ticks,
                         ..TickConfig::walking()
                     };
                     Opponent::new(bskn.clone(), frn.clone(), config, plan)
@@ -251,6 +252,7 @@ pub fn train_bskn(
             task.wall_start_share = args.wall_start_share;
             task.seek_clearance = args.seek_clearance;
             task.rise = common.rise;
+            task.settle_ticks = common.settle_ticks;
             task.weights = weights;
             task.opponent = opponent;
             task.getup = getup_frn.clone().map(|frn| (frn, args.getup_share));

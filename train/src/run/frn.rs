@@ -217,6 +217,7 @@ pub fn train_frn(
             task.friction = args.friction;
             task.success_hold_ticks = args.success_hold_ticks;
             task.rise = common.rise;
+            task.settle_ticks = common.settle_ticks;
             Env::new(
                 world,
                 task,

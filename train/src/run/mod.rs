@@ -90,6 +90,9 @@ pub struct RunOptions {
     pub config: SimConfig,
     /// The controller's rise rule, in the trained tick.
     pub rise: RiseRule,
+    /// The controller's settle after a get-up, ticks (`TickConfig::settle_ticks`), in the
+    /// trained tick.
+    pub settle_ticks: u32,
     /// Environment steps to train for, in total (a resumed run's counted); None: the network's
     /// default.
     pub steps: Option<u64>,
@@ -137,6 +140,7 @@ impl RunOptions {
             model,
             config,
             rise: RiseRule::default(),
+            settle_ticks: tinker_controller::tick::SETTLE_TICKS,
             steps: None,
             envs: 24,
             out: None,
