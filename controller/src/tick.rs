@@ -19,11 +19,12 @@ use crate::posture::{Posture, PostureFsm, RiseRule};
 use crate::retry::GetUpRetry;
 use crate::safety::{self, Rejection, RejectionCounts};
 
-/// The settle after a get-up, ticks: what the shipped FRN was trained with (none: it hands
-/// over at the rise line). An FRN trained to hand over at once throws a robot it keeps over
-/// again, so the settle and the FRN go together (docs/experiments.md "The FRN kept on after
-/// the rise line").
-pub const SETTLE_TICKS: u32 = 0;
+/// The settle after a get-up, ticks (0.3 s): what the shipped FRN was trained with; it then
+/// hands the walking network a robot held upright, and knock-downs are up to stay ~0.3 s
+/// sooner on the mean (docs/experiments.md "A get-up with a stand of its own"). An FRN trained
+/// to hand over at once (0, every FRN before 2026-12-22) throws a robot it keeps over again,
+/// so the settle and the FRN go together ("The FRN kept on after the rise line").
+pub const SETTLE_TICKS: u32 = 30;
 /// The longest settle an option takes, ticks (1 s: the hold a get-up is judged by).
 pub const MAX_SETTLE_TICKS: u32 = 100;
 
