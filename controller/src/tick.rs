@@ -285,33 +285,29 @@ impl Controller {
 
         // Posture.
         let raw_fallen = self.raw_fallen(&state);
-        let before = Self::policy_for(self.fsm.state());
+        let before = self.acting();
         if self.fsm.update(raw_fallen) {
             self.stats.posture_switches += 1;
-            // A re-fall during a settle finds the FRN acting already: no switch.
-            let settling = std::mem::take(&mut self.settle_left) > 0;
-            if self.fsm.state() == Posture::Standing && self.config.settle_ticks > 0 {
-                self.settle_left = self.config.settle_ticks;
-            } else if !settling {
-                self.switch = Some(Switch {
-                    from: before,
-                    elapsed: 0,
-                });
-            }
-            match Self::policy_for(self.fsm.state()) {
+            self.settle_left = match self.fsm.state() {
+                Posture::Standing => self.config.settle_ticks,
+                Posture::Fallen => 0,
+            };
+        } else {
+            self.settle_left = self.settle_left.saturating_sub(1);
+        }
+        // A switch whenever the policy in charge changes: at a posture switch, or when a settle
+        // ends (a re-fall during one finds the FRN in charge already).
+        let active = self.acting();
+        if active != before {
+            self.switch = Some(Switch {
+                from: before,
+                elapsed: 0,
+            });
+            match active {
                 WirePolicy::Bskn => self.bskn.reset(),
                 WirePolicy::Frn => self.frn.reset(),
             }
-        } else if self.settle_left > 0 {
-            self.settle_left -= 1;
-            if self.settle_left == 0 {
-                self.switch = Some(Switch {
-                    from: WirePolicy::Frn,
-                    elapsed: 0,
-                });
-            }
         }
-        let active = self.acting();
         self.fallen_ticks = match self.fsm.state() {
             Posture::Fallen => self.fallen_ticks.saturating_add(1),
             Posture::Standing => 0,
