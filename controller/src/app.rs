@@ -63,7 +63,7 @@ pub struct ControllerArgs {
     /// After a get-up the FRN keeps the robot this many ticks before the switch to the BSKN
     /// (0: at once; what the FRN was trained with: `tick::SETTLE_TICKS` for the shipped one).
     #[arg(long, default_value_t = crate::tick::SETTLE_TICKS,
-          value_parser = clap::value_parser!(u32).range(..=i64::from(crate::tick::MAX_SETTLE_TICKS)))]
+          value_parser = settle_ticks_parser())]
     pub settle_ticks: u32,
     /// …and only above this base height, m (default 0.22: the fall rule's).
     #[arg(long, default_value_t = crate::posture::FALL_HEIGHT_M)]
@@ -131,6 +131,12 @@ struct Slot {
 }
 
 /// The rise rule from its two options, refused with the option's name.
+/// The parser of every `--settle-ticks` option: 0 to `tick::MAX_SETTLE_TICKS`, refused by clap
+/// with the option's name otherwise.
+pub fn settle_ticks_parser() -> clap::builder::RangedI64ValueParser<u32> {
+    clap::value_parser!(u32).range(..=i64::from(crate::tick::MAX_SETTLE_TICKS))
+}
+
 fn rise_rule(tilt_deg: f64, height_m: f64) -> Result<RiseRule, AppError> {
     RiseRule::new(tilt_deg, height_m).map_err(|e| AppError::Option {
         option: e.option_name(),

@@ -126,7 +126,7 @@ pub struct MatchesArgs {
     frn: Option<PathBuf>,
     /// Both controllers: after a get-up the FRN keeps the robot this many ticks before the
     /// switch to the BSKN (default: the controller's, what the shipped FRN was trained with).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(..=i64::from(tinker_controller::tick::MAX_SETTLE_TICKS)))]
+    #[arg(long, value_parser = tinker_controller::app::settle_ticks_parser())]
     settle_ticks: Option<u32>,
     /// Print one JSON object.
     #[arg(long)]

@@ -33,7 +33,7 @@ pub struct RiseArgs {
     /// After a get-up the FRN keeps the robot this many ticks before the switch to the BSKN
     /// (0: at once; the default is what the shipped FRN was trained with).
     #[arg(long, default_value_t = tinker_controller::tick::SETTLE_TICKS,
-          value_parser = clap::value_parser!(u32).range(..=i64::from(tinker_controller::tick::MAX_SETTLE_TICKS)))]
+          value_parser = tinker_controller::app::settle_ticks_parser())]
     pub settle_ticks: u32,
 }
 

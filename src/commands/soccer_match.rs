@@ -54,7 +54,7 @@ pub struct Args {
     pub rise_height_m: Option<f64>,
     /// Both controllers: after a get-up the FRN keeps the robot this many ticks before the
     /// switch to the BSKN (default: the controller's, what the shipped FRN was trained with).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(..=i64::from(tinker_controller::tick::MAX_SETTLE_TICKS)))]
+    #[arg(long, value_parser = tinker_controller::app::settle_ticks_parser())]
     pub settle_ticks: Option<u32>,
     /// Both controllers: a get-up not done after this long fallen is retried, s (default: the
     /// controller's 5; 0: off, the paper's FRN alone).
