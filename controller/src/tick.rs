@@ -144,10 +144,9 @@ pub struct TickStats {
     pub getup_retries: u64,
 }
 
-/// A policy switch in progress.
+/// A policy switch in progress (the outgoing policy is the one not in charge).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Switch {
-    from: WirePolicy,
     elapsed: u32,
 }
 
@@ -299,10 +298,7 @@ impl Controller {
         // ends (a re-fall during one finds the FRN in charge already).
         let active = self.acting();
         if active != before {
-            self.switch = Some(Switch {
-                from: before,
-                elapsed: 0,
-            });
+            self.switch = Some(Switch { elapsed: 0 });
             match active {
                 WirePolicy::Bskn => self.bskn.reset(),
                 WirePolicy::Frn => self.frn.reset(),
