@@ -123,6 +123,28 @@ fn a_rise_rule_looser_than_the_fall_rule_is_refused() {
 }
 
 #[test]
+fn a_get_up_filter_outside_a_low_pass_is_refused() {
+    // α = 1 would hold the action forever; a negative or non-numeric one is no low-pass.
+    for (command, value) in [
+        (&["controller", "--robot", "cli-filter"][..], "1"),
+        (&["eval", "recovery"][..], "-0.1"),
+        (&["eval", "matches"][..], "nan"),
+        (&["train", "frn"][..], "fast"),
+    ] {
+        let mut argv = command.to_vec();
+        argv.extend(["--getup-filter", value]);
+        let out = tinker(&argv);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "clap's usage error: {stderr}");
+        assert!(
+            stderr.contains("--getup-filter") && stderr.contains(value),
+            "{stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}
+
+#[test]
 fn a_pose_spacing_that_cannot_work_is_refused() {
     for (option, value) in [("--poses-every-s", "0"), ("--poses-after-s", "-1")] {
         let given = format!("{option}={value}");

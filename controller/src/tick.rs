@@ -27,6 +27,22 @@ use crate::safety::{self, Rejection, RejectionCounts};
 pub const SETTLE_TICKS: u32 = 30;
 /// The longest settle an option takes, ticks (1 s: the hold a get-up is judged by).
 pub const MAX_SETTLE_TICKS: u32 = 100;
+/// The action low-pass α, u ← α·u + (1 − α)·a: the paper's environment's (docs/sources.md §2),
+/// a time constant of ~95 ms at 100 Hz, what the walking network was trained with.
+pub const ACTION_FILTER: f64 = 0.9;
+/// The low-pass α on the FRN's ticks: what the shipped FRN was trained with.
+pub const GETUP_ACTION_FILTER: f64 = 0.9;
+
+/// The get-up's filter of a recording made before [`TickConfig::getup_action_filter`] existed:
+/// one α for both policies, the paper's.
+fn legacy_getup_action_filter() -> f64 {
+    ACTION_FILTER
+}
+
+/// Whether α is a low-pass the tick can run: finite, in [0, 1) (1 would hold u forever).
+pub fn valid_action_filter(alpha: f64) -> bool {
+    (0.0..1.0).contains(&alpha)
+}
 
 /// Tunable figures of the tick (serialisable: a recording's header carries them, so a replay
 /// rebuilds the very tick that ran).
@@ -58,8 +74,12 @@ pub struct TickConfig {
     pub max_state_age_ns: u64,
     /// Consecutive bad ticks before commanding `Damping`.
     pub bad_ticks_to_damping: u32,
-    /// Action low-pass: u ← α·u + (1 − α)·a.
+    /// Action low-pass on the walking network's ticks: u ← α·u + (1 − α)·a.
     pub action_filter: f64,
+    /// The same on the FRN's ticks (the posture fallen, or the settle after a get-up): a
+    /// get-up's own, which the FRN is trained with ([`GETUP_ACTION_FILTER`]).
+    #[serde(default = "legacy_getup_action_filter")]
+    pub getup_action_filter: f64,
     /// When fallen counts as up again (`posture::RISE_TILT_DEG`; a recording made before this
     /// field existed ran with the paper's rule alone).
     #[serde(default = "RiseRule::paper")]
@@ -88,7 +108,8 @@ impl Default for TickConfig {
             max_target_rate: 20.0,
             max_state_age_ns: 20_000_000,
             bad_ticks_to_damping: 3,
-            action_filter: 0.9,
+            action_filter: ACTION_FILTER,
+            getup_action_filter: GETUP_ACTION_FILTER,
             rise: RiseRule::default(),
             getup_retry: Some(GetUpRetry::default()),
             plan: Some(PlanConfig::default()),
@@ -374,7 +395,10 @@ impl Controller {
         if blending {
             outgoing.act(obs_out, &mut self.act_b);
         }
-        let alpha = self.config.action_filter;
+        let alpha = match active {
+            WirePolicy::Bskn => self.config.action_filter,
+            WirePolicy::Frn => self.config.getup_action_filter,
+        };
         for i in 0..NUM_JOINTS {
             let mut a = sanitize(self.act_a[i], &mut self.stats.nonfinite_actions);
             if blending {

@@ -307,7 +307,7 @@ fn rate_limit_bounds_the_change_per_tick() {
     assert!(c.stats().rate_limited > 0);
 }
 
-/// An FRN stuck on one action: what the get-up retry must interrupt.
+/// A policy stuck on one action (an FRN the get-up retry must interrupt, a filter's input).
 struct Constant(f32);
 
 impl tinker_controller::Policy for Constant {
@@ -518,4 +518,62 @@ fn with_the_opponent_at_the_ball_first_the_bskn_is_shown_the_guard_point() {
     off.plan.as_mut().unwrap().give_way = None;
     let (plan, _) = run(off, true);
     assert_eq!(plan.phase, Phase::Kick);
+}
+
+#[test]
+fn the_get_up_has_its_own_action_filter_and_the_walk_keeps_its_own() {
+    use tinker_controller::{Controller, TickConfig};
+    let config = TickConfig {
+        action_filter: 0.9,
+        getup_action_filter: 0.6,
+        ..TickConfig::default()
+    };
+    let mut c = Controller::new(config, Box::new(Constant(0.5)), Box::new(Constant(0.5)));
+    // Each tick closes the gap to the action by the active policy's α: 0.9 standing (the
+    // walk's), 0.6 once fallen (the FRN's, the blend window included).
+    let mut gap = 0.5;
+    let mut k = 1;
+    let mut step = |c: &mut Controller, deg: f64| {
+        let cmd = tick(c, &tilted(k, deg));
+        k += 1;
+        let new_gap = 0.5 - c.filtered_action()[0];
+        let ratio = new_gap / gap;
+        gap = new_gap;
+        (cmd.active_policy, ratio)
+    };
+    for _ in 0..10 {
+        let (policy, ratio) = step(&mut c, 0.0);
+        assert_eq!(policy, WirePolicy::Bskn as u32);
+        assert!((ratio - 0.9).abs() < 1e-9, "{ratio}");
+    }
+    let mut fallen_ticks = 0;
+    for _ in 0..20 {
+        let (policy, ratio) = step(&mut c, 90.0);
+        let alpha = if policy == WirePolicy::Frn as u32 {
+            fallen_ticks += 1;
+            0.6
+        } else {
+            0.9
+        };
+        assert!((ratio - alpha).abs() < 1e-9, "{ratio} on {policy}");
+    }
+    assert!(
+        fallen_ticks >= 17,
+        "the FRN's turn came on the third fallen tick"
+    );
+}
+
+#[test]
+fn a_recording_made_before_the_get_up_filter_replays_with_the_papers_one() {
+    use tinker_controller::TickConfig;
+    let config = TickConfig {
+        getup_action_filter: 0.7,
+        ..TickConfig::default()
+    };
+    let mut json = serde_json::to_value(&config).unwrap();
+    assert_eq!(json["getup_action_filter"], 0.7);
+    json.as_object_mut().unwrap().remove("getup_action_filter");
+    let old: TickConfig = serde_json::from_value(json).unwrap();
+    assert_eq!(old.getup_action_filter, 0.9);
+    assert_eq!(old.action_filter, config.action_filter);
 }

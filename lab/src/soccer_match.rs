@@ -50,12 +50,13 @@ pub struct MatchOptions {
     pub record: Option<PathBuf>,
     /// Write a Rerun recording of the match to this `.rrd` (the `rerun` feature).
     pub rrd: Option<PathBuf>,
-    /// Both controllers' switch window, rise rule, settle and get-up retry (None: the
-    /// controller's).
+    /// Both controllers' switch window, rise rule, settle, get-up filter and get-up retry
+    /// (None: the controller's).
     pub blend_ticks: Option<u32>,
     pub rise_tilt_deg: Option<f64>,
     pub rise_height_m: Option<f64>,
     pub settle_ticks: Option<u32>,
+    pub getup_filter: Option<f64>,
     pub getup_retry_s: Option<f64>,
     /// Both controllers show their BSKN the real ball, not the planned approach.
     pub no_plan: bool,
@@ -89,6 +90,7 @@ impl Default for MatchOptions {
             rise_tilt_deg: None,
             rise_height_m: None,
             settle_ticks: None,
+            getup_filter: None,
             getup_retry_s: None,
             no_plan: false,
             no_give_way: false,
@@ -253,6 +255,7 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
             .opt_some("--rise-tilt-deg", args.rise_tilt_deg)
             .opt_some("--rise-height-m", args.rise_height_m)
             .opt_some("--settle-ticks", args.settle_ticks)
+            .opt_some("--getup-filter", args.getup_filter)
             .opt_some("--getup-retry-s", args.getup_retry_s)
             .flag_if("--no-plan", args.no_plan)
             .flag_if("--no-give-way", args.no_give_way)

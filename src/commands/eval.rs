@@ -128,6 +128,10 @@ pub struct MatchesArgs {
     /// switch to the BSKN (default: the controller's, what the shipped FRN was trained with).
     #[arg(long, value_parser = tinker_controller::app::settle_ticks_parser())]
     settle_ticks: Option<u32>,
+    /// Both controllers: the action low-pass α on the FRN's ticks (default: the controller's,
+    /// what the shipped FRN was trained with).
+    #[arg(long, value_parser = tinker_controller::app::parse_action_filter)]
+    getup_filter: Option<f64>,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -147,6 +151,7 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
                 zero_stand: a.zero_stand,
                 rise_tilt_deg: a.rise.rise_tilt_deg,
                 settle_ticks: a.rise.settle_ticks,
+                getup_filter: a.rise.getup_filter,
                 getup_retry_s: a.retry.getup_retry_s,
                 progress: !a.json,
                 plot: a.plot,
@@ -159,6 +164,7 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
                 sim: a.sim.files(),
                 rise_tilt_deg: a.rise.rise_tilt_deg,
                 settle_ticks: a.rise.settle_ticks,
+                getup_filter: a.rise.getup_filter,
                 getup_retry_s: a.retry.getup_retry_s,
                 no_plan: a.no_plan,
                 trials_per_corner: a.trials_per_corner,
@@ -182,6 +188,7 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
                 bskn: a.bskn,
                 frn: a.frn,
                 settle_ticks: a.settle_ticks,
+                getup_filter: a.getup_filter,
                 progress: !a.json,
             })?;
             print_report(&report, a.json)

@@ -56,6 +56,10 @@ pub struct Args {
     /// switch to the BSKN (default: the controller's, what the shipped FRN was trained with).
     #[arg(long, value_parser = tinker_controller::app::settle_ticks_parser())]
     pub settle_ticks: Option<u32>,
+    /// Both controllers: the action low-pass α on the FRN's ticks (default: the controller's,
+    /// what the shipped FRN was trained with).
+    #[arg(long, value_parser = tinker_controller::app::parse_action_filter)]
+    pub getup_filter: Option<f64>,
     /// Both controllers: a get-up not done after this long fallen is retried, s (default: the
     /// controller's 5; 0: off, the paper's FRN alone).
     #[arg(long)]
@@ -95,6 +99,7 @@ impl Args {
             rise_tilt_deg: self.rise_tilt_deg,
             rise_height_m: self.rise_height_m,
             settle_ticks: self.settle_ticks,
+            getup_filter: self.getup_filter,
             getup_retry_s: self.getup_retry_s,
             no_plan: self.no_plan,
             no_give_way: self.no_give_way,

@@ -151,6 +151,9 @@ pub struct BsknTask {
     /// The tick's settle after a get-up (`TickConfig::settle_ticks`): the frozen FRN of the
     /// get-up starts keeps the robot that long once up, as in the runtime.
     pub settle_ticks: u32,
+    /// The tick's action low-pass α on the FRN's ticks (`TickConfig::getup_action_filter`):
+    /// the one the frozen FRN was trained with.
+    pub getup_filter: f64,
     /// The second robot, when this environment's scene has one.
     pub opponent: Option<Opponent>,
     /// The frozen FRN in the fallen slot, and the share of episodes that start lying.
@@ -187,6 +190,7 @@ impl BsknTask {
             seek_clearance: None,
             rise: RiseRule::default(),
             settle_ticks: tinker_controller::tick::SETTLE_TICKS,
+            getup_filter: tinker_controller::tick::GETUP_ACTION_FILTER,
             opponent: None,
             getup: None,
             plan: None,
@@ -420,6 +424,7 @@ impl Task for BsknTask {
         TickConfig {
             rise: self.rise,
             settle_ticks: self.settle_ticks,
+            getup_action_filter: self.getup_filter,
             ..TickConfig::walking()
         }
     }

@@ -73,6 +73,9 @@ pub struct FrnTask {
     /// The tick's settle after a get-up (`TickConfig::settle_ticks`): the policy keeps the
     /// robot that long once the rise line is met, before the stand takes over.
     pub settle_ticks: u32,
+    /// The tick's action low-pass α on the FRN's ticks (`TickConfig::getup_action_filter`):
+    /// the policy is trained with it, and plays as trained only under it.
+    pub getup_filter: f64,
     /// Where the episodes start (the world must be built with the site's field).
     pub site: Site,
     /// Episodes from a recorded start left where it lay that reached past a wall line (dropped
@@ -125,6 +128,7 @@ impl FrnTask {
             friction: None,
             rise: RiseRule::default(),
             settle_ticks: tinker_controller::tick::SETTLE_TICKS,
+            getup_filter: tinker_controller::tick::GETUP_ACTION_FILTER,
             site: Site::Open,
             starts_on_a_wall: 0,
             handover_bskn: None,
@@ -375,6 +379,7 @@ impl Task for FrnTask {
         TickConfig {
             rise: self.rise,
             settle_ticks: self.settle_ticks,
+            getup_action_filter: self.getup_filter,
             ..base
         }
     }

@@ -43,6 +43,8 @@ pub struct CornersOptions {
     pub getup_retry_s: f64,
     /// The FRN's settle after a get-up, ticks.
     pub settle_ticks: u32,
+    /// The action low-pass α on the FRN's ticks.
+    pub getup_filter: f64,
     /// Show the BSKN the real ball, not the planned approach.
     pub no_plan: bool,
     pub trials_per_corner: u32,
@@ -200,6 +202,7 @@ pub fn run(args: CornersOptions) -> anyhow::Result<CornersReport> {
         )?,
         getup_retry: getup_retry(args.getup_retry_s)?,
         settle_ticks: args.settle_ticks,
+        getup_action_filter: args.getup_filter,
         ..TickConfig::walking()
     };
     let tick_config = TickConfig {

@@ -36,6 +36,8 @@ pub struct MatchesOptions {
     pub frn: Option<PathBuf>,
     /// Both controllers' settle after a get-up, ticks (None: the controller's).
     pub settle_ticks: Option<u32>,
+    /// Both controllers' action low-pass α on the FRN's ticks (None: the controller's).
+    pub getup_filter: Option<f64>,
     /// A line per match on stderr.
     pub progress: bool,
 }
@@ -83,6 +85,8 @@ pub struct MatchesReport {
     pub frn: String,
     /// The settle after a get-up both controllers ran with, ticks.
     pub settle_ticks: u32,
+    /// The action low-pass α on the FRN's ticks both controllers ran with.
+    pub getup_filter: f64,
     pub per_match: Vec<MatchLine>,
 }
 
@@ -153,6 +157,7 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
                         bskn: Some(bskn.clone()),
                         frn: Some(frn.clone()),
                         settle_ticks: args.settle_ticks,
+                        getup_filter: args.getup_filter,
                         quiet: true,
                         ..MatchOptions::default()
                     });
@@ -244,6 +249,9 @@ fn aggregate(
         settle_ticks: args
             .settle_ticks
             .unwrap_or(tinker_controller::tick::SETTLE_TICKS),
+        getup_filter: args
+            .getup_filter
+            .unwrap_or(tinker_controller::tick::GETUP_ACTION_FILTER),
         per_match,
     }
 }

@@ -54,6 +54,8 @@ pub struct RecoveryOptions {
     pub getup_retry_s: f64,
     /// The FRN's settle after a get-up, ticks.
     pub settle_ticks: u32,
+    /// The action low-pass α on the FRN's ticks.
+    pub getup_filter: f64,
     /// A line per trial on stderr.
     pub progress: bool,
     /// Write a histogram of the recovery times (PNG).
@@ -469,6 +471,8 @@ fn run_trial(
         args.getup_retry_s.to_string(),
         "--settle-ticks".into(),
         args.settle_ticks.to_string(),
+        "--getup-filter".into(),
+        args.getup_filter.to_string(),
     ];
     if let Some(f) = &args.frn {
         ctl_flags.push("--frn".into());

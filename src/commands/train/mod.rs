@@ -113,6 +113,7 @@ impl CommonArgs {
         Ok(RunOptions {
             rise: self.rise.rule()?,
             settle_ticks: self.rise.settle_ticks,
+            getup_filter: self.rise.getup_filter,
             steps: self.steps,
             envs: self.envs,
             out: self.out.clone(),

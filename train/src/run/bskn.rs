@@ -236,6 +236,7 @@ pub fn train_bskn(
                     let config = TickConfig {
                         rise: common.rise,
                         settle_ticks: common.settle_ticks,
+                        getup_action_filter: common.getup_filter,
                         ..TickConfig::walking()
                     };
                     Opponent::new(bskn.clone(), frn.clone(), config, plan)
@@ -253,6 +254,7 @@ pub fn train_bskn(
             task.seek_clearance = args.seek_clearance;
             task.rise = common.rise;
             task.settle_ticks = common.settle_ticks;
+            task.getup_filter = common.getup_filter;
             task.weights = weights;
             task.opponent = opponent;
             task.getup = getup_frn.clone().map(|frn| (frn, args.getup_share));

@@ -218,6 +218,7 @@ pub fn train_frn(
             task.success_hold_ticks = args.success_hold_ticks;
             task.rise = common.rise;
             task.settle_ticks = common.settle_ticks;
+            task.getup_filter = common.getup_filter;
             Env::new(
                 world,
                 task,

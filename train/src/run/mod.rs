@@ -93,6 +93,9 @@ pub struct RunOptions {
     /// The controller's settle after a get-up, ticks (`TickConfig::settle_ticks`), in the
     /// trained tick.
     pub settle_ticks: u32,
+    /// The controller's action low-pass α on the FRN's ticks
+    /// (`TickConfig::getup_action_filter`), in the trained tick.
+    pub getup_filter: f64,
     /// Environment steps to train for, in total (a resumed run's counted); None: the network's
     /// default.
     pub steps: Option<u64>,
@@ -141,6 +144,7 @@ impl RunOptions {
             config,
             rise: RiseRule::default(),
             settle_ticks: tinker_controller::tick::SETTLE_TICKS,
+            getup_filter: tinker_controller::tick::GETUP_ACTION_FILTER,
             steps: None,
             envs: 24,
             out: None,
