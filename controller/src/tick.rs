@@ -30,8 +30,10 @@ pub const MAX_SETTLE_TICKS: u32 = 100;
 /// The action low-pass α, u ← α·u + (1 − α)·a: the paper's environment's (docs/sources.md §2),
 /// a time constant of ~95 ms at 100 Hz, what the walking network was trained with.
 pub const ACTION_FILTER: f64 = 0.9;
-/// The low-pass α on the FRN's ticks: what the shipped FRN was trained with.
-pub const GETUP_ACTION_FILTER: f64 = 0.9;
+/// The low-pass α on the FRN's ticks: what the shipped FRN was trained with (a ~45 ms time
+/// constant; docs/experiments.md "The get-up's own action filter"). The FRNs before it,
+/// `assets/policies/previous/`, were trained with [`ACTION_FILTER`].
+pub const GETUP_ACTION_FILTER: f64 = 0.8;
 
 /// The get-up's filter of a recording made before [`TickConfig::getup_action_filter`] existed:
 /// one α for both policies, the paper's.
