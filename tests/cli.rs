@@ -131,8 +131,9 @@ fn a_get_up_filter_outside_a_low_pass_is_refused() {
         (&["eval", "matches"][..], "nan"),
         (&["train", "frn"][..], "fast"),
     ] {
+        let given = format!("--getup-filter={value}");
         let mut argv = command.to_vec();
-        argv.extend(["--getup-filter", value]);
+        argv.push(&given);
         let out = tinker(&argv);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "clap's usage error: {stderr}");
