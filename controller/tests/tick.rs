@@ -357,8 +357,9 @@ fn a_get_up_that_does_not_come_is_retried_from_the_crouch() {
             .zip(&without[..first])
             .all(|(a, b)| a.q_target == b.q_target)
     );
-    // …then the FRN's action is let go: the targets head back to where a zero action puts
-    // them (the recovery oscillator's crouch), while the run without the retry holds its pose.
+    // …then the FRN's action is let go: by the relax's last tick the targets are back near
+    // where a zero action puts them (the recovery oscillator's crouch), while the run without
+    // the retry holds its pose.
     let away = |c: &tinker_shared::JointCommand| {
         let zero = &tinker_shared::joints::nominal_pose(); // where a zero action puts them
         c.q_target
@@ -367,7 +368,7 @@ fn a_get_up_that_does_not_come_is_retried_from_the_crouch() {
             .map(|(a, b)| (a - b).abs())
             .sum::<f64>()
     };
-    assert!(away(&with[end_of_first]) < 0.2 * away(&with[first - 1]));
+    assert!(away(&with[end_of_first - 1]) < 0.2 * away(&with[first - 1]));
     assert_eq!(without[end_of_first].q_target, without[first - 1].q_target);
     // Then the FRN acts again, and its pose returns.
     let back = end_of_first + 200;
