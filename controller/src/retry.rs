@@ -19,8 +19,8 @@ pub const RETRY_AFTER_S: f64 = 5.0;
 /// [`RETRY_AFTER_S`] in ticks of the 100 Hz loop.
 pub const RETRY_AFTER_TICKS: u32 = (RETRY_AFTER_S * 100.0) as u32;
 /// How long the action is held at zero, ticks: the action filter brings u within 2 % of zero in
-/// 40 ticks at α = 0.9 (18 at the get-up's 0.8), and the rate limit (20 rad/s) lets the targets reach the crouch from any
-/// joint limit in under 20.
+/// 40 ticks at α = 0.9 (18 at the get-up's 0.8), and the rate limit (20 rad/s) lets the
+/// targets reach the crouch from any joint limit in under 20.
 pub const RELAX_TICKS: u32 = 60;
 /// Longest wait a retry may be given, s: past the match's and the recovery evaluation's 10 s
 /// limit it could not save a fall.
