@@ -21,8 +21,9 @@ use anyhow::Context;
 use tinker_lab::SimFiles;
 use tinker_sim::{RobotModel, SimConfig};
 
-/// The controller's rise rule, settle after a get-up and the get-up's action filter, for the commands that build their own
-/// tick (training, the corner scenario) or pass it to a controller (the recovery evaluation).
+/// The controller's rise rule, settle after a get-up and the get-up's action filter, for the
+/// commands that build their own tick (training, the corner scenario) or pass it to a
+/// controller (the recovery evaluation).
 #[derive(clap::Args, Debug, Clone)]
 pub struct RiseArgs {
     /// Fallen counts as up again only at or below this tilt, degrees (default 22, the
