@@ -146,6 +146,29 @@ fn a_get_up_filter_outside_a_low_pass_is_refused() {
 }
 
 #[test]
+fn an_unknown_get_up_reach_is_refused_with_the_known_ones() {
+    for command in [
+        &["controller", "--robot", "cli-reach"][..],
+        &["match"][..],
+        &["eval", "recovery"][..],
+        &["eval", "corners"][..],
+        &["eval", "matches"][..],
+        &["train", "frn"][..],
+        &["train", "bskn"][..],
+    ] {
+        let mut argv = command.to_vec();
+        argv.extend(["--getup-reach", "long"]);
+        let out = tinker(&argv);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "clap's usage error: {stderr}");
+        for word in ["--getup-reach", "long", "paper", "full"] {
+            assert!(stderr.contains(word), "{command:?}: {stderr}");
+        }
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}
+
+#[test]
 fn a_pose_spacing_that_cannot_work_is_refused() {
     for (option, value) in [("--poses-every-s", "0"), ("--poses-after-s", "-1")] {
         let given = format!("{option}={value}");

@@ -12,6 +12,7 @@ use tinker_shared::services::DEFAULT_ROBOT_ID;
 
 use std::path::{Path, PathBuf};
 
+use crate::getup::GetUpArgs;
 use crate::onnx::{PolicyError, load_policy_bytes, read_policy_file};
 use crate::posture::RiseRule;
 use crate::recorder::Recorder;
@@ -63,16 +64,9 @@ pub struct ControllerArgs {
     /// …and only above this base height, m (default 0.22: the fall rule's).
     #[arg(long, default_value_t = crate::posture::FALL_HEIGHT_M)]
     pub rise_height_m: f64,
-    /// After a get-up the FRN keeps the robot this many ticks before the switch to the BSKN
-    /// (0: at once; what the FRN was trained with: `tick::SETTLE_TICKS` for the shipped one).
-    #[arg(long, default_value_t = crate::tick::SETTLE_TICKS,
-          value_parser = settle_ticks_parser())]
-    pub settle_ticks: u32,
-    /// The action low-pass α on the FRN's ticks, u ← α·u + (1 − α)·a, in [0, 1): the one the
-    /// FRN was trained with (`tick::GETUP_ACTION_FILTER` for the shipped one).
-    #[arg(long, default_value_t = crate::tick::GETUP_ACTION_FILTER,
-          value_parser = parse_action_filter)]
-    pub getup_filter: f64,
+    /// The get-up's settle, action filter and reach: what the FRN was trained with.
+    #[command(flatten)]
+    pub get_up: GetUpArgs,
     /// A get-up not done after this long fallen is retried: the FRN's action held at zero for
     /// 0.6 s, then the FRN again, s (0: off, the paper's FRN alone; why 5: `retry`).
     #[arg(long, default_value_t = crate::retry::RETRY_AFTER_S)]
@@ -133,25 +127,6 @@ struct Slot {
     policy: Box<dyn Policy>,
     name: String,
     file: Option<(PathBuf, Vec<u8>)>,
-}
-
-/// The parser of every `--settle-ticks` option: 0 to `tick::MAX_SETTLE_TICKS`, refused by clap
-/// with the option's name otherwise.
-pub fn settle_ticks_parser() -> clap::builder::RangedI64ValueParser<u32> {
-    clap::value_parser!(u32).range(..=i64::from(crate::tick::MAX_SETTLE_TICKS))
-}
-
-/// The parser of every `--getup-filter` option: an α in [0, 1) (clap names the option when it
-/// refuses one).
-pub fn parse_action_filter(text: &str) -> Result<f64, String> {
-    let alpha: f64 = text
-        .parse()
-        .map_err(|e| format!("{text:?} is not a number ({e})"))?;
-    if crate::tick::valid_action_filter(alpha) {
-        Ok(alpha)
-    } else {
-        Err(format!("{alpha} is outside [0, 1)"))
-    }
 }
 
 /// The rise rule from its two options, refused with the option's name.
@@ -355,13 +330,11 @@ pub fn run_app(args: &ControllerArgs) -> Result<ControllerReport, AppError> {
     } else {
         TickConfig::default()
     };
-    let mut config = TickConfig {
+    let mut config = args.get_up.get_up().onto(TickConfig {
         blend_ticks: args.blend_ticks,
-        settle_ticks: args.settle_ticks,
-        getup_action_filter: args.getup_filter,
         rise: rise_rule(args.rise_tilt_deg, args.rise_height_m)?,
         ..base
-    };
+    });
     config.getup_retry =
         GetUpRetry::after_seconds(args.getup_retry_s, config.period_s()).map_err(|e| {
             AppError::Option {

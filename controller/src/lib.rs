@@ -5,6 +5,7 @@
 //! (state, clock, internal state) → command; the clock and the transport sit outside it.
 
 pub mod app;
+pub mod getup;
 pub mod io;
 pub mod mirror;
 pub mod mlp;

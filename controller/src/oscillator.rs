@@ -50,6 +50,22 @@ pub const RECOVERY: OscillatorMode = OscillatorMode {
     ],
 };
 
+/// Recovery with the knee and hip pitch reaching their joint ranges: knee 75° (the paper's
+/// 37.5° about the crouch's 1 rad leaves 0.35–1.65 rad of the knee's 0–2.35), hip pitch 120°
+/// (100° stops 0.3 rad short of full extension); the other kinds as [`RECOVERY`]. Why: the
+/// shipped FRN held its knee target at the paper's reach on a third of its ticks
+/// (docs/experiments.md "The get-up's reach").
+pub const RECOVERY_FULL_REACH: OscillatorMode = OscillatorMode {
+    residual: [
+        RECOVERY.residual[0],
+        RECOVERY.residual[1],
+        120.0 * PI / 180.0,
+        75.0 * PI / 180.0,
+        RECOVERY.residual[4],
+    ],
+    ..RECOVERY
+};
+
 /// The gait phase at one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Phase {
@@ -110,6 +126,58 @@ pub fn blend_modes(a: &OscillatorMode, b: &OscillatorMode, beta: f64) -> Oscilla
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tinker_shared::JointKind;
+
+    /// Each joint's reachable targets in a mode without swing, u ∈ [−1, 1], within its limits.
+    fn reach(mode: &OscillatorMode) -> Vec<(JointKind, f64, f64)> {
+        let still = phase(0, 30);
+        let at = |u: f64| {
+            targets(
+                mode,
+                &Phase {
+                    u_f1: 0.0,
+                    u_f2: 0.0,
+                    ..still
+                },
+                &[u; NUM_JOINTS],
+            )
+        };
+        let (lo, hi) = (at(-1.0), at(1.0));
+        JOINTS
+            .iter()
+            .enumerate()
+            .map(|(i, j)| (j.kind, j.clamp(lo[i].min(hi[i])), j.clamp(lo[i].max(hi[i]))))
+            .collect()
+    }
+
+    #[test]
+    fn the_full_reach_spans_the_knee_and_hip_pitch_ranges_the_paper_s_does_not() {
+        for ((kind, lo, hi), j) in reach(&RECOVERY_FULL_REACH).into_iter().zip(JOINTS) {
+            if matches!(kind, JointKind::Knee | JointKind::HipPitch) {
+                // Within 0.05 rad of either end (the knee's 0–2.35 from 1 ± 1.31).
+                assert!(
+                    lo - j.lower < 0.05 && j.upper - hi < 0.05,
+                    "{}: {lo}..{hi}",
+                    j.name
+                );
+            }
+        }
+        let knee_short = reach(&RECOVERY)
+            .into_iter()
+            .zip(JOINTS)
+            .filter(|((kind, ..), _)| *kind == JointKind::Knee)
+            .all(|((_, lo, hi), j)| hi - lo < 0.6 * (j.upper - j.lower));
+        assert!(
+            knee_short,
+            "the paper's knee reach is ±37.5° about the crouch"
+        );
+        // The other kinds are the paper's.
+        for k in [0, 1, 4] {
+            assert_eq!(RECOVERY_FULL_REACH.residual[k], RECOVERY.residual[k]);
+        }
+        assert_eq!(RECOVERY_FULL_REACH.crouch, RECOVERY.crouch);
+        assert_eq!(RECOVERY_FULL_REACH.swing, 0.0);
+    }
 
     #[test]
     fn right_leg_swings_first_then_left() {

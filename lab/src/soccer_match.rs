@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, ensure};
 use serde::Serialize;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, Lateness, stop_flag};
+use tinker_controller::getup::GetUp;
 use tinker_controller::plan::PlanConfig;
 use tinker_shared::services::{match_robot_ids, validate_robot_id};
 use tinker_shared::transport;
@@ -50,14 +51,13 @@ pub struct MatchOptions {
     pub record: Option<PathBuf>,
     /// Write a Rerun recording of the match to this `.rrd` (the `rerun` feature).
     pub rrd: Option<PathBuf>,
-    /// Both controllers' switch window, rise rule, settle, get-up filter and get-up retry
-    /// (None: the controller's).
+    /// Both controllers' switch window, rise rule and get-up retry (None: the controller's).
     pub blend_ticks: Option<u32>,
     pub rise_tilt_deg: Option<f64>,
     pub rise_height_m: Option<f64>,
-    pub settle_ticks: Option<u32>,
-    pub getup_filter: Option<f64>,
     pub getup_retry_s: Option<f64>,
+    /// How both controllers run their FRN: what it was trained with.
+    pub get_up: GetUp,
     /// Both controllers show their BSKN the real ball, not the planned approach.
     pub no_plan: bool,
     /// Both controllers contest every ball (`plan::GiveWay` off).
@@ -89,9 +89,8 @@ impl Default for MatchOptions {
             blend_ticks: None,
             rise_tilt_deg: None,
             rise_height_m: None,
-            settle_ticks: None,
-            getup_filter: None,
             getup_retry_s: None,
+            get_up: GetUp::SHIPPED,
             no_plan: false,
             no_give_way: false,
             quiet: false,
@@ -254,9 +253,8 @@ pub fn run(args: MatchOptions) -> anyhow::Result<MatchReport> {
             .opt_some("--blend-ticks", args.blend_ticks)
             .opt_some("--rise-tilt-deg", args.rise_tilt_deg)
             .opt_some("--rise-height-m", args.rise_height_m)
-            .opt_some("--settle-ticks", args.settle_ticks)
-            .opt_some("--getup-filter", args.getup_filter)
             .opt_some("--getup-retry-s", args.getup_retry_s)
+            .args(args.get_up.controller_args())
             .flag_if("--no-plan", args.no_plan)
             .flag_if("--no-give-way", args.no_give_way)
             .args(

@@ -124,14 +124,10 @@ pub struct MatchesArgs {
     /// Fall-recovery policy of both robots (default: the shipped one).
     #[arg(long)]
     frn: Option<PathBuf>,
-    /// Both controllers: after a get-up the FRN keeps the robot this many ticks before the
-    /// switch to the BSKN (default: the controller's, what the shipped FRN was trained with).
-    #[arg(long, value_parser = tinker_controller::app::settle_ticks_parser())]
-    settle_ticks: Option<u32>,
-    /// Both controllers: the action low-pass α on the FRN's ticks (default: the controller's,
-    /// what the shipped FRN was trained with).
-    #[arg(long, value_parser = tinker_controller::app::parse_action_filter)]
-    getup_filter: Option<f64>,
+    /// Both controllers: the get-up's settle, action filter and reach (default: what the
+    /// shipped FRN was trained with).
+    #[command(flatten)]
+    get_up: tinker_controller::getup::GetUpArgs,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -150,8 +146,7 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
                 bskn: a.bskn,
                 zero_stand: a.zero_stand,
                 rise_tilt_deg: a.rise.rise_tilt_deg,
-                settle_ticks: a.rise.settle_ticks,
-                getup_filter: a.rise.getup_filter,
+                get_up: a.rise.get_up.get_up(),
                 getup_retry_s: a.retry.getup_retry_s,
                 progress: !a.json,
                 plot: a.plot,
@@ -163,8 +158,7 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
             let report = corners::run(CornersOptions {
                 sim: a.sim.files(),
                 rise_tilt_deg: a.rise.rise_tilt_deg,
-                settle_ticks: a.rise.settle_ticks,
-                getup_filter: a.rise.getup_filter,
+                get_up: a.rise.get_up.get_up(),
                 getup_retry_s: a.retry.getup_retry_s,
                 no_plan: a.no_plan,
                 trials_per_corner: a.trials_per_corner,
@@ -187,8 +181,7 @@ pub fn run(cmd: Eval) -> anyhow::Result<()> {
                 no_give_way: a.no_give_way,
                 bskn: a.bskn,
                 frn: a.frn,
-                settle_ticks: a.settle_ticks,
-                getup_filter: a.getup_filter,
+                get_up: a.get_up.get_up(),
                 progress: !a.json,
             })?;
             print_report(&report, a.json)

@@ -21,7 +21,7 @@ use anyhow::Context;
 use tinker_lab::SimFiles;
 use tinker_sim::{RobotModel, SimConfig};
 
-/// The controller's rise rule, settle after a get-up and the get-up's action filter, for the
+/// The controller's rise rule and how it runs the FRN (`tinker_controller::getup`), for the
 /// commands that build their own tick (training, the corner scenario) or pass it to a
 /// controller (the recovery evaluation).
 #[derive(clap::Args, Debug, Clone)]
@@ -31,16 +31,9 @@ pub struct RiseArgs {
     /// under).
     #[arg(long, default_value_t = tinker_controller::posture::RISE_TILT_DEG)]
     pub rise_tilt_deg: f64,
-    /// After a get-up the FRN keeps the robot this many ticks before the switch to the BSKN
-    /// (0: at once; the default is what the shipped FRN was trained with).
-    #[arg(long, default_value_t = tinker_controller::tick::SETTLE_TICKS,
-          value_parser = tinker_controller::app::settle_ticks_parser())]
-    pub settle_ticks: u32,
-    /// The action low-pass α on the FRN's ticks, u ← α·u + (1 − α)·a, in [0, 1) (the default
-    /// is what the shipped FRN was trained with; the walking network's stays the paper's 0.9).
-    #[arg(long, default_value_t = tinker_controller::tick::GETUP_ACTION_FILTER,
-          value_parser = tinker_controller::app::parse_action_filter)]
-    pub getup_filter: f64,
+    /// The get-up's settle, action filter and reach: what the FRN was trained with.
+    #[command(flatten)]
+    pub get_up: tinker_controller::getup::GetUpArgs,
 }
 
 impl RiseArgs {

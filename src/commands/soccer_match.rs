@@ -52,14 +52,10 @@ pub struct Args {
     /// Both controllers: …and only above this base height, m (default: the controller's 0.22).
     #[arg(long)]
     pub rise_height_m: Option<f64>,
-    /// Both controllers: after a get-up the FRN keeps the robot this many ticks before the
-    /// switch to the BSKN (default: the controller's, what the shipped FRN was trained with).
-    #[arg(long, value_parser = tinker_controller::app::settle_ticks_parser())]
-    pub settle_ticks: Option<u32>,
-    /// Both controllers: the action low-pass α on the FRN's ticks (default: the controller's,
-    /// what the shipped FRN was trained with).
-    #[arg(long, value_parser = tinker_controller::app::parse_action_filter)]
-    pub getup_filter: Option<f64>,
+    /// Both controllers: the get-up's settle, action filter and reach (default: what the
+    /// shipped FRN was trained with).
+    #[command(flatten)]
+    pub get_up: tinker_controller::getup::GetUpArgs,
     /// Both controllers: a get-up not done after this long fallen is retried, s (default: the
     /// controller's 5; 0: off, the paper's FRN alone).
     #[arg(long)]
@@ -98,8 +94,7 @@ impl Args {
             blend_ticks: self.blend_ticks,
             rise_tilt_deg: self.rise_tilt_deg,
             rise_height_m: self.rise_height_m,
-            settle_ticks: self.settle_ticks,
-            getup_filter: self.getup_filter,
+            get_up: self.get_up.get_up(),
             getup_retry_s: self.getup_retry_s,
             no_plan: self.no_plan,
             no_give_way: self.no_give_way,

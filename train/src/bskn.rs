@@ -13,6 +13,7 @@ use crate::frozen::FrozenPolicy;
 use crate::randomize::Randomizer;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use tinker_controller::getup::GetUp;
 use tinker_controller::observation::gravity_in_body;
 use tinker_controller::plan::{PlanConfig, Scene, field_plan};
 use tinker_controller::posture::{FALL_HEIGHT_M, Posture, PostureFsm, RiseRule, is_fallen_raw};
@@ -148,12 +149,9 @@ pub struct BsknTask {
     /// The controller's rise rule (when a fallen robot counts as up again; the shipped BSKN's
     /// runs were trained under `RiseRule::PAPER`).
     pub rise: RiseRule,
-    /// The tick's settle after a get-up (`TickConfig::settle_ticks`): the frozen FRN of the
-    /// get-up starts keeps the robot that long once up, as in the runtime.
-    pub settle_ticks: u32,
-    /// The tick's action low-pass α on the FRN's ticks (`TickConfig::getup_action_filter`):
-    /// the one the frozen FRN was trained with.
-    pub getup_filter: f64,
+    /// How the tick runs the frozen FRN of the get-up starts (`tinker_controller::getup`):
+    /// what it was trained with, as in the runtime.
+    pub get_up: GetUp,
     /// The second robot, when this environment's scene has one.
     pub opponent: Option<Opponent>,
     /// The frozen FRN in the fallen slot, and the share of episodes that start lying.
@@ -189,8 +187,7 @@ impl BsknTask {
             wall_start_share: 0.0,
             seek_clearance: None,
             rise: RiseRule::default(),
-            settle_ticks: tinker_controller::tick::SETTLE_TICKS,
-            getup_filter: tinker_controller::tick::GETUP_ACTION_FILTER,
+            get_up: GetUp::SHIPPED,
             opponent: None,
             getup: None,
             plan: None,
@@ -421,12 +418,10 @@ impl Task for BsknTask {
     }
 
     fn tick_config(&self) -> TickConfig {
-        TickConfig {
+        self.get_up.onto(TickConfig {
             rise: self.rise,
-            settle_ticks: self.settle_ticks,
-            getup_action_filter: self.getup_filter,
             ..TickConfig::walking()
-        }
+        })
     }
 
     fn plan(&self) -> Option<PlanConfig> {

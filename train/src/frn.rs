@@ -21,6 +21,7 @@ use crate::frozen::FrozenPolicy;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::TickConfig;
+use tinker_controller::getup::GetUp;
 use tinker_controller::observation::gravity_in_body;
 use tinker_controller::policy::Policy;
 use tinker_controller::posture::RiseRule;
@@ -70,12 +71,9 @@ pub struct FrnTask {
     /// The controller's rise rule: the line R_stand and the assist's release follow, and the
     /// tick's own (the predecessor FRN was trained under `RiseRule::PAPER`).
     pub rise: RiseRule,
-    /// The tick's settle after a get-up (`TickConfig::settle_ticks`): the policy keeps the
-    /// robot that long once the rise line is met, before the stand takes over.
-    pub settle_ticks: u32,
-    /// The tick's action low-pass α on the FRN's ticks (`TickConfig::getup_action_filter`):
-    /// the policy is trained with it, and plays as trained only under it.
-    pub getup_filter: f64,
+    /// How the tick runs the policy (`tinker_controller::getup`): its settle once the rise
+    /// line is met, its action filter and its reach; it plays as trained only under the same.
+    pub get_up: GetUp,
     /// Where the episodes start (the world must be built with the site's field).
     pub site: Site,
     /// Episodes from a recorded start left where it lay that reached past a wall line (dropped
@@ -127,8 +125,7 @@ impl FrnTask {
             weak_share: 0.0,
             friction: None,
             rise: RiseRule::default(),
-            settle_ticks: tinker_controller::tick::SETTLE_TICKS,
-            getup_filter: tinker_controller::tick::GETUP_ACTION_FILTER,
+            get_up: GetUp::SHIPPED,
             site: Site::Open,
             starts_on_a_wall: 0,
             handover_bskn: None,
@@ -376,12 +373,10 @@ impl Task for FrnTask {
             (true, None) => TickConfig::default(),
             (false, _) => recovery_config(),
         };
-        TickConfig {
+        self.get_up.onto(TickConfig {
             rise: self.rise,
-            settle_ticks: self.settle_ticks,
-            getup_action_filter: self.getup_filter,
             ..base
-        }
+        })
     }
 
     fn fallen_slot_only(&self) -> bool {

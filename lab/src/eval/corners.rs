@@ -16,6 +16,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN};
+use tinker_controller::getup::GetUp;
 use tinker_controller::onnx::{load_policy_bytes, read_policy_file};
 use tinker_controller::plan::Phase;
 use tinker_controller::recorder::Recorder;
@@ -41,10 +42,8 @@ pub struct CornersOptions {
     /// The controller's rise rule tilt, degrees, and get-up retry, s.
     pub rise_tilt_deg: f64,
     pub getup_retry_s: f64,
-    /// The FRN's settle after a get-up, ticks.
-    pub settle_ticks: u32,
-    /// The action low-pass α on the FRN's ticks.
-    pub getup_filter: f64,
+    /// How the controller runs the FRN: what it was trained with.
+    pub get_up: GetUp,
     /// Show the BSKN the real ball, not the planned approach.
     pub no_plan: bool,
     pub trials_per_corner: u32,
@@ -195,16 +194,14 @@ pub fn run(args: CornersOptions) -> anyhow::Result<CornersReport> {
         bskn_path.display().to_string(),
         frn_path.display().to_string(),
     );
-    let tick_config = TickConfig {
+    let tick_config = args.get_up.onto(TickConfig {
         rise: rise_rule(
             args.rise_tilt_deg,
             tinker_controller::posture::FALL_HEIGHT_M,
         )?,
         getup_retry: getup_retry(args.getup_retry_s)?,
-        settle_ticks: args.settle_ticks,
-        getup_action_filter: args.getup_filter,
         ..TickConfig::walking()
-    };
+    });
     let tick_config = TickConfig {
         plan: if args.no_plan { None } else { tick_config.plan },
         ..tick_config

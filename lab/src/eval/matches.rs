@@ -9,6 +9,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use anyhow::{Context, bail, ensure};
 use serde::Serialize;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, stop_flag};
+use tinker_controller::getup::{GetUp, GetUpReach};
 use tinker_sim::soccer::field::FieldSpec;
 
 use crate::SimFiles;
@@ -34,10 +35,8 @@ pub struct MatchesOptions {
     /// Both robots' networks (None: the shipped ones).
     pub bskn: Option<PathBuf>,
     pub frn: Option<PathBuf>,
-    /// Both controllers' settle after a get-up, ticks (None: the controller's).
-    pub settle_ticks: Option<u32>,
-    /// Both controllers' action low-pass α on the FRN's ticks (None: the controller's).
-    pub getup_filter: Option<f64>,
+    /// How both controllers run their FRN: what it was trained with.
+    pub get_up: GetUp,
     /// A line per match on stderr.
     pub progress: bool,
 }
@@ -87,6 +86,8 @@ pub struct MatchesReport {
     pub settle_ticks: u32,
     /// The action low-pass α on the FRN's ticks both controllers ran with.
     pub getup_filter: f64,
+    /// The reach of the FRN's residual both controllers ran with.
+    pub getup_reach: GetUpReach,
     pub per_match: Vec<MatchLine>,
 }
 
@@ -156,8 +157,7 @@ pub fn run(args: MatchesOptions) -> anyhow::Result<MatchesReport> {
                         no_give_way: args.no_give_way,
                         bskn: Some(bskn.clone()),
                         frn: Some(frn.clone()),
-                        settle_ticks: args.settle_ticks,
-                        getup_filter: args.getup_filter,
+                        get_up: args.get_up,
                         quiet: true,
                         ..MatchOptions::default()
                     });
@@ -246,12 +246,9 @@ fn aggregate(
         config: args.sim.config.as_ref().map(|p| p.display().to_string()),
         bskn: networks[0].display().to_string(),
         frn: networks[1].display().to_string(),
-        settle_ticks: args
-            .settle_ticks
-            .unwrap_or(tinker_controller::tick::SETTLE_TICKS),
-        getup_filter: args
-            .getup_filter
-            .unwrap_or(tinker_controller::tick::GETUP_ACTION_FILTER),
+        settle_ticks: args.get_up.settle_ticks,
+        getup_filter: args.get_up.action_filter,
+        getup_reach: args.get_up.reach,
         per_match,
     }
 }

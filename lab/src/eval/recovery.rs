@@ -21,6 +21,7 @@ use anyhow::{Context, bail, ensure};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
+use tinker_controller::getup::GetUp;
 use tinker_sim::robot::lying::Lying;
 use tinker_train::frn::knock_down_impulse;
 
@@ -52,10 +53,8 @@ pub struct RecoveryOptions {
     /// The controller's rise rule tilt, degrees, and get-up retry, s.
     pub rise_tilt_deg: f64,
     pub getup_retry_s: f64,
-    /// The FRN's settle after a get-up, ticks.
-    pub settle_ticks: u32,
-    /// The action low-pass α on the FRN's ticks.
-    pub getup_filter: f64,
+    /// How the controller runs the FRN: what it was trained with.
+    pub get_up: GetUp,
     /// A line per trial on stderr.
     pub progress: bool,
     /// Write a histogram of the recovery times (PNG).
@@ -158,6 +157,8 @@ pub struct RecoveryReport {
     /// Of those, pushes the robot caught but fell later than 2 s after, on its own (redrawn).
     pub falls_long_after_push: u64,
     pub policies: Vec<String>,
+    /// How the controller ran the FRN (settle, action filter, reach).
+    pub get_up: GetUp,
     pub nonfinite_commands: u64,
     pub limit_violations: u64,
     pub failures: Vec<Trial>,
@@ -329,6 +330,7 @@ pub fn run(args: RecoveryOptions) -> anyhow::Result<RecoveryReport> {
         pushes_not_knocking_down: not_knocked,
         falls_long_after_push: late_falls,
         policies,
+        get_up: args.get_up,
         nonfinite_commands: nonfinite,
         limit_violations: violations,
         failures: trials
@@ -469,11 +471,8 @@ fn run_trial(
         args.rise_tilt_deg.to_string(),
         "--getup-retry-s".into(),
         args.getup_retry_s.to_string(),
-        "--settle-ticks".into(),
-        args.settle_ticks.to_string(),
-        "--getup-filter".into(),
-        args.getup_filter.to_string(),
     ];
+    ctl_flags.extend(args.get_up.controller_args());
     if let Some(f) = &args.frn {
         ctl_flags.push("--frn".into());
         ctl_flags.push(f.display().to_string());

@@ -112,8 +112,7 @@ impl CommonArgs {
     fn options(&self) -> anyhow::Result<RunOptions> {
         Ok(RunOptions {
             rise: self.rise.rule()?,
-            settle_ticks: self.rise.settle_ticks,
-            getup_filter: self.rise.getup_filter,
+            get_up: self.rise.get_up.get_up(),
             steps: self.steps,
             envs: self.envs,
             out: self.out.clone(),

@@ -233,12 +233,10 @@ pub fn train_bskn(
                 .as_ref()
                 .filter(|_| i < with_opponent)
                 .map(|(bskn, frn)| {
-                    let config = TickConfig {
+                    let config = common.get_up.onto(TickConfig {
                         rise: common.rise,
-                        settle_ticks: common.settle_ticks,
-                        getup_action_filter: common.getup_filter,
                         ..TickConfig::walking()
-                    };
+                    });
                     Opponent::new(bskn.clone(), frn.clone(), config, plan)
                 });
             let robots = if opponent.is_some() { 2 } else { 1 };
@@ -253,8 +251,7 @@ pub fn train_bskn(
             task.wall_start_share = args.wall_start_share;
             task.seek_clearance = args.seek_clearance;
             task.rise = common.rise;
-            task.settle_ticks = common.settle_ticks;
-            task.getup_filter = common.getup_filter;
+            task.get_up = common.get_up;
             task.weights = weights;
             task.opponent = opponent;
             task.getup = getup_frn.clone().map(|frn| (frn, args.getup_share));

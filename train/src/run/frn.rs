@@ -217,8 +217,7 @@ pub fn train_frn(
             task.friction = args.friction;
             task.success_hold_ticks = args.success_hold_ticks;
             task.rise = common.rise;
-            task.settle_ticks = common.settle_ticks;
-            task.getup_filter = common.getup_filter;
+            task.get_up = common.get_up;
             Env::new(
                 world,
                 task,

@@ -18,6 +18,7 @@ use tinker_controller::mlp::Mlp;
 use tinker_controller::observation::ObservationLayout;
 
 use crate::frozen::FrozenPolicy;
+use tinker_controller::getup::GetUp;
 use tinker_controller::onnx::{load_mlp, model_doc};
 use tinker_controller::posture::RiseRule;
 use tinker_sim::{RobotModel, SimConfig};
@@ -90,12 +91,8 @@ pub struct RunOptions {
     pub config: SimConfig,
     /// The controller's rise rule, in the trained tick.
     pub rise: RiseRule,
-    /// The controller's settle after a get-up, ticks (`TickConfig::settle_ticks`), in the
-    /// trained tick.
-    pub settle_ticks: u32,
-    /// The controller's action low-pass α on the FRN's ticks
-    /// (`TickConfig::getup_action_filter`), in the trained tick.
-    pub getup_filter: f64,
+    /// How the trained tick runs the FRN (settle, action filter, reach).
+    pub get_up: GetUp,
     /// Environment steps to train for, in total (a resumed run's counted); None: the network's
     /// default.
     pub steps: Option<u64>,
@@ -143,8 +140,7 @@ impl RunOptions {
             model,
             config,
             rise: RiseRule::default(),
-            settle_ticks: tinker_controller::tick::SETTLE_TICKS,
-            getup_filter: tinker_controller::tick::GETUP_ACTION_FILTER,
+            get_up: GetUp::SHIPPED,
             steps: None,
             envs: 24,
             out: None,

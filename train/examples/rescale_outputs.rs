@@ -1,0 +1,55 @@
+//! Scales a trained policy's output rows by joint kind, so that it asks the same targets of a
+//! mode whose residual reaches further: an FRN trained under `--getup-reach paper` starts a
+//! fine-tune under `full` as `knee=0.5 pitch=0.8333333` (37.5°/75°, 100°/120°).
+//!
+//! `cargo run --release -p tinker-train --example rescale_outputs -- IN.onnx OUT.onnx KIND=F …`
+//! (KIND: yaw, roll, pitch, knee or ankle; both legs' rows, weights and bias, times F).
+
+use std::path::Path;
+
+use tinker_controller::onnx::load_mlp;
+use tinker_shared::JOINTS;
+use tinker_train::export::mlp_to_onnx;
+
+const KINDS: [&str; 5] = ["yaw", "roll", "pitch", "knee", "ankle"];
+
+fn main() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [input, output, scales @ ..] = args.as_slice() else {
+        return Err("usage: rescale_outputs IN.onnx OUT.onnx KIND=F …".into());
+    };
+    let mlp = load_mlp(Path::new(input))
+        .map_err(|e| e.to_string())?
+        .ok_or_else(|| format!("{input}: not a plain MLP as `tinker train` writes it"))?;
+    let mut layers = mlp.layers().to_vec();
+    let last = layers
+        .last_mut()
+        .ok_or_else(|| format!("{input}: no layers"))?;
+    for spec in scales {
+        let (kind, factor) = spec
+            .split_once('=')
+            .ok_or_else(|| format!("{spec:?}: expected KIND=F"))?;
+        let factor: f32 = factor
+            .parse()
+            .ok()
+            .filter(|f: &f32| f.is_finite())
+            .ok_or_else(|| format!("{spec:?}: {factor:?} is not a finite number"))?;
+        let k = KINDS
+            .iter()
+            .position(|name| *name == kind)
+            .ok_or_else(|| format!("{spec:?}: the kinds are {}", KINDS.join(", ")))?;
+        for (row, joint) in JOINTS.iter().enumerate() {
+            if joint.kind.index() == k {
+                let inputs = last.inputs;
+                for w in &mut last.weight[row * inputs..(row + 1) * inputs] {
+                    *w *= factor;
+                }
+                last.bias[row] *= factor;
+            }
+        }
+    }
+    let (mean, std) = mlp.normalisation();
+    let doc = format!("{input} with its output rows scaled: {}", scales.join(" "));
+    std::fs::write(output, mlp_to_onnx(&layers, &mean, &std, &doc))
+        .map_err(|e| format!("{output}: {e}"))
+}
