@@ -1,5 +1,5 @@
-//! How the tick runs a trained FRN: the settle after a get-up, the low-pass on its actions and
-//! the reach of its residual. An FRN is trained under these and must be run under the same, so
+//! How the tick runs a trained FRN: the settle after a get-up, the low-pass on its actions, the
+//! reach of its residual and the joints' damping. An FRN is trained under these and must be run under the same, so
 //! they travel as one value — [`GetUp`] — from the command line through the trainers, the
 //! evaluations and the controllers they start, instead of one option at a time.
 
@@ -49,6 +49,8 @@ pub struct GetUp {
     pub action_filter: f64,
     /// The reach of the FRN's residual.
     pub reach: GetUpReach,
+    /// The joints' damping on the FRN's ticks, every joint, N·m·s/rad.
+    pub damping: f64,
 }
 
 impl GetUp {
@@ -57,6 +59,7 @@ impl GetUp {
         settle_ticks: tick::SETTLE_TICKS,
         action_filter: tick::GETUP_ACTION_FILTER,
         reach: GETUP_REACH,
+        damping: tick::GETUP_KD,
     };
 
     /// `config` with the FRN's ticks run this way.
@@ -65,12 +68,13 @@ impl GetUp {
             settle_ticks: self.settle_ticks,
             getup_action_filter: self.action_filter,
             fallen_mode: self.reach.mode(),
+            getup_kd: [self.damping; 5],
             ..config
         }
     }
 
     /// The same settings as a controller process's options (what [`GetUpArgs`] parses back).
-    pub fn controller_args(&self) -> [String; 6] {
+    pub fn controller_args(&self) -> [String; 8] {
         [
             "--settle-ticks".into(),
             self.settle_ticks.to_string(),
@@ -78,6 +82,8 @@ impl GetUp {
             self.action_filter.to_string(),
             "--getup-reach".into(),
             self.reach.name().into(),
+            "--getup-kd".into(),
+            self.damping.to_string(),
         ]
     }
 }
@@ -103,6 +109,10 @@ pub struct GetUpArgs {
     /// hip pitch to their joint ranges); the default is what the shipped FRN was trained with.
     #[arg(long, value_enum, default_value_t = GETUP_REACH)]
     pub getup_reach: GetUpReach,
+    /// The joints' damping on the FRN's ticks, N·m·s/rad, in [0, 10] (the default is what the
+    /// shipped FRN was trained with; the walk's stays 3).
+    #[arg(long, default_value_t = tick::GETUP_KD, value_parser = parse_getup_kd)]
+    pub getup_kd: f64,
 }
 
 impl GetUpArgs {
@@ -111,6 +121,7 @@ impl GetUpArgs {
             settle_ticks: self.settle_ticks,
             action_filter: self.getup_filter,
             reach: self.getup_reach,
+            damping: self.getup_kd,
         }
     }
 }
@@ -130,6 +141,21 @@ pub fn parse_action_filter(text: &str) -> Result<f64, String> {
         Ok(alpha)
     } else {
         Err(format!("{alpha} is outside [0, 1)"))
+    }
+}
+
+/// The parser of `--getup-kd`: a damping in [0, `tick::MAX_GETUP_KD`] N·m·s/rad.
+pub fn parse_getup_kd(text: &str) -> Result<f64, String> {
+    let kd: f64 = text
+        .parse()
+        .map_err(|e| format!("{text:?} is not a number ({e})"))?;
+    if (0.0..=tick::MAX_GETUP_KD).contains(&kd) {
+        Ok(kd)
+    } else {
+        Err(format!(
+            "{kd} is outside [0, {}] N·m·s/rad",
+            tick::MAX_GETUP_KD
+        ))
     }
 }
 
@@ -155,6 +181,7 @@ mod tests {
             TickConfig::default().getup_action_filter
         );
         assert_eq!(config.fallen_mode, TickConfig::default().fallen_mode);
+        assert_eq!(config.getup_kd, TickConfig::default().getup_kd);
     }
 
     #[test]
@@ -163,6 +190,7 @@ mod tests {
             settle_ticks: 7,
             action_filter: 0.65,
             reach: GetUpReach::Full,
+            damping: 1.25,
         };
         let argv = std::iter::once("x".to_string()).chain(get_up.controller_args());
         let cli = Cli::try_parse_from(argv).unwrap();
@@ -175,12 +203,15 @@ mod tests {
             settle_ticks: 12,
             action_filter: 0.5,
             reach: GetUpReach::Full,
+            damping: 1.5,
         };
         let base = TickConfig::walking();
         let config = get_up.onto(base.clone());
         assert_eq!(config.settle_ticks, 12);
         assert_eq!(config.getup_action_filter, 0.5);
         assert_eq!(config.fallen_mode, oscillator::RECOVERY_FULL_REACH);
+        assert_eq!(config.getup_kd, [1.5; 5]);
+        assert_eq!(config.kd, base.kd);
         // The walk's own settings stay.
         assert_eq!(config.action_filter, base.action_filter);
         assert_eq!(config.standing_mode, base.standing_mode);
@@ -193,12 +224,15 @@ mod tests {
             ("--settle-ticks", "101"),
             ("--getup-filter", "1"),
             ("--getup-reach", "long"),
+            ("--getup-kd", "-1"),
+            ("--getup-kd", "11"),
         ] {
-            let err = match Cli::try_parse_from(["x", flag, value]) {
+            let given = format!("{flag}={value}");
+            let err = match Cli::try_parse_from(["x", given.as_str()]) {
                 Err(e) => e.to_string(),
-                Ok(_) => panic!("{flag} {value} accepted"),
+                Ok(_) => panic!("{given} accepted"),
             };
-            assert!(err.contains(flag), "{err}");
+            assert!(err.contains(flag) && err.contains(value), "{err}");
         }
     }
 }

@@ -35,6 +35,18 @@ pub const ACTION_FILTER: f64 = 0.9;
 /// `assets/policies/previous/`, were trained with [`ACTION_FILTER`].
 pub const GETUP_ACTION_FILTER: f64 = 0.8;
 
+/// The damping on the FRN's ticks, every joint, N·m·s/rad: what the shipped FRN was trained
+/// with (the walk's).
+pub const GETUP_KD: f64 = 3.0;
+/// The largest get-up damping an option takes, N·m·s/rad.
+pub const MAX_GETUP_KD: f64 = 10.0;
+
+/// The get-up's damping of a recording made before [`TickConfig::getup_kd`] existed: the
+/// walk's on every joint.
+fn legacy_getup_kd() -> [f64; 5] {
+    [GETUP_KD; 5]
+}
+
 /// The get-up's filter of a recording made before [`TickConfig::getup_action_filter`] existed:
 /// one α for both policies, the paper's.
 fn legacy_getup_action_filter() -> f64 {
@@ -70,6 +82,10 @@ pub struct TickConfig {
     pub kp: [f64; 5],
     /// Damping per joint kind, N·m·s/rad.
     pub kd: [f64; 5],
+    /// The damping per joint kind on the FRN's ticks (the posture fallen, or the settle after
+    /// a get-up), N·m·s/rad: the get-up's own, which the FRN is trained with ([`GETUP_KD`]).
+    #[serde(default = "legacy_getup_kd")]
+    pub getup_kd: [f64; 5],
     /// Largest target change per tick, as a speed, rad/s.
     pub max_target_rate: f64,
     /// States older than this are stale, ns (2 periods).
@@ -107,6 +123,7 @@ impl Default for TickConfig {
             settle_ticks: SETTLE_TICKS,
             kp: [100.0; 5],
             kd: [3.0; 5],
+            getup_kd: [GETUP_KD; 5],
             max_target_rate: 20.0,
             max_state_age_ns: 20_000_000,
             bad_ticks_to_damping: 3,
@@ -183,6 +200,7 @@ pub struct Controller {
     nominal: [f64; NUM_JOINTS],
     kp: [f64; NUM_JOINTS],
     kd: [f64; NUM_JOINTS],
+    getup_kd: [f64; NUM_JOINTS],
     fsm: PostureFsm,
     switch: Option<Switch>,
     u: [f64; NUM_JOINTS],
@@ -212,6 +230,7 @@ impl Controller {
     pub fn new(config: TickConfig, bskn: Box<dyn Policy>, frn: Box<dyn Policy>) -> Self {
         let kp = tinker_shared::joints::per_joint(config.kp);
         let kd = tinker_shared::joints::per_joint(config.kd);
+        let getup_kd = tinker_shared::joints::per_joint(config.getup_kd);
         Self {
             config,
             bskn_layout: bskn.layout(),
@@ -220,6 +239,7 @@ impl Controller {
             nominal: tinker_shared::joints::nominal_pose(),
             kp,
             kd,
+            getup_kd,
             fsm: PostureFsm::new(Posture::Standing),
             switch: None,
             u: [0.0; NUM_JOINTS],
@@ -423,10 +443,20 @@ impl Controller {
         let raw = oscillator::targets(&mode, &phase, &self.u);
         let targets = self.limit_targets(&raw, &state.joint_q);
 
+        // Damping: the active policy's, blended as the modes are.
+        let (kd_in, kd_out) = match active {
+            WirePolicy::Bskn => (&self.kd, &self.getup_kd),
+            WirePolicy::Frn => (&self.getup_kd, &self.kd),
+        };
+        let mut kd = [0.0; NUM_JOINTS];
+        for (k, (i, o)) in kd.iter_mut().zip(kd_in.iter().zip(kd_out)) {
+            *k = if blending { o + (i - o) * beta } else { *i };
+        }
+
         let mut cmd = self.base_command(input, &state, WireServoMode::Active);
         cmd.q_target = targets;
         cmd.kp = self.kp;
-        cmd.kd = self.kd;
+        cmd.kd = kd;
         cmd.posture = match self.fsm.state() {
             Posture::Standing => WirePosture::Standing as u32,
             Posture::Fallen => WirePosture::Fallen as u32,

@@ -578,3 +578,60 @@ fn a_recording_made_before_the_get_up_filter_replays_with_the_papers_one() {
     assert_eq!(old.getup_action_filter, 0.9);
     assert_eq!(old.action_filter, config.action_filter);
 }
+
+#[test]
+fn the_frn_ticks_carry_the_get_ups_damping_and_the_walks_the_walks() {
+    use tinker_controller::{Controller, TickConfig};
+    let config = TickConfig {
+        kd: [3.0; 5],
+        getup_kd: [1.0; 5],
+        blend_ticks: 4,
+        ..TickConfig::default()
+    };
+    let mut c = Controller::new(config, Box::new(Constant(0.5)), Box::new(Constant(0.5)));
+    let mut k = 1;
+    for _ in 0..10 {
+        let cmd = tick(&mut c, &tilted(k, 0.0));
+        k += 1;
+        assert_eq!(cmd.active_policy, WirePolicy::Bskn as u32);
+        assert_eq!(cmd.kd, [3.0; NUM_JOINTS]);
+    }
+    // Fallen: the FRN's turn on the third tick, then a 4-tick blend to its damping.
+    let mut seen = Vec::new();
+    for _ in 0..12 {
+        let cmd = tick(&mut c, &tilted(k, 90.0));
+        k += 1;
+        assert!(cmd.kd.iter().all(|&d| d == cmd.kd[0]), "{:?}", cmd.kd);
+        let expected = if cmd.active_policy == WirePolicy::Frn as u32 {
+            3.0 + (1.0 - 3.0) * cmd.blend
+        } else {
+            3.0
+        };
+        assert!(
+            (cmd.kd[0] - expected).abs() < 1e-12,
+            "{} at blend {}",
+            cmd.kd[0],
+            cmd.blend
+        );
+        seen.push(cmd.kd[0]);
+    }
+    assert_eq!(seen.last(), Some(&1.0), "{seen:?}");
+    assert!(
+        seen.iter().any(|&d| d > 1.0 && d < 3.0),
+        "blended: {seen:?}"
+    );
+}
+
+#[test]
+fn a_recording_made_before_the_get_up_damping_replays_with_the_walks() {
+    use tinker_controller::TickConfig;
+    let config = TickConfig {
+        getup_kd: [1.5; 5],
+        ..TickConfig::default()
+    };
+    let mut json = serde_json::to_value(&config).unwrap();
+    json.as_object_mut().unwrap().remove("getup_kd");
+    let old: TickConfig = serde_json::from_value(json).unwrap();
+    assert_eq!(old.getup_kd, [3.0; 5]);
+    assert_eq!(old.kd, config.kd);
+}

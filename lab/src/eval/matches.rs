@@ -88,6 +88,8 @@ pub struct MatchesReport {
     pub getup_filter: f64,
     /// The reach of the FRN's residual both controllers ran with.
     pub getup_reach: GetUpReach,
+    /// The joints' damping on the FRN's ticks both controllers ran with, N·m·s/rad.
+    pub getup_kd: f64,
     pub per_match: Vec<MatchLine>,
 }
 
@@ -249,6 +251,7 @@ fn aggregate(
         settle_ticks: args.get_up.settle_ticks,
         getup_filter: args.get_up.action_filter,
         getup_reach: args.get_up.reach,
+        getup_kd: args.get_up.damping,
         per_match,
     }
 }
