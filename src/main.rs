@@ -47,7 +47,7 @@ enum Command {
     Eval(commands::eval::Eval),
     /// Train a policy with PPO over the in-process simulator.
     #[command(subcommand)]
-    Train(commands::train::Train),
+    Train(Box<commands::train::Train>),
     /// A long run or match (wall-clock minutes), sampling memory, open files and iceoryx2
     /// files every few seconds: nothing may grow, nothing be lost, nothing be left behind.
     Soak(commands::soak::Args),
@@ -103,7 +103,7 @@ fn main() -> ExitCode {
         Some(Command::Eval(cmd)) => commands::eval::run(cmd),
         Some(Command::Stand(args)) => commands::stand::run(args),
         Some(Command::Faults(args)) => commands::faults::run(args),
-        Some(Command::Train(cmd)) => commands::train::run(cmd),
+        Some(Command::Train(cmd)) => commands::train::run(*cmd),
         Some(Command::Soak(args)) => commands::soak::run(args),
         Some(Command::Bench(bench)) => commands::bench::run(bench),
         Some(Command::Replay(args)) => commands::replay::run(args),
