@@ -64,7 +64,7 @@ pub struct ControllerArgs {
     /// …and only above this base height, m (default 0.22: the fall rule's).
     #[arg(long, default_value_t = crate::posture::FALL_HEIGHT_M)]
     pub rise_height_m: f64,
-    /// The get-up's settle, action filter and reach: what the FRN was trained with.
+    /// The get-up's settle, action filter, reach and damping: what the FRN was trained with.
     #[command(flatten)]
     pub get_up: GetUpArgs,
     /// A get-up not done after this long fallen is retried: the FRN's action held at zero for

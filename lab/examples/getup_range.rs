@@ -10,10 +10,8 @@
 use std::path::Path;
 
 use tinker_controller::tlog::{KIND_TICK, TlogReader};
-use tinker_shared::JOINTS;
 use tinker_shared::messages::{WirePolicy, WirePosture};
-
-const KINDS: [&str; 5] = ["yaw", "roll", "pitch", "knee", "ankle"];
+use tinker_shared::{JOINTS, JointKind};
 
 fn main() -> anyhow::Result<()> {
     let path = std::env::args()
@@ -81,7 +79,7 @@ fn main() -> anyhow::Result<()> {
             .collect();
         println!(
             "{:6} flexed to the reach {:5.1}  extended to it {:5.1}  at the joint limit {:5.1}  u from −1 to 1: {}",
-            KINDS[k],
+            JointKind::ALL[k].name(),
             pct(flexed[k]),
             pct(extended[k]),
             pct(at_limit[k]),
@@ -92,7 +90,7 @@ fn main() -> anyhow::Result<()> {
         let pct = |n: u64| 100.0 * n as f64 / samples[k].max(1) as f64;
         println!(
             "{:6} PD torque at the motor's peak {:5.1}  damping ≥ half the peak {:5.1}  mean |dq| {:.2} rad/s",
-            KINDS[k],
+            JointKind::ALL[k].name(),
             pct(saturated[k]),
             pct(damping_heavy[k]),
             speed_sum[k] / samples[k].max(1) as f64

@@ -32,6 +32,26 @@ pub enum JointKind {
 }
 
 impl JointKind {
+    /// Every kind, in leg order (the order of [`JointKind::index`]).
+    pub const ALL: [JointKind; JOINTS_PER_LEG] = [
+        JointKind::HipYaw,
+        JointKind::HipRoll,
+        JointKind::HipPitch,
+        JointKind::Knee,
+        JointKind::Ankle,
+    ];
+
+    /// A short name for tables and command lines: yaw, roll, pitch, knee, ankle.
+    pub const fn name(self) -> &'static str {
+        match self {
+            JointKind::HipYaw => "yaw",
+            JointKind::HipRoll => "roll",
+            JointKind::HipPitch => "pitch",
+            JointKind::Knee => "knee",
+            JointKind::Ankle => "ankle",
+        }
+    }
+
     /// Position of this kind within a leg (0 = hip yaw … 4 = ankle).
     pub const fn index(self) -> usize {
         match self {
@@ -231,6 +251,16 @@ pub fn mirror_legs<T: Copy + core::ops::Neg<Output = T>>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_kind_is_listed_once_in_leg_order() {
+        for (i, kind) in JointKind::ALL.into_iter().enumerate() {
+            assert_eq!(kind.index(), i);
+        }
+        for (i, j) in JOINTS[..JOINTS_PER_LEG].iter().enumerate() {
+            assert_eq!(j.kind, JointKind::ALL[i], "{}", j.name);
+        }
+    }
 
     #[test]
     fn nominal_pose_is_inside_limits_and_mirrored() {

@@ -124,7 +124,7 @@ pub struct MatchesArgs {
     /// Fall-recovery policy of both robots (default: the shipped one).
     #[arg(long)]
     frn: Option<PathBuf>,
-    /// Both controllers: the get-up's settle, action filter and reach (default: what the
+    /// Both controllers: the get-up's settle, action filter, reach and damping (default: what the
     /// shipped FRN was trained with).
     #[command(flatten)]
     get_up: tinker_controller::getup::GetUpArgs,

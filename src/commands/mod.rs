@@ -31,7 +31,7 @@ pub struct RiseArgs {
     /// under).
     #[arg(long, default_value_t = tinker_controller::posture::RISE_TILT_DEG)]
     pub rise_tilt_deg: f64,
-    /// The get-up's settle, action filter and reach: what the FRN was trained with.
+    /// The get-up's settle, action filter, reach and damping: what the FRN was trained with.
     #[command(flatten)]
     pub get_up: tinker_controller::getup::GetUpArgs,
 }

@@ -52,7 +52,7 @@ pub struct Args {
     /// Both controllers: …and only above this base height, m (default: the controller's 0.22).
     #[arg(long)]
     pub rise_height_m: Option<f64>,
-    /// Both controllers: the get-up's settle, action filter and reach (default: what the
+    /// Both controllers: the get-up's settle, action filter, reach and damping (default: what the
     /// shipped FRN was trained with).
     #[command(flatten)]
     pub get_up: tinker_controller::getup::GetUpArgs,

@@ -8,10 +8,8 @@
 use std::path::Path;
 
 use tinker_controller::onnx::load_mlp;
-use tinker_shared::JOINTS;
+use tinker_shared::{JOINTS, JointKind};
 use tinker_train::export::mlp_to_onnx;
-
-const KINDS: [&str; 5] = ["yaw", "roll", "pitch", "knee", "ankle"];
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -34,12 +32,15 @@ fn main() -> Result<(), String> {
             .ok()
             .filter(|f: &f32| f.is_finite())
             .ok_or_else(|| format!("{spec:?}: {factor:?} is not a finite number"))?;
-        let k = KINDS
-            .iter()
-            .position(|name| *name == kind)
-            .ok_or_else(|| format!("{spec:?}: the kinds are {}", KINDS.join(", ")))?;
+        let kind = JointKind::ALL
+            .into_iter()
+            .find(|k| k.name() == kind)
+            .ok_or_else(|| {
+                let names: Vec<_> = JointKind::ALL.map(JointKind::name).into();
+                format!("{spec:?}: the kinds are {}", names.join(", "))
+            })?;
         for (row, joint) in JOINTS.iter().enumerate() {
-            if joint.kind.index() == k {
+            if joint.kind == kind {
                 let inputs = last.inputs;
                 for w in &mut last.weight[row * inputs..(row + 1) * inputs] {
                     *w *= factor;

@@ -72,7 +72,8 @@ pub struct FrnTask {
     /// tick's own (the predecessor FRN was trained under `RiseRule::PAPER`).
     pub rise: RiseRule,
     /// How the tick runs the policy (`tinker_controller::getup`): its settle once the rise
-    /// line is met, its action filter and its reach; it plays as trained only under the same.
+    /// line is met, its action filter, reach and damping; it plays as trained only under the
+    /// same.
     pub get_up: GetUp,
     /// Where the episodes start (the world must be built with the site's field).
     pub site: Site,

@@ -157,7 +157,7 @@ pub struct RecoveryReport {
     /// Of those, pushes the robot caught but fell later than 2 s after, on its own (redrawn).
     pub falls_long_after_push: u64,
     pub policies: Vec<String>,
-    /// How the controller ran the FRN (settle, action filter, reach).
+    /// How the controller ran the FRN (settle, action filter, reach, damping).
     pub get_up: GetUp,
     pub nonfinite_commands: u64,
     pub limit_violations: u64,

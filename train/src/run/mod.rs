@@ -91,7 +91,7 @@ pub struct RunOptions {
     pub config: SimConfig,
     /// The controller's rise rule, in the trained tick.
     pub rise: RiseRule,
-    /// How the trained tick runs the FRN (settle, action filter, reach).
+    /// How the trained tick runs the FRN (settle, action filter, reach, damping).
     pub get_up: GetUp,
     /// Environment steps to train for, in total (a resumed run's counted); None: the network's
     /// default.
