@@ -269,6 +269,18 @@ fn a_warm_start_that_cannot_work_is_refused() {
         dir.join("frn.onnx").to_str().unwrap(),
     ]);
     assert_clean_failure(&out, &["--init-policy", "assets/tinker.urdf"]);
+    // A walking network's warm start from a ball-seeking one: the inputs differ.
+    let out = tinker(&[
+        "train",
+        "walk",
+        "--init-policy",
+        "assets/policies/bskn.onnx",
+        "--steps",
+        "100",
+        "--out",
+        dir.join("walk.onnx").to_str().unwrap(),
+    ]);
+    assert_clean_failure(&out, &["--init-policy", "58 inputs", "44"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -263,6 +263,58 @@ fn train_bskn_smoke_writes_a_loadable_policy_and_its_curve() {
 }
 
 #[test]
+fn train_walk_smoke_writes_a_commanded_walk_that_plays_a_match() {
+    let dir = scratch("walk-smoke");
+    let out = dir.join("walk.onnx");
+    run_tinker(&[
+        "train",
+        "walk",
+        "--steps",
+        "2000",
+        "--envs",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (policy, runtime) =
+        tinker_controller::onnx::load_policy(&out).expect("the exported policy loads");
+    assert_eq!(runtime, tinker_controller::onnx::Runtime::FastMlp);
+    assert_eq!(
+        policy.layout(),
+        tinker_controller::observation::ObservationLayout::Commanded
+    );
+    let csv = std::fs::read_to_string(dir.join("walk_curve.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.contains("speed_error_m_s") && header.contains("fall_rate"),
+        "{csv}"
+    );
+    assert!(csv.lines().count() >= 2, "{csv}");
+    let png = std::fs::read(dir.join("walk_curve.png")).expect("the curve PNG is written");
+    assert_eq!(&png[1..4], b"PNG");
+    // It plays in the BSKN's slot of a real match, both robots, through the real processes.
+    let report = run_tinker(&[
+        "match",
+        "--seconds",
+        "3",
+        "--lockstep",
+        "--seed",
+        "3",
+        "--bskn",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let report: serde_json::Value = serde_json::from_slice(&report.stdout).unwrap();
+    assert_eq!(report["sim_exit"], "ok", "{report}");
+    for robot in report["robots"].as_array().unwrap() {
+        assert_eq!(robot["controller"]["ticks"], 300, "{robot}");
+        assert_eq!(robot["link"]["nonfinite_commands"], 0, "{robot}");
+        assert_eq!(robot["link"]["limit_violations"], 0, "{robot}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_fine_tune_of_the_shipped_bskn_says_so_and_resumes_as_one() {
     let dir = scratch("bskn-fine-tune");
     let out = dir.join("ft.onnx");

@@ -22,6 +22,7 @@ pub mod runner;
 pub mod safety;
 pub mod tick;
 pub mod tlog;
+pub mod walk_command;
 pub mod wide;
 
 pub use policy::{Policy, ZeroPolicy};

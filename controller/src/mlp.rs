@@ -10,7 +10,7 @@
 //! sums are independent, so the compiler vectorises them (with AVX2 where the CPU has it,
 //! [`crate::wide`]) and they no longer wait on one another's latency.
 
-use crate::observation::{BASE_OBS_DIM, OBS_DIM, ObservationLayout};
+use crate::observation::{BASE_OBS_DIM, COMMANDED_DIM, OBS_DIM, ObservationLayout};
 use crate::policy::Policy;
 use tinker_shared::NUM_JOINTS;
 
@@ -67,7 +67,7 @@ pub enum MlpError {
         expected: usize,
     },
     #[error(
-        "the network maps [1, {inputs}] to [1, {outputs}]; a policy must map [1, {BASE_OBS_DIM}] or [1, {OBS_DIM}] to [1, {NUM_JOINTS}]"
+        "the network maps [1, {inputs}] to [1, {outputs}]; a policy must map [1, {BASE_OBS_DIM}], [1, {OBS_DIM}] or [1, {COMMANDED_DIM}] to [1, {NUM_JOINTS}]"
     )]
     Shape { inputs: usize, outputs: usize },
     #[error("normalisation has {found} values, expected {expected} (the network's inputs)")]
@@ -146,7 +146,7 @@ pub struct Mlp {
 }
 
 impl Mlp {
-    /// Checks shapes (must be [1, 58] or [1, 68] → [1, 10]) and finiteness.
+    /// Checks shapes (must be [1, 58], [1, 68] or [1, 44] → [1, 10]) and finiteness.
     pub fn new(
         layers: Vec<Dense>,
         activation: Activation,
@@ -463,7 +463,7 @@ mod tests {
         .unwrap_err();
         assert_eq!(
             err.to_string(),
-            "the network maps [1, 34] to [1, 10]; a policy must map [1, 58] or [1, 68] to [1, 10]"
+            "the network maps [1, 34] to [1, 10]; a policy must map [1, 58], [1, 68] or [1, 44] to [1, 10]"
         );
     }
 }

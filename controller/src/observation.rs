@@ -30,13 +30,21 @@
 //! Exteroceptive values are zero whenever their valid flag is clear.
 //!
 //! A network reads the first [`ObservationLayout::dim`] values for its input width: 58 (the
-//! FRN, and a BSKN trained before the plan block) or 68.
+//! FRN, and a BSKN trained before the plan block) or 68. A commanded walking network reads 44:
+//! the proprioception, then the walk command (`walk_command`) in place of the exteroception:
+//!
+//! | range | content |
+//! |---|---|
+//! | 41 | command: forward speed, m/s |
+//! | 42 | command: sideways speed, m/s (left) |
+//! | 43 | command: turn rate, rad/s (left) |
 
 use serde::{Deserialize, Serialize};
 use tinker_shared::messages::state_flags;
 use tinker_shared::{NUM_JOINTS, RobotState};
 
 use crate::plan::{Phase, Plan};
+use crate::walk_command::WalkCommand;
 
 /// The paper's observation: proprioception and exteroception (the FRN's input).
 pub const BASE_OBS_DIM: usize = 58;
@@ -46,6 +54,8 @@ pub const PLAN_DIM: usize = 10;
 pub const OBS_DIM: usize = BASE_OBS_DIM + PLAN_DIM;
 /// First exteroceptive index.
 pub const EXTERO_START: usize = 41;
+/// A commanded walking network's input: the proprioception and the walk command.
+pub const COMMANDED_DIM: usize = EXTERO_START + 3;
 
 /// Which observation a network reads, told by its input width.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -55,6 +65,9 @@ pub enum ObservationLayout {
     Base,
     /// All 68: the ball as it is, and the plan block.
     Planned,
+    /// The first 44: the proprioception and the walk command the tick makes of the plan
+    /// (a walking network that follows commands; it sees neither ball nor goals).
+    Commanded,
 }
 
 impl ObservationLayout {
@@ -63,6 +76,7 @@ impl ObservationLayout {
         match inputs {
             BASE_OBS_DIM => Some(Self::Base),
             OBS_DIM => Some(Self::Planned),
+            COMMANDED_DIM => Some(Self::Commanded),
             _ => None,
         }
     }
@@ -72,6 +86,7 @@ impl ObservationLayout {
         match self {
             Self::Base => BASE_OBS_DIM,
             Self::Planned => OBS_DIM,
+            Self::Commanded => COMMANDED_DIM,
         }
     }
 
@@ -80,6 +95,7 @@ impl ObservationLayout {
         match self {
             Self::Base => 1,
             Self::Planned => 2,
+            Self::Commanded => 3,
         }
     }
 }
@@ -204,6 +220,14 @@ pub fn build(
     debug_assert_eq!(i, OBS_DIM);
 }
 
+/// Writes the walk command into an observation built for the FRN's view (exteroception
+/// zeroed): the [`ObservationLayout::Commanded`] network's input.
+pub fn put_command(command: &WalkCommand, out: &mut [f32; OBS_DIM]) {
+    out[EXTERO_START] = command.forward as f32;
+    out[EXTERO_START + 1] = command.lateral as f32;
+    out[EXTERO_START + 2] = command.turn as f32;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -282,8 +306,16 @@ mod tests {
             ObservationLayout::of_inputs(68),
             Some(ObservationLayout::Planned)
         );
+        assert_eq!(
+            ObservationLayout::of_inputs(44),
+            Some(ObservationLayout::Commanded)
+        );
         assert_eq!(ObservationLayout::of_inputs(57), None);
-        for l in [ObservationLayout::Base, ObservationLayout::Planned] {
+        for l in [
+            ObservationLayout::Base,
+            ObservationLayout::Planned,
+            ObservationLayout::Commanded,
+        ] {
             assert_eq!(ObservationLayout::of_inputs(l.dim()), Some(l));
         }
     }

@@ -3,8 +3,8 @@
 //! Plain MLP graphs — optional observation normalisation (Sub, Div, Clip), then Gemm (or MatMul
 //! and Add) layers with Tanh / Elu / Relu between — become an allocation-free [`Mlp`]: the
 //! real-time path. Any other graph runs through tract-onnx, with a warning, because tract
-//! allocates on every run (docs/sources.md §7). Shapes are checked at load: [1, 58] or [1, 68]
-//! (the observation with the plan block) → [1, 10].
+//! allocates on every run (docs/sources.md §7). Shapes are checked at load: [1, 58], [1, 68]
+//! (the observation with the plan block) or [1, 44] (a commanded walk) → [1, 10].
 //! ML-Agents exports are accepted too: input `obs_0`, output `deterministic_continuous_actions`
 //! (preferred) or `continuous_actions`, actions clamp(x, −3, 3)/3.
 
@@ -16,7 +16,7 @@ use tract_onnx::pb;
 use tract_onnx::prelude::*;
 
 use crate::mlp::{Activation, Dense, Mlp, MlpError, MlpPolicy};
-use crate::observation::{BASE_OBS_DIM, OBS_DIM, ObservationLayout};
+use crate::observation::{BASE_OBS_DIM, COMMANDED_DIM, OBS_DIM, ObservationLayout};
 use crate::policy::Policy;
 use tinker_shared::NUM_JOINTS;
 
@@ -39,7 +39,7 @@ pub enum PolicyError {
         source: MlpError,
     },
     #[error(
-        "policy {path} maps {found} but a policy must map [1, {BASE_OBS_DIM}] or [1, {OBS_DIM}] to [1, {NUM_JOINTS}]"
+        "policy {path} maps {found} but a policy must map [1, {BASE_OBS_DIM}], [1, {OBS_DIM}] or [1, {COMMANDED_DIM}] to [1, {NUM_JOINTS}]"
     )]
     Shape { path: PathBuf, found: String },
     #[error("policy {path}: tract cannot run it: {message}")]

@@ -18,6 +18,7 @@ use crate::policy::Policy;
 use crate::posture::{Posture, PostureFsm, RiseRule};
 use crate::retry::GetUpRetry;
 use crate::safety::{self, Rejection, RejectionCounts};
+use crate::walk_command::{CommandLaw, WalkCommand};
 
 /// The settle after a get-up, ticks (0.3 s): what the shipped FRN was trained with; it then
 /// hands the walking network a robot held upright, and knock-downs are up to stay ~0.3 s
@@ -110,6 +111,10 @@ pub struct TickConfig {
     /// sees the ball itself, what every recording made before this field existed ran with).
     #[serde(default)]
     pub plan: Option<PlanConfig>,
+    /// How a commanded walking network's command is made of the plan (`walk_command`; what
+    /// every recording made before this field existed had no use for).
+    #[serde(default)]
+    pub walk: CommandLaw,
 }
 
 impl Default for TickConfig {
@@ -132,6 +137,7 @@ impl Default for TickConfig {
             rise: RiseRule::default(),
             getup_retry: Some(GetUpRetry::default()),
             plan: Some(PlanConfig::default()),
+            walk: CommandLaw::default(),
         }
     }
 }
@@ -207,6 +213,10 @@ pub struct Controller {
     last_targets: Option<[f64; NUM_JOINTS]>,
     last_state: Option<RobotState>,
     last_plan: Option<plan::Plan>,
+    /// The walk command of the last tick a commanded network read one.
+    last_command: Option<WalkCommand>,
+    /// A command given from outside in place of the law's (a trainer's; `None` in the runtime).
+    command_override: Option<WalkCommand>,
     last_seq: u64,
     last_session: Option<u32>,
     bad_streak: u32,
@@ -246,6 +256,8 @@ impl Controller {
             last_targets: None,
             last_state: None,
             last_plan: None,
+            last_command: None,
+            command_override: None,
             last_seq: 0,
             last_session: None,
             bad_streak: 0,
@@ -370,21 +382,30 @@ impl Controller {
         let need_bskn = active == WirePolicy::Bskn || blending;
         let need_frn = active == WirePolicy::Frn || blending;
         self.last_plan = None;
+        self.last_command = None;
         if need_bskn {
             self.last_plan = self.plan_of(&state);
             let (shown, block) = match self.bskn_layout {
                 ObservationLayout::Base => (planned_view(&state, self.last_plan.as_ref()), None),
-                ObservationLayout::Planned => (state, self.last_plan.as_ref()),
+                ObservationLayout::Planned | ObservationLayout::Commanded => {
+                    (state, self.last_plan.as_ref())
+                }
             };
+            let commanded = self.bskn_layout == ObservationLayout::Commanded;
             observation::build(
                 &shown,
                 &self.nominal,
                 &self.u,
                 phase.encoding,
                 block,
-                false,
+                commanded,
                 &mut self.obs_full,
             );
+            if commanded {
+                let command = self.walk_command(&state);
+                observation::put_command(&command, &mut self.obs_full);
+                self.last_command = Some(command);
+            }
         }
         if need_frn {
             observation::build(
@@ -496,6 +517,29 @@ impl Controller {
     fn plan_of(&self, state: &RobotState) -> Option<plan::Plan> {
         let cfg = self.config.plan.as_ref()?;
         plan::Scene::of_state(state).map(|scene| plan::plan(&scene, cfg))
+    }
+
+    /// This tick's walk command for a commanded network: the trainer's if it gave one, else the
+    /// law's of this tick's plan (standing still without one: the ball not seen, the plan off).
+    fn walk_command(&self, state: &RobotState) -> WalkCommand {
+        let law = &self.config.walk;
+        match (self.command_override, &self.last_plan) {
+            (Some(c), _) => law.range.clamp(c),
+            (None, Some(p)) => law.command(p, state.ball_position),
+            (None, None) => WalkCommand::default(),
+        }
+    }
+
+    /// Gives the walk command a commanded network reads from the next tick on, in place of the
+    /// law's (`None`: the law's again). For a trainer, which draws commands to learn to follow;
+    /// the command is clamped into the law's range.
+    pub fn set_walk_command(&mut self, command: Option<WalkCommand>) {
+        self.command_override = command;
+    }
+
+    /// The walk command of the last tick, if a commanded network read one.
+    pub fn last_walk_command(&self) -> Option<WalkCommand> {
+        self.last_command
     }
 
     /// The plan of the last tick, if that tick built the BSKN's observation with one (the plan

@@ -9,10 +9,42 @@ use common::ALLOCATIONS;
 #[global_allocator]
 static GLOBAL: common::Counting = common::Counting;
 
+/// A walking network that reads the walk command (and acts nothing).
+struct Commanded;
+
+impl tinker_controller::Policy for Commanded {
+    fn name(&self) -> &str {
+        "commanded"
+    }
+    fn act(
+        &mut self,
+        _obs: &[f32; tinker_controller::observation::OBS_DIM],
+        a: &mut [f32; tinker_shared::NUM_JOINTS],
+    ) {
+        a.fill(0.0);
+    }
+    fn layout(&self) -> tinker_controller::observation::ObservationLayout {
+        tinker_controller::observation::ObservationLayout::Commanded
+    }
+}
+
+/// One test for both walking networks' layouts: the counter is the process's, so two tests
+/// running side by side would count each other's warm-up.
 #[test]
 fn tick_allocates_nothing_in_steady_state() {
+    every_path_without_allocating(common::controller());
+    // A commanded walk: the law's command made of the plan every tick.
+    every_path_without_allocating(tinker_controller::Controller::new(
+        tinker_controller::TickConfig::default(),
+        Box::new(Commanded),
+        Box::new(tinker_controller::ZeroPolicy),
+    ));
+}
+
+/// Runs `c` through every path of the tick (standing, falling, fallen, bad input, back up, the
+/// ball all round, a get-up retry) and checks nothing was allocated after warm-up.
+fn every_path_without_allocating(mut c: tinker_controller::Controller) {
     common::count_this_thread();
-    let mut c = common::controller();
     assert!(
         c.config().plan.is_some_and(|p| p.give_way.is_some()),
         "giving way is on, so the ball phase runs it"

@@ -635,3 +635,75 @@ fn a_recording_made_before_the_get_up_damping_replays_with_the_walks() {
     assert_eq!(old.getup_kd, [3.0; 5]);
     assert_eq!(old.kd, config.kd);
 }
+
+#[test]
+fn a_commanded_walk_reads_the_laws_command_of_the_plan_and_no_exteroception() {
+    use tinker_controller::TickConfig;
+    use tinker_controller::observation::{COMMANDED_DIM, EXTERO_START, ObservationLayout};
+    use tinker_controller::walk_command::WalkCommand;
+    use tinker_shared::messages::state_flags;
+    // The ball 1 m ahead and to the left, the attacked goal beyond it.
+    let scene = |k| {
+        let mut s = standing(k);
+        s.flags |= state_flags::BALL_VALID;
+        s.ball_position = [1.0, 0.4];
+        s.target_goal = [4.0, 0.0];
+        s.own_goal = [-2.0, 0.0];
+        s
+    };
+    let config = TickConfig::default();
+    let (plan, seen) = plan_and_observation(config.clone(), ObservationLayout::Commanded, scene);
+    let want = config.walk.command(&plan, [1.0, 0.4]);
+    assert_ne!(want, WalkCommand::default(), "the ball is to be walked to");
+    assert_eq!(
+        seen[EXTERO_START..COMMANDED_DIM],
+        [want.forward as f32, want.lateral as f32, want.turn as f32]
+    );
+    assert!(
+        seen[COMMANDED_DIM..].iter().all(|v| *v == 0.0),
+        "no ball, goals or plan block"
+    );
+}
+
+#[test]
+fn a_commanded_walk_follows_a_given_command_clamped_and_stands_without_a_ball() {
+    use tinker_controller::TickConfig;
+    use tinker_controller::observation::{EXTERO_START, ObservationLayout};
+    use tinker_controller::walk_command::WalkCommand;
+    let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let walk = Seeing {
+        layout: ObservationLayout::Commanded,
+        seen: seen.clone(),
+    };
+    let mut c = tinker_controller::Controller::new(
+        TickConfig::default(),
+        Box::new(walk),
+        Box::new(tinker_controller::ZeroPolicy),
+    );
+    // No ball seen, no command given: stand (step) in place.
+    for k in 1..=3 {
+        tick(&mut c, &standing(k));
+    }
+    assert_eq!(c.last_walk_command(), Some(WalkCommand::default()));
+    assert_eq!(
+        seen.lock().unwrap()[EXTERO_START..EXTERO_START + 3],
+        [0.0; 3]
+    );
+    // A trainer's command, beyond the range on every axis and one part not finite.
+    c.set_walk_command(Some(WalkCommand {
+        forward: 2.0,
+        lateral: -1.0,
+        turn: f64::NAN,
+    }));
+    tick(&mut c, &standing(4));
+    let range = TickConfig::default().walk.range;
+    let got = c.last_walk_command().expect("a commanded network read one");
+    assert_eq!(
+        (got.forward, got.lateral, got.turn),
+        (range.forward_max, -range.lateral_max, 0.0)
+    );
+    assert_eq!(
+        seen.lock().unwrap()[EXTERO_START..EXTERO_START + 3],
+        [got.forward as f32, got.lateral as f32, 0.0]
+    );
+}

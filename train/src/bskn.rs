@@ -16,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use tinker_controller::getup::GetUp;
 use tinker_controller::observation::gravity_in_body;
 use tinker_controller::plan::{PlanConfig, Scene, field_plan};
-use tinker_controller::posture::{FALL_HEIGHT_M, Posture, PostureFsm, RiseRule, is_fallen_raw};
+use tinker_controller::posture::{FALL_HEIGHT_M, RiseRule, is_fallen_raw};
 use tinker_controller::{Policy, TickConfig};
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::soccer::field::ground_distance;
@@ -25,6 +25,7 @@ use tinker_sim::{FieldSpec, GoalSide, SimWorld};
 
 use crate::env::{Outcome, Task};
 use crate::frn::lying;
+use crate::handover::HandOver;
 use crate::opponent::Opponent;
 use crate::starts::{random_ball, random_robot, robot_by_a_wall, weighted_corner_ball};
 
@@ -123,10 +124,6 @@ pub struct BsknEpisode {
     pub getup: bool,
 }
 
-/// Steps a get-up start waits for the FRN to hand the robot over before it gives up (the
-/// recovery evaluation's 10 s).
-const GETUP_LIMIT_STEPS: u32 = 1000;
-
 pub struct BsknTask {
     pub field: FieldSpec,
     pub weights: BsknWeights,
@@ -165,9 +162,8 @@ pub struct BsknTask {
     pub randomizer: Option<Randomizer>,
     /// The randomiser's own stream (pushes come between resets), seeded from the episode's.
     randomizer_rng: ChaCha8Rng,
-    /// Get-up start: the controller's own posture state machine, fed as the tick feeds it
-    /// (None once handed over, and in standing starts).
-    getting_up: Option<PostureFsm>,
+    /// This episode's hand-over from the FRN (a standing start: none to wait for).
+    getting_up: HandOver,
     steps: u32,
     /// Distance to the seek point after the previous step, m.
     previous_seek: f64,
@@ -193,7 +189,7 @@ impl BsknTask {
             plan: None,
             randomizer: None,
             randomizer_rng: ChaCha8Rng::seed_from_u64(0),
-            getting_up: None,
+            getting_up: HandOver::standing(),
             steps: 0,
             previous_seek: 0.0,
             episode: BsknEpisode::default(),
@@ -280,7 +276,11 @@ impl Task for BsknTask {
         } else {
             world.place(&robot);
         }
-        self.getting_up = getup.then_some(PostureFsm::new(Posture::Fallen));
+        self.getting_up = if getup {
+            HandOver::lying()
+        } else {
+            HandOver::standing()
+        };
         self.steps = 0;
         if let Some(r) = &mut self.randomizer {
             self.randomizer_rng = ChaCha8Rng::seed_from_u64(rng.random());
@@ -326,22 +326,11 @@ impl Task for BsknTask {
         let target = GoalSide::attacked_by(0);
         let goal = self.field.goal_centre(target);
         self.steps += 1;
-        if let Some(fsm) = &mut self.getting_up {
-            // The FRN's part: nothing is rewarded or judged until the FSM hands over (by the
-            // controller's rise rule).
-            if !fsm.update(self.rise.raw_fallen(fsm.state(), q, z)) {
-                let gave_up = self.steps >= GETUP_LIMIT_STEPS;
-                return (
-                    0.0,
-                    if gave_up {
-                        Outcome::Failure
-                    } else {
-                        Outcome::Continue
-                    },
-                );
-            }
-            self.getting_up = None;
-            self.previous_seek = ground_distance(me, self.seek_point(b, goal));
+        match self.getting_up.waiting(&self.rise, q, z, self.steps) {
+            // The FRN's part: nothing is rewarded or judged until the FSM hands over.
+            Err(outcome) => return (0.0, outcome),
+            Ok(true) => self.previous_seek = ground_distance(me, self.seek_point(b, goal)),
+            Ok(false) => {}
         }
         let e = &mut self.episode;
         let d_goal = ground_distance(b, goal);

@@ -13,6 +13,7 @@ use tinker_controller::observation::{OBS_DIM, ObservationLayout};
 use tinker_controller::oscillator;
 use tinker_controller::plan::PlanConfig;
 use tinker_controller::posture::is_fallen_raw;
+use tinker_controller::walk_command::WalkCommand;
 use tinker_controller::{Controller, Policy, TickConfig, TickInput, ZeroPolicy};
 use tinker_shared::NUM_JOINTS;
 use tinker_shared::messages::{JointCommand, WirePosture};
@@ -178,6 +179,11 @@ pub trait Task: Send {
     /// Success: the episode ends (terminal) once the posture FSM has said standing this many
     /// ticks in a row.
     fn success_hold_ticks(&self) -> Option<u32> {
+        None
+    }
+    /// The walk command a commanded network is given this tick, in place of the law's
+    /// (`tinker_controller::walk_command`; none by default: the tick's own, of its plan).
+    fn walk_command(&mut self, _world: &SimWorld) -> Option<WalkCommand> {
         None
     }
     /// Called when an episode ends, before the next reset.
@@ -375,6 +381,9 @@ impl<T: Task> Env<T> {
     fn advance(&mut self) {
         let calls = self.sampler.lock().expect("sampler lock").calls;
         self.tick += 1;
+        if let Some(command) = self.task.walk_command(&self.world) {
+            self.controller.set_walk_command(Some(command));
+        }
         let cmd = control(&mut self.controller, &mut self.world, self.tick);
         self.task.before_step(&mut self.world, self.step);
         step_world(&mut self.world);

@@ -68,7 +68,10 @@ fn wrong_shape_fails_with_the_expected_shape_named() {
         Err(e) => e.to_string(),
         Ok(_) => panic!("a 58 -> 7 network must be refused"),
     };
-    assert!(err.contains("[1, 58] or [1, 68] to [1, 10]"), "{err}");
+    assert!(
+        err.contains("[1, 58], [1, 68] or [1, 44] to [1, 10]"),
+        "{err}"
+    );
     assert!(err.contains("wrong.onnx"), "{err}");
 }
 

@@ -30,6 +30,12 @@ fn style(kind: CurveKind) -> Style {
             y_desc: "mean reward per step",
             secondary: (7, "share of episodes scoring"),
         },
+        CurveKind::Walk => Style {
+            title: "Commanded walk training: mean reward per step and fall rate",
+            runs_title: "Commanded walk training runs",
+            y_desc: "mean reward per step",
+            secondary: (7, "share of episodes ending in a fall"),
+        },
     }
 }
 

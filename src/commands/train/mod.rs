@@ -1,10 +1,11 @@
-//! `tinker train frn|bskn|curve`: the options every run takes, turned into the trainer's
+//! `tinker train frn|bskn|walk|curve`: the options every run takes, turned into the trainer's
 //! [`RunOptions`], and the progress bar and curve pictures of a run. The loop itself is
-//! `tinker_train::run`'s; each network's own options in `frn.rs` and `bskn.rs`.
+//! `tinker_train::run`'s; each network's own options in `frn.rs`, `bskn.rs` and `walk.rs`.
 
 mod bskn;
 mod curve;
 mod frn;
+mod walk;
 
 use std::path::PathBuf;
 
@@ -21,6 +22,9 @@ pub enum Train {
     Frn(frn::FrnArgs),
     /// The ball-seeking-and-kicking network (BSKN).
     Bskn(bskn::BsknArgs),
+    /// A walking network that follows walk commands (forward, sideways, turn), which the
+    /// tick makes of the plan: it plays in the BSKN's slot.
+    Walk(walk::WalkArgs),
     /// Redraw a training curve PNG from its CSV (FRN or BSKN; e.g. after trimming or merging
     /// runs), or with --with draw several runs' rewards on one figure.
     Curve {
@@ -139,6 +143,7 @@ pub fn run(cmd: Train) -> anyhow::Result<()> {
     match cmd {
         Train::Frn(args) => frn::run(args),
         Train::Bskn(args) => bskn::run(args),
+        Train::Walk(args) => walk::run(args),
         Train::Curve { csv, png, with } => {
             let png = png.unwrap_or_else(|| csv.with_extension("png"));
             let text = std::fs::read_to_string(&csv)

@@ -12,14 +12,19 @@
 pub enum CurveKind {
     Frn,
     Bskn,
+    Walk,
 }
 
 impl CurveKind {
-    /// The kind of a curve from its text: the BSKN's has a goal-rate column, the FRN's none.
+    /// The kind of a curve from its text: the BSKN's has a goal-rate column, the walk's a
+    /// speed-error one, the FRN's neither.
     pub fn of(text: &str) -> Self {
         let header = text.lines().next().unwrap_or_default();
-        if header.split(',').any(|column| column == "goal_rate") {
+        let has = |name: &str| header.split(',').any(|column| column == name);
+        if has("goal_rate") {
             CurveKind::Bskn
+        } else if has("speed_error_m_s") {
+            CurveKind::Walk
         } else {
             CurveKind::Frn
         }

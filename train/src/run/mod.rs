@@ -8,6 +8,7 @@
 pub mod bskn;
 pub mod curve;
 pub mod frn;
+pub mod walk;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -325,14 +326,22 @@ pub(crate) fn trainer<T: Task>(
         ppo.observation = ObservationLayout::Base;
     }
     if let Some((path, policy)) = &init {
+        let base_under_plan =
+            observation == ObservationLayout::Planned && policy.layout() == ObservationLayout::Base;
         ensure(
-            policy.layout() == observation || policy.layout() == ObservationLayout::Base,
-            || {
-                format!(
+            policy.layout() == observation || base_under_plan,
+            || match (policy.layout(), observation) {
+                (ObservationLayout::Planned, ObservationLayout::Base) => format!(
                     "--init-policy {} reads the plan block ({} inputs): train it with --plan",
                     path.display(),
                     policy.inputs()
-                )
+                ),
+                (layout, _) => format!(
+                    "--init-policy {} reads {} inputs ({layout:?}); this network reads {} ({observation:?})",
+                    path.display(),
+                    policy.inputs(),
+                    observation.dim()
+                ),
             },
         )?;
         ppo.observation = policy.layout();

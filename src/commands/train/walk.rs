@@ -1,0 +1,62 @@
+//! `tinker train walk`: the commanded walking network.
+
+use std::path::PathBuf;
+
+use tinker_train::randomize::Randomization;
+use tinker_train::run::walk::{WalkOptions, train_walk};
+
+use super::{CommonArgs, on_terminal};
+
+#[derive(clap::Args, Debug)]
+pub struct WalkArgs {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// Share of episodes commanded by the runtime's law from the plan toward the ball (the
+    /// rest draw random commands; see train/src/walk.rs).
+    #[arg(long, default_value_t = 0.5)]
+    law_share: f64,
+    /// Share of the starts with the robot 0.2–0.4 m from a wall.
+    #[arg(long, default_value_t = 0.25)]
+    wall_start_share: f64,
+    /// Share of the environments with an opponent robot on the field (the frozen runtime stack
+    /// of --opponent-bskn and --opponent-frn).
+    #[arg(long, default_value_t = 1.0 / 3.0)]
+    opponent_share: f64,
+    /// The opponent's ball-seeking policy (default: the shipped BSKN; a plain-MLP ONNX).
+    #[arg(long)]
+    opponent_bskn: Option<PathBuf>,
+    /// The opponent's fall-recovery policy (default: the shipped FRN; a plain-MLP ONNX).
+    #[arg(long)]
+    opponent_frn: Option<PathBuf>,
+    /// Share of episodes that start lying: the frozen --frn gets the robot up and hands it over
+    /// as the runtime does, and the episode begins there.
+    #[arg(long, default_value_t = 0.25)]
+    getup_share: f64,
+    /// The fall-recovery policy of the get-up starts (default: the shipped FRN).
+    #[arg(long)]
+    frn: Option<PathBuf>,
+    /// Price of a fall, paid on the step that ends the episode (default: WalkWeights'; see
+    /// train/src/walk.rs).
+    #[arg(long)]
+    fall_penalty: Option<f64>,
+    /// Train on the nominal world only (default: the robot's own randomisation, pushes
+    /// included; see docs/training.md "Domain randomisation").
+    #[arg(long)]
+    nominal: bool,
+}
+
+pub(super) fn run(args: WalkArgs) -> anyhow::Result<()> {
+    let options = WalkOptions {
+        law_share: args.law_share,
+        wall_start_share: args.wall_start_share,
+        opponent_share: args.opponent_share,
+        opponent_bskn: args.opponent_bskn,
+        opponent_frn: args.opponent_frn,
+        getup_share: args.getup_share,
+        frn: args.frn,
+        fall_penalty: args.fall_penalty,
+        randomize: (!args.nominal).then(Randomization::default),
+        ..WalkOptions::new(args.common.options()?)
+    };
+    on_terminal(|terminal| train_walk(&options, terminal))
+}
