@@ -66,9 +66,12 @@ pub struct CommandLaw {
     pub near_m: f64,
     /// Speed per metre of distance to the point when near (a proportional step).
     pub step_gain: f64,
-    /// Forward speed through the ball once aligned behind it (a step through, not a lunge).
+    /// Forward speed through the ball once aligned behind it and near it (a step through, not
+    /// a lunge); farther off the robot walks at full speed.
     pub kick_speed: f64,
-    /// Sideways speed per metre of the ball's offset from straight ahead while kicking.
+    /// Kicking, the robot walks at the point this far past the ball on the kick line.
+    pub kick_through_m: f64,
+    /// Sideways speed per metre of the ball's offset from straight ahead while kicking near it.
     pub kick_lateral_gain: f64,
 }
 
@@ -81,6 +84,7 @@ impl Default for CommandLaw {
             near_m: 0.25,
             step_gain: 1.0,
             kick_speed: 0.25,
+            kick_through_m: 0.5,
             kick_lateral_gain: 1.5,
         }
     }
@@ -96,12 +100,33 @@ impl CommandLaw {
     pub fn command(&self, plan: &Plan, ball: [f64; 2]) -> WalkCommand {
         let kick_heading = bearing(plan.kick_dir);
         let c = match plan.phase {
-            Phase::Kick => WalkCommand {
-                // Slower the more the robot must still turn onto the line.
-                forward: self.kick_speed * kick_heading.cos().max(0.0),
-                lateral: self.kick_lateral_gain * ball[1],
-                turn: self.turn_gain * kick_heading,
-            },
+            Phase::Kick => {
+                // Walk at a point past the ball on the kick line: from behind the ball that is
+                // through it, along the line, and its bearing stays steady as the ball comes
+                // under the feet (the ball's own does not).
+                let aim = [
+                    ball[0] + self.kick_through_m * plan.kick_dir[0],
+                    ball[1] + self.kick_through_m * plan.kick_dir[1],
+                ];
+                let to_aim = bearing(aim);
+                let near = ball[0].hypot(ball[1]) < self.far_m;
+                let speed = if near {
+                    self.kick_speed
+                } else {
+                    self.range.forward_max
+                };
+                WalkCommand {
+                    // Slower the more the robot must still turn onto the line.
+                    forward: speed * to_aim.cos().max(0.0).powi(2),
+                    // Near the ball, a step to the side keeps it in front of the robot.
+                    lateral: if near {
+                        self.kick_lateral_gain * ball[1]
+                    } else {
+                        0.0
+                    },
+                    turn: self.turn_gain * to_aim,
+                }
+            }
             Phase::Approach | Phase::GoAround | Phase::GiveWay => {
                 let p = plan.target;
                 let distance = p[0].hypot(p[1]);
@@ -185,13 +210,39 @@ mod tests {
     #[test]
     fn kicking_walks_through_the_ball_and_keeps_it_ahead() {
         let law = CommandLaw::default();
+        let c = law.command(&plan(Phase::Kick, [0.3, 0.0], [1.0, 0.0]), [0.3, 0.0]);
+        assert_eq!(
+            c,
+            WalkCommand {
+                forward: law.kick_speed,
+                lateral: 0.0,
+                turn: 0.0
+            }
+        );
+        // The ball a little to the left: step left, turn a little toward the line past it.
         let c = law.command(&plan(Phase::Kick, [0.3, 0.05], [1.0, 0.0]), [0.3, 0.05]);
-        assert_eq!(c.forward, law.kick_speed);
-        assert!(c.lateral > 0.0 && c.turn == 0.0, "{c:?}");
+        assert!(
+            c.lateral > 0.0 && c.turn > 0.0 && c.forward <= law.kick_speed,
+            "{c:?}"
+        );
         // Kick line to the left: turn onto it, slower.
         let d = [0.8f64.cos(), 0.8f64.sin()];
         let c = law.command(&plan(Phase::Kick, [0.3, 0.0], d), [0.3, 0.0]);
         assert!(c.turn > 0.0 && c.forward < law.kick_speed, "{c:?}");
+    }
+
+    #[test]
+    fn kicking_from_afar_walks_at_the_ball_not_along_the_line_beside_it() {
+        let law = CommandLaw::default();
+        // Aligned within the plan's tolerance but 2 m off, facing 70° left of the kick line:
+        // the ball is to the right; turn right toward it at full speed once facing it.
+        let yaw = 70f64.to_radians();
+        let ball = [2.0 * (-yaw).cos(), 2.0 * (-yaw).sin() + 0.3];
+        let d = [(-yaw).cos(), (-yaw).sin()];
+        let c = law.command(&plan(Phase::Kick, ball, d), ball);
+        assert!(c.turn < -0.9 && c.lateral == 0.0, "{c:?}");
+        let ahead = law.command(&plan(Phase::Kick, [2.0, 0.0], [1.0, 0.0]), [2.0, 0.0]);
+        assert_eq!(ahead.forward, law.range.forward_max);
     }
 
     #[test]

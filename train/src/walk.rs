@@ -55,7 +55,7 @@ impl Default for WalkWeights {
     fn default() -> Self {
         Self {
             speed: 1.5,
-            turn: 0.75,
+            turn: 1.0,
             stability: 0.5,
             efficiency: 0.02,
             alive: 0.5,
@@ -67,8 +67,9 @@ impl Default for WalkWeights {
 
 /// Width of the speed term's Gaussian, m/s: 0.1 m/s off pays 61 %.
 const SPEED_SIGMA: f64 = 0.14;
-/// Width of the turn term's Gaussian, rad/s.
-const TURN_SIGMA: f64 = 0.3;
+/// Width of the turn term's Gaussian, rad/s (legged_gym's 0.5: at 0.3 a robot 0.5 rad/s off
+/// was paid 6 %, too little for the gradient to lead it to turn).
+const TURN_SIGMA: f64 = 0.5;
 /// Time constant of the velocity average the terms judge, s (the stride is 0.6 s: the sway
 /// within it is not an error).
 const AVERAGE_S: f64 = 0.3;
