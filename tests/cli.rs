@@ -297,6 +297,10 @@ fn a_reward_price_weight_or_learning_rate_out_of_range_is_refused() {
         ("frn", "--friction-range", "0,1"),
         ("frn", "--friction-range", "2,1"),
         ("frn", "--friction-range", "0.5,inf"),
+        ("walk", "--kick-weight", "11"),
+        ("walk", "--fall-penalty", "NaN"),
+        ("walk", "--law-share", "2"),
+        ("walk", "--getup-share", "-0.5"),
     ] {
         let given = format!("{option}={value}");
         let out = tinker(&["train", task, &given, "--steps", "100"]);

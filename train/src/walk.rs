@@ -14,7 +14,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::getup::GetUp;
 use tinker_controller::observation::gravity_in_body;
-use tinker_controller::plan::{Plan, PlanConfig, Scene, field_plan};
+use tinker_controller::plan::{Phase, Plan, PlanConfig, Scene, field_plan};
 use tinker_controller::posture::{FALL_HEIGHT_M, RiseRule, is_fallen_raw};
 use tinker_controller::walk_command::{CommandLaw, WalkCommand};
 use tinker_controller::{Policy, TickConfig};
@@ -47,6 +47,9 @@ pub struct WalkWeights {
     /// R_height = −height·clamp((0.26 − z) / (0.26 − 0.22), 0, 1): the price on sinking
     /// toward the fall line (the BSKN's height term).
     pub height: f64,
+    /// R_kick = kick·clamp(ball velocity along the plan's kick direction, 0, 1.5), paid while
+    /// the law has the robot in the plan's `Kick` (the BSKN's kick term; 0: off).
+    pub kick: f64,
     /// Paid (negative) on the step that ends the episode with a fall.
     pub fall: f64,
 }
@@ -60,6 +63,7 @@ impl Default for WalkWeights {
             efficiency: 0.02,
             alive: 0.5,
             height: 1.0,
+            kick: 0.0,
             fall: 20.0,
         }
     }
@@ -126,6 +130,8 @@ pub struct WalkTask {
     /// The task's own stream (commands, pushes, ball replacements), seeded from the episode's.
     rng: ChaCha8Rng,
     command: WalkCommand,
+    /// The plan's kick direction (field frame) while the law has the robot in `Kick`.
+    kicking: Option<[f64; 2]>,
     /// Steps until the next random command.
     hold_left: u32,
     /// The velocity average: forward, sideways (heading frame), yaw rate.
@@ -155,6 +161,7 @@ impl WalkTask {
             steps: 0,
             rng: ChaCha8Rng::seed_from_u64(0),
             command: WalkCommand::default(),
+            kicking: None,
             hold_left: 0,
             average: [0.0; 3],
             ball_start_goal_distance: 0.0,
@@ -191,7 +198,7 @@ impl WalkTask {
 
     /// The law's command for robot 0 now, from the truth (the runtime's is from its
     /// perception): the plan in the field's frame, turned into the robot's heading frame.
-    fn law_command(&self, world: &SimWorld) -> WalkCommand {
+    fn law_command(&mut self, world: &SimWorld) -> WalkCommand {
         let Some(ball) = world.ball() else {
             return WalkCommand::default();
         };
@@ -219,6 +226,7 @@ impl WalkTask {
             approach: local(p.approach),
             target: local(p.target),
         };
+        self.kicking = (p.phase == Phase::Kick).then_some(p.kick_dir);
         self.law.command(&seen, local(b))
     }
 
@@ -266,6 +274,7 @@ impl Task for WalkTask {
         self.dt = world.config().physics.dt;
         self.hold_left = 0;
         self.command = WalkCommand::default();
+        self.kicking = None;
         self.average = [0.0; 3];
         self.ball_start_goal_distance = self.ball_goal_distance(ball);
         self.episode = WalkEpisode {
@@ -344,6 +353,12 @@ impl Task for WalkTask {
         e.speed_error += speed_error;
         e.turn_error += turn_error;
         e.shot |= gain >= crate::bskn::SHOT_GAIN_M;
+        let kick_speed = match (self.kicking, world.ball()) {
+            (Some(d), Some(ball)) => {
+                (ball.velocity[0] * d[0] + ball.velocity[1] * d[1]).clamp(0.0, 1.5)
+            }
+            _ => 0.0,
+        };
         let g = gravity_in_body(q);
         let (pitch, roll) = (g[0].clamp(-1.0, 1.0).asin(), g[1].clamp(-1.0, 1.0).asin());
         let reward = w.speed * (-(speed_error / SPEED_SIGMA).powi(2)).exp()
@@ -351,7 +366,8 @@ impl Task for WalkTask {
             - w.stability * (pitch.abs() + roll.abs())
             - w.efficiency * u.iter().map(|a| a.abs()).sum::<f64>()
             + w.alive
-            - w.height * height_shortfall(z);
+            - w.height * height_shortfall(z)
+            + w.kick * kick_speed;
         (reward.max(0.0) as f32, Outcome::Continue)
     }
 

@@ -39,6 +39,10 @@ pub struct WalkArgs {
     /// train/src/walk.rs).
     #[arg(long)]
     fall_penalty: Option<f64>,
+    /// Weight of the kick term: this much per m/s of ball speed along the plan's kick
+    /// direction while the law has the robot kicking (default 0: off; the BSKN's is 3).
+    #[arg(long)]
+    kick_weight: Option<f64>,
     /// Train on the nominal world only (default: the robot's own randomisation, pushes
     /// included; see docs/training.md "Domain randomisation").
     #[arg(long)]
@@ -55,6 +59,7 @@ pub(super) fn run(args: WalkArgs) -> anyhow::Result<()> {
         getup_share: args.getup_share,
         frn: args.frn,
         fall_penalty: args.fall_penalty,
+        kick_weight: args.kick_weight,
         randomize: (!args.nominal).then(Randomization::default),
         ..WalkOptions::new(args.common.options()?)
     };

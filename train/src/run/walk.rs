@@ -41,6 +41,8 @@ pub struct WalkOptions {
     pub frn: Option<PathBuf>,
     /// The price of a fall (None: [`WalkWeights::default`]'s).
     pub fall_penalty: Option<f64>,
+    /// The kick term's weight (None: off).
+    pub kick_weight: Option<f64>,
     /// Domain randomisation of the learner (None: the nominal world).
     pub randomize: Option<Randomization>,
 }
@@ -60,6 +62,7 @@ impl WalkOptions {
             getup_share: 0.25,
             frn: None,
             fall_penalty: None,
+            kick_weight: None,
             randomize: Some(Randomization::default()),
         }
     }
@@ -126,6 +129,8 @@ impl Run<WalkTask> for WalkRun {
 
 /// Largest price of a fall.
 const MAX_PRICE: f64 = 200.0;
+/// Largest weight of the kick term (at 10 a ball at 1.5 m/s outpays everything else fivefold).
+const MAX_KICK_WEIGHT: f64 = 10.0;
 
 /// Trains the commanded walk as `options` say; returns what the run did.
 pub fn train_walk(
@@ -155,6 +160,13 @@ pub fn train_walk(
             || format!("--fall-penalty must be in [0, {MAX_PRICE}], got {fall}"),
         )?;
         weights.fall = fall;
+    }
+    if let Some(kick) = args.kick_weight {
+        ensure(
+            kick.is_finite() && (0.0..=MAX_KICK_WEIGHT).contains(&kick),
+            || format!("--kick-weight must be in [0, {MAX_KICK_WEIGHT}], got {kick}"),
+        )?;
+        weights.kick = kick;
     }
     let field = FieldSpec::default();
     let load = |given: &Option<PathBuf>, default: &str| {
