@@ -303,6 +303,8 @@ fn train_walk_smoke_writes_a_commanded_walk_that_plays_a_match() {
         "--bskn",
         out.to_str().unwrap(),
         "--json",
+        "--robot",
+        "walk-smoke",
     ]);
     let report: serde_json::Value = serde_json::from_slice(&report.stdout).unwrap();
     assert_eq!(report["sim_exit"], "ok", "{report}");

@@ -25,7 +25,7 @@ use tinker_sim::{FieldSpec, GoalSide, SimWorld};
 
 use crate::env::{Outcome, Task};
 use crate::frn::lying;
-use crate::handover::HandOver;
+use crate::handover::{HandOver, walking_tick};
 use crate::opponent::Opponent;
 use crate::starts::{random_ball, random_robot, robot_by_a_wall, weighted_corner_ball};
 
@@ -407,10 +407,7 @@ impl Task for BsknTask {
     }
 
     fn tick_config(&self) -> TickConfig {
-        self.get_up.onto(TickConfig {
-            rise: self.rise,
-            ..TickConfig::walking()
-        })
+        walking_tick(self.rise, self.get_up)
     }
 
     fn plan(&self) -> Option<PlanConfig> {

@@ -5,9 +5,21 @@
 //! within the recovery evaluation's 10 s ends the episode. The BSKN's and the walk's tasks
 //! share it: in matches the walking network is handed most robots right after a get-up.
 
+use tinker_controller::TickConfig;
+use tinker_controller::getup::GetUp;
 use tinker_controller::posture::{Posture, PostureFsm, RiseRule};
 
 use crate::env::Outcome;
+
+/// The runtime's tick with a walking network in the standing slot (`TickConfig::walking`), the
+/// FRN run with `get_up` and handing over by `rise`: what a walking network's task and the
+/// training opponent play under.
+pub fn walking_tick(rise: RiseRule, get_up: GetUp) -> TickConfig {
+    get_up.onto(TickConfig {
+        rise,
+        ..TickConfig::walking()
+    })
+}
 
 /// Steps a get-up start waits for the FRN to hand the robot over before it gives up (the
 /// recovery evaluation's 10 s).

@@ -20,6 +20,46 @@ pub const OPPONENT: usize = 1;
 /// enough that an episode does not begin in a collision.
 const START_CLEARANCE: f64 = 0.8;
 
+/// A run's opponents: the frozen policies and the tick they play under, in the first `envs`
+/// environments.
+#[derive(Clone)]
+pub struct Opponents {
+    /// How many environments (the first ones) have an opponent.
+    pub envs: usize,
+    policies: Option<(FrozenPolicy, FrozenPolicy)>,
+    config: TickConfig,
+    plan: Option<PlanConfig>,
+}
+
+impl Opponents {
+    /// The opponents of `envs` environments (none without `policies`), playing on `config`
+    /// with `plan` in front of their BSKN.
+    pub fn new(
+        envs: usize,
+        policies: Option<(FrozenPolicy, FrozenPolicy)>,
+        config: TickConfig,
+        plan: Option<PlanConfig>,
+    ) -> Self {
+        Self {
+            envs: if policies.is_some() { envs } else { 0 },
+            policies,
+            config,
+            plan,
+        }
+    }
+
+    /// Environment `i`'s opponent, if it has one.
+    pub fn for_env(&self, i: usize) -> Option<Opponent> {
+        let (bskn, frn) = self.policies.as_ref().filter(|_| i < self.envs)?;
+        Some(Opponent::new(
+            bskn.clone(),
+            frn.clone(),
+            self.config.clone(),
+            self.plan,
+        ))
+    }
+}
+
 /// The frozen opponent: its policies and a controller of its own, ticked before each physics
 /// step on the readings of robot [`OPPONENT`].
 pub struct Opponent {

@@ -25,7 +25,7 @@ use tinker_sim::{FieldSpec, GoalSide, SimWorld};
 use crate::env::{Outcome, Task};
 use crate::frn::lying;
 use crate::frozen::FrozenPolicy;
-use crate::handover::HandOver;
+use crate::handover::{HandOver, walking_tick};
 use crate::opponent::{OPPONENT, Opponent};
 use crate::randomize::Randomizer;
 use crate::starts::{random_ball, random_robot, robot_by_a_wall};
@@ -372,10 +372,7 @@ impl Task for WalkTask {
     }
 
     fn tick_config(&self) -> TickConfig {
-        self.get_up.onto(TickConfig {
-            rise: self.rise,
-            ..TickConfig::walking()
-        })
+        walking_tick(self.rise, self.get_up)
     }
 
     fn frozen_fallen_policy(&self) -> Option<Box<dyn Policy>> {

@@ -4,18 +4,16 @@
 use std::path::PathBuf;
 
 use crate::frozen::FrozenPolicy;
-use tinker_controller::TickConfig;
 use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, shipped_asset};
 use tinker_sim::{FieldSpec, Placement, Scene};
 
 use super::curve::CurveKind;
 use super::{
-    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ensure, load_frozen, resuming,
-    train_loop, trainer,
+    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ensure, load_frozen,
+    load_opponents, resuming, train_loop, trainer,
 };
 use crate::bskn::{BsknEpisode, BsknTask, BsknWeights};
 use crate::env::{Env, scene_builder};
-use crate::opponent::Opponent;
 use crate::ppo::{IterationStats, Trainer};
 use crate::randomize::{Randomization, Randomizer};
 use tinker_controller::observation::ObservationLayout;
@@ -199,21 +197,19 @@ pub fn train_bskn(
     let load = |given: &Option<PathBuf>, default: &str| -> Result<FrozenPolicy, TrainError> {
         load_frozen(&given.clone().unwrap_or_else(|| shipped_asset(default)))
     };
-    let with_opponent = (common.envs as f64 * args.opponent_share).round() as usize;
-    let opponent = if with_opponent > 0 {
-        Some((
-            load(&args.opponent_bskn, DEFAULT_BSKN)?,
-            load(&args.opponent_frn, DEFAULT_FRN)?,
-        ))
-    } else {
-        None
-    };
     let getup_frn = if args.getup_share > 0.0 {
         Some(load(&args.frn, DEFAULT_FRN)?)
     } else {
         None
     };
     let plan = args.plan.then(PlanConfig::default);
+    let opponents = load_opponents(
+        common,
+        args.opponent_share,
+        &args.opponent_bskn,
+        &args.opponent_frn,
+        plan,
+    )?;
     // std 0.61, as the reference walk and ball-pushing probes.
     let observation = if args.plan {
         ObservationLayout::Planned
@@ -229,16 +225,7 @@ pub fn train_bskn(
         progress,
         |i, sampler| {
             // The first environments have the opponent: robot 1 of a two-robot scene.
-            let opponent = opponent
-                .as_ref()
-                .filter(|_| i < with_opponent)
-                .map(|(bskn, frn)| {
-                    let config = common.get_up.onto(TickConfig {
-                        rise: common.rise,
-                        ..TickConfig::walking()
-                    });
-                    Opponent::new(bskn.clone(), frn.clone(), config, plan)
-                });
+            let opponent = opponents.for_env(i);
             let robots = if opponent.is_some() { 2 } else { 1 };
             let scene = Scene {
                 robots: vec![Placement::default(); robots],

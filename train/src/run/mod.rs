@@ -19,8 +19,12 @@ use tinker_controller::mlp::Mlp;
 use tinker_controller::observation::ObservationLayout;
 
 use crate::frozen::FrozenPolicy;
+use crate::handover::walking_tick;
+use crate::opponent::Opponents;
+use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, shipped_asset};
 use tinker_controller::getup::GetUp;
 use tinker_controller::onnx::{load_mlp, model_doc};
+use tinker_controller::plan::PlanConfig;
 use tinker_controller::posture::RiseRule;
 use tinker_sim::{RobotModel, SimConfig};
 
@@ -612,6 +616,33 @@ pub(crate) fn train_loop<T: Task, R: Run<T>>(
         threads,
         files,
     })
+}
+
+/// The opponents of a run: a share `share` of its environments (rounded), each with the frozen
+/// BSKN and FRN given (default: the shipped ones), on the runtime's walking tick with the run's
+/// rise rule and get-up, `plan` in front of their BSKN.
+pub(crate) fn load_opponents(
+    common: &RunOptions,
+    share: f64,
+    bskn: &Option<PathBuf>,
+    frn: &Option<PathBuf>,
+    plan: Option<PlanConfig>,
+) -> Result<Opponents, TrainError> {
+    let envs = (common.envs as f64 * share).round() as usize;
+    let load = |given: &Option<PathBuf>, default: &str| {
+        load_frozen(&given.clone().unwrap_or_else(|| shipped_asset(default)))
+    };
+    let policies = if envs > 0 {
+        Some((load(bskn, DEFAULT_BSKN)?, load(frn, DEFAULT_FRN)?))
+    } else {
+        None
+    };
+    Ok(Opponents::new(
+        envs,
+        policies,
+        walking_tick(common.rise, common.get_up),
+        plan,
+    ))
 }
 
 /// A frozen policy for a training environment (the other network of a hand-over, an opponent's):

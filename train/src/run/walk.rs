@@ -3,19 +3,17 @@
 
 use std::path::PathBuf;
 
-use tinker_controller::TickConfig;
-use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, shipped_asset};
+use tinker_controller::app::{DEFAULT_FRN, shipped_asset};
 use tinker_controller::observation::ObservationLayout;
 use tinker_controller::plan::PlanConfig;
 use tinker_sim::{FieldSpec, Placement, Scene};
 
 use super::curve::CurveKind;
 use super::{
-    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ensure, load_frozen, resuming,
-    train_loop, trainer,
+    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ensure, load_frozen,
+    load_opponents, resuming, train_loop, trainer,
 };
 use crate::env::{Env, scene_builder};
-use crate::opponent::Opponent;
 use crate::ppo::{IterationStats, Trainer};
 use crate::randomize::{Randomization, Randomizer};
 use crate::walk::{WalkEpisode, WalkTask, WalkWeights};
@@ -177,15 +175,13 @@ pub fn train_walk(
     } else {
         None
     };
-    let with_opponent = (common.envs as f64 * args.opponent_share).round() as usize;
-    let opponent = if with_opponent > 0 {
-        Some((
-            load(&args.opponent_bskn, DEFAULT_BSKN)?,
-            load(&args.opponent_frn, DEFAULT_FRN)?,
-        ))
-    } else {
-        None
-    };
+    let opponents = load_opponents(
+        common,
+        args.opponent_share,
+        &args.opponent_bskn,
+        &args.opponent_frn,
+        Some(PlanConfig::default()),
+    )?;
     let (trainer, steps) = trainer(
         common,
         resuming(common, &files),
@@ -194,21 +190,7 @@ pub fn train_walk(
         ObservationLayout::Commanded,
         progress,
         |i, sampler| {
-            let opponent = opponent
-                .as_ref()
-                .filter(|_| i < with_opponent)
-                .map(|(bskn, frn)| {
-                    let config = common.get_up.onto(TickConfig {
-                        rise: common.rise,
-                        ..TickConfig::walking()
-                    });
-                    Opponent::new(
-                        bskn.clone(),
-                        frn.clone(),
-                        config,
-                        Some(PlanConfig::default()),
-                    )
-                });
+            let opponent = opponents.for_env(i);
             let robots = if opponent.is_some() { 2 } else { 1 };
             let scene = Scene {
                 robots: vec![Placement::default(); robots],
