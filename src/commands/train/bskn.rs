@@ -1,16 +1,16 @@
 //! `tinker train bskn`: the ball-seeking-and-kicking network.
 
-use std::path::PathBuf;
-
 use tinker_train::randomize::Randomization;
 use tinker_train::run::bskn::{BsknOptions, train_bskn};
 
-use super::{CommonArgs, on_terminal};
+use super::{CommonArgs, FieldArgs, on_terminal};
 
 #[derive(clap::Args, Debug)]
 pub struct BsknArgs {
     #[command(flatten)]
     common: CommonArgs,
+    #[command(flatten)]
+    field: FieldArgs,
     /// Share of episodes with the ball within 0.3 m of a corner.
     #[arg(long, default_value_t = 1.0 / 3.0)]
     corner_share: f64,
@@ -22,24 +22,6 @@ pub struct BsknArgs {
     /// 0.4 m in, as the shipped run; get-up starts always stay 0.4 m in).
     #[arg(long, default_value_t = 0.0)]
     wall_start_share: f64,
-    /// Share of the environments with an opponent robot on the field (the frozen runtime stack
-    /// of --opponent-bskn and --opponent-frn, attacking the other goal).
-    #[arg(long, default_value_t = 1.0 / 3.0)]
-    opponent_share: f64,
-    /// The opponent's ball-seeking policy (default: the shipped BSKN; a plain-MLP ONNX).
-    #[arg(long)]
-    opponent_bskn: Option<PathBuf>,
-    /// The opponent's fall-recovery policy (default: the shipped FRN; a plain-MLP ONNX).
-    #[arg(long)]
-    opponent_frn: Option<PathBuf>,
-    /// Share of episodes that start lying: the frozen --frn gets the robot up and hands it over
-    /// as the runtime does, and the episode begins there (see train/src/bskn.rs).
-    #[arg(long, default_value_t = 0.25)]
-    getup_share: f64,
-    /// The fall-recovery policy of the get-up starts (default: the shipped FRN; a plain-MLP
-    /// ONNX).
-    #[arg(long)]
-    frn: Option<PathBuf>,
     /// Price of a fall, paid on the step that ends the episode (default: BsknWeights'; see
     /// train/src/bskn.rs).
     #[arg(long)]
@@ -78,11 +60,11 @@ pub(super) fn run(args: BsknArgs) -> anyhow::Result<()> {
         corner_share: args.corner_share,
         attacked_corner_share: args.attacked_corner_share,
         wall_start_share: args.wall_start_share,
-        opponent_share: args.opponent_share,
-        opponent_bskn: args.opponent_bskn,
-        opponent_frn: args.opponent_frn,
-        getup_share: args.getup_share,
-        frn: args.frn,
+        opponent_share: args.field.opponent_share,
+        opponent_bskn: args.field.opponent_bskn,
+        opponent_frn: args.field.opponent_frn,
+        getup_share: args.field.getup_share,
+        frn: args.field.frn,
         fall_penalty: args.fall_penalty,
         own_goal_penalty: args.own_goal_penalty,
         seek_clearance: args.seek_clearance,

@@ -39,6 +39,30 @@ pub enum Train {
     },
 }
 
+/// The second robot of a walking network's training field, and the get-up starts: what the
+/// BSKN's and the walk's runs both take.
+#[derive(clap::Args, Debug)]
+pub struct FieldArgs {
+    /// Share of the environments with an opponent robot on the field (the frozen runtime stack
+    /// of --opponent-bskn and --opponent-frn, attacking the other goal).
+    #[arg(long, default_value_t = 1.0 / 3.0)]
+    opponent_share: f64,
+    /// The opponent's ball-seeking policy (default: the shipped BSKN; a plain-MLP ONNX).
+    #[arg(long)]
+    opponent_bskn: Option<PathBuf>,
+    /// The opponent's fall-recovery policy (default: the shipped FRN; a plain-MLP ONNX).
+    #[arg(long)]
+    opponent_frn: Option<PathBuf>,
+    /// Share of episodes that start lying: the frozen --frn gets the robot up and hands it over
+    /// as the runtime does, and the episode begins there (train/src/handover.rs).
+    #[arg(long, default_value_t = 0.25)]
+    getup_share: f64,
+    /// The fall-recovery policy of the get-up starts (default: the shipped FRN; a plain-MLP
+    /// ONNX).
+    #[arg(long)]
+    frn: Option<PathBuf>,
+}
+
 /// What every training run takes.
 #[derive(clap::Args, Debug)]
 pub struct CommonArgs {

@@ -1,16 +1,16 @@
 //! `tinker train walk`: the commanded walking network.
 
-use std::path::PathBuf;
-
 use tinker_train::randomize::Randomization;
 use tinker_train::run::walk::{WalkOptions, train_walk};
 
-use super::{CommonArgs, on_terminal};
+use super::{CommonArgs, FieldArgs, on_terminal};
 
 #[derive(clap::Args, Debug)]
 pub struct WalkArgs {
     #[command(flatten)]
     common: CommonArgs,
+    #[command(flatten)]
+    field: FieldArgs,
     /// Share of episodes commanded by the runtime's law from the plan toward the ball (the
     /// rest draw random commands; see train/src/walk.rs).
     #[arg(long, default_value_t = 0.5)]
@@ -18,23 +18,6 @@ pub struct WalkArgs {
     /// Share of the starts with the robot 0.2–0.4 m from a wall.
     #[arg(long, default_value_t = 0.25)]
     wall_start_share: f64,
-    /// Share of the environments with an opponent robot on the field (the frozen runtime stack
-    /// of --opponent-bskn and --opponent-frn).
-    #[arg(long, default_value_t = 1.0 / 3.0)]
-    opponent_share: f64,
-    /// The opponent's ball-seeking policy (default: the shipped BSKN; a plain-MLP ONNX).
-    #[arg(long)]
-    opponent_bskn: Option<PathBuf>,
-    /// The opponent's fall-recovery policy (default: the shipped FRN; a plain-MLP ONNX).
-    #[arg(long)]
-    opponent_frn: Option<PathBuf>,
-    /// Share of episodes that start lying: the frozen --frn gets the robot up and hands it over
-    /// as the runtime does, and the episode begins there.
-    #[arg(long, default_value_t = 0.25)]
-    getup_share: f64,
-    /// The fall-recovery policy of the get-up starts (default: the shipped FRN).
-    #[arg(long)]
-    frn: Option<PathBuf>,
     /// Price of a fall, paid on the step that ends the episode (default: WalkWeights'; see
     /// train/src/walk.rs).
     #[arg(long)]
@@ -53,11 +36,11 @@ pub(super) fn run(args: WalkArgs) -> anyhow::Result<()> {
     let options = WalkOptions {
         law_share: args.law_share,
         wall_start_share: args.wall_start_share,
-        opponent_share: args.opponent_share,
-        opponent_bskn: args.opponent_bskn,
-        opponent_frn: args.opponent_frn,
-        getup_share: args.getup_share,
-        frn: args.frn,
+        opponent_share: args.field.opponent_share,
+        opponent_bskn: args.field.opponent_bskn,
+        opponent_frn: args.field.opponent_frn,
+        getup_share: args.field.getup_share,
+        frn: args.field.frn,
         fall_penalty: args.fall_penalty,
         kick_weight: args.kick_weight,
         randomize: (!args.nominal).then(Randomization::default),

@@ -9,8 +9,8 @@ use tinker_sim::{FieldSpec, Placement, Scene};
 
 use super::curve::CurveKind;
 use super::{
-    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ensure, load_frozen,
-    load_opponents, resuming, train_loop, trainer,
+    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ended_episodes, ensure,
+    load_frozen, load_opponents, resuming, train_loop, trainer,
 };
 use crate::bskn::{BsknEpisode, BsknTask, BsknWeights};
 use crate::env::{Env, scene_builder};
@@ -89,14 +89,7 @@ impl Run<BsknTask> for BsknRun {
         trainer: &mut Trainer<BsknTask>,
         stats: &IterationStats,
     ) -> (String, String) {
-        let episodes: Vec<_> = trainer
-            .envs
-            .iter_mut()
-            .flat_map(|e| {
-                e.outcomes.clear();
-                std::mem::take(&mut e.task.ended)
-            })
-            .collect();
+        let episodes = ended_episodes(trainer, |task| &mut task.ended);
         let n = episodes.len().max(1) as f64;
         let rate =
             |f: &dyn Fn(&BsknEpisode) -> bool| episodes.iter().filter(|e| f(e)).count() as f64 / n;

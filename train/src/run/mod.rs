@@ -618,6 +618,23 @@ pub(crate) fn train_loop<T: Task, R: Run<T>>(
     })
 }
 
+/// The episodes the environments ended since the last call (each task's own record of them,
+/// taken out by `ended`), the environments' outcome lists cleared: what a run's curve row is
+/// made of.
+pub(crate) fn ended_episodes<T: Task, E>(
+    trainer: &mut Trainer<T>,
+    ended: impl Fn(&mut T) -> &mut Vec<E>,
+) -> Vec<E> {
+    trainer
+        .envs
+        .iter_mut()
+        .flat_map(|e| {
+            e.outcomes.clear();
+            std::mem::take(ended(&mut e.task))
+        })
+        .collect()
+}
+
 /// The opponents of a run: a share `share` of its environments (rounded), each with the frozen
 /// BSKN and FRN given (default: the shipped ones), on the runtime's walking tick with the run's
 /// rise rule and get-up, `plan` in front of their BSKN.

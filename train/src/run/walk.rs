@@ -10,8 +10,8 @@ use tinker_sim::{FieldSpec, Placement, Scene};
 
 use super::curve::CurveKind;
 use super::{
-    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ensure, load_frozen,
-    load_opponents, resuming, train_loop, trainer,
+    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ended_episodes, ensure,
+    load_frozen, load_opponents, resuming, train_loop, trainer,
 };
 use crate::env::{Env, scene_builder};
 use crate::ppo::{IterationStats, Trainer};
@@ -81,14 +81,7 @@ impl Run<WalkTask> for WalkRun {
         trainer: &mut Trainer<WalkTask>,
         stats: &IterationStats,
     ) -> (String, String) {
-        let episodes: Vec<WalkEpisode> = trainer
-            .envs
-            .iter_mut()
-            .flat_map(|e| {
-                e.outcomes.clear();
-                std::mem::take(&mut e.task.ended)
-            })
-            .collect();
+        let episodes = ended_episodes(trainer, |task| &mut task.ended);
         let share = |of: &dyn Fn(&WalkEpisode) -> bool, among: &dyn Fn(&WalkEpisode) -> bool| {
             let n = episodes.iter().filter(|e| among(e)).count();
             episodes.iter().filter(|e| among(e) && of(e)).count() as f64 / n.max(1) as f64
