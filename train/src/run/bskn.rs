@@ -9,8 +9,8 @@ use tinker_sim::{FieldSpec, Placement, Scene};
 
 use super::curve::CurveKind;
 use super::{
-    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ended_episodes, ensure,
-    load_frozen, load_opponents, resuming, train_loop, trainer,
+    MAX_PRICE, Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ended_episodes, ensure,
+    load_frozen, load_opponents, resuming, reward_weight, train_loop, trainer,
 };
 use crate::bskn::{BsknEpisode, BsknTask, BsknWeights};
 use crate::env::{Env, scene_builder};
@@ -117,28 +117,10 @@ impl Run<BsknTask> for BsknRun {
             ),
         )
     }
-
-    fn checkpoint_state(&self) -> serde_json::Value {
-        serde_json::json!({})
-    }
-
-    fn resume(&mut self, _state: &serde_json::Value) -> Option<String> {
-        None
-    }
 }
 
-/// Largest price the reward may pay on an episode's last step (a fall, an own goal).
-const MAX_PRICE: f64 = 200.0;
 /// Largest weight of a per-step price term (at 10 the height term outweighs every other term).
 const MAX_HEIGHT_WEIGHT: f64 = 10.0;
-
-/// A reward weight or price from its option, in [0, `max`].
-fn reward_weight(option: &str, value: f64, max: f64) -> Result<f64, TrainError> {
-    ensure(value.is_finite() && (0.0..=max).contains(&value), || {
-        format!("{option} must be in [0, {max}], got {value}")
-    })?;
-    Ok(value)
-}
 
 /// The options' shares, each in [0, 1].
 fn check_shares(args: &BsknOptions) -> Result<(), TrainError> {

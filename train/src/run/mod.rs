@@ -242,10 +242,15 @@ pub(crate) trait Run<T: Task> {
     /// Called once per iteration: reads (and resets) the environments' episode records,
     /// returns the CSV fields after the common ones and a progress message.
     fn iteration(&mut self, trainer: &mut Trainer<T>, stats: &IterationStats) -> (String, String);
-    /// The run's own state for the checkpoint.
-    fn checkpoint_state(&self) -> serde_json::Value;
-    /// Restores what `checkpoint_state` saved; returns a message for the log.
-    fn resume(&mut self, state: &serde_json::Value) -> Option<String>;
+    /// The run's own state for the checkpoint (none by default).
+    fn checkpoint_state(&self) -> serde_json::Value {
+        serde_json::json!({})
+    }
+    /// Restores what `checkpoint_state` saved; returns a message for the log (nothing to
+    /// restore by default).
+    fn resume(&mut self, _state: &serde_json::Value) -> Option<String> {
+        None
+    }
 }
 
 /// The trainer built from the common settings, and the run's target in env steps. Fresh
@@ -616,6 +621,17 @@ pub(crate) fn train_loop<T: Task, R: Run<T>>(
         threads,
         files,
     })
+}
+
+/// Largest price the reward may pay on an episode's last step (a fall, an own goal).
+pub(crate) const MAX_PRICE: f64 = 200.0;
+
+/// A reward weight or price from its option, in [0, `max`].
+pub(crate) fn reward_weight(option: &str, value: f64, max: f64) -> Result<f64, TrainError> {
+    ensure(value.is_finite() && (0.0..=max).contains(&value), || {
+        format!("{option} must be in [0, {max}], got {value}")
+    })?;
+    Ok(value)
 }
 
 /// The episodes the environments ended since the last call (each task's own record of them,

@@ -10,8 +10,8 @@ use tinker_sim::{FieldSpec, Placement, Scene};
 
 use super::curve::CurveKind;
 use super::{
-    Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ended_episodes, ensure,
-    load_frozen, load_opponents, resuming, train_loop, trainer,
+    MAX_PRICE, Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ended_episodes, ensure,
+    load_frozen, load_opponents, resuming, reward_weight, train_loop, trainer,
 };
 use crate::env::{Env, scene_builder};
 use crate::ppo::{IterationStats, Trainer};
@@ -108,18 +108,8 @@ impl Run<WalkTask> for WalkRun {
             ),
         )
     }
-
-    fn checkpoint_state(&self) -> serde_json::Value {
-        serde_json::json!({})
-    }
-
-    fn resume(&mut self, _state: &serde_json::Value) -> Option<String> {
-        None
-    }
 }
 
-/// Largest price of a fall.
-const MAX_PRICE: f64 = 200.0;
 /// Largest weight of the kick term (at 10 a ball at 1.5 m/s outpays everything else fivefold).
 const MAX_KICK_WEIGHT: f64 = 10.0;
 
@@ -146,18 +136,10 @@ pub fn train_walk(
     let files = RunFiles::new(common, DEFAULT_WALK)?;
     let mut weights = WalkWeights::default();
     if let Some(fall) = args.fall_penalty {
-        ensure(
-            fall.is_finite() && (0.0..=MAX_PRICE).contains(&fall),
-            || format!("--fall-penalty must be in [0, {MAX_PRICE}], got {fall}"),
-        )?;
-        weights.fall = fall;
+        weights.fall = reward_weight("--fall-penalty", fall, MAX_PRICE)?;
     }
     if let Some(kick) = args.kick_weight {
-        ensure(
-            kick.is_finite() && (0.0..=MAX_KICK_WEIGHT).contains(&kick),
-            || format!("--kick-weight must be in [0, {MAX_KICK_WEIGHT}], got {kick}"),
-        )?;
-        weights.kick = kick;
+        weights.kick = reward_weight("--kick-weight", kick, MAX_KICK_WEIGHT)?;
     }
     let field = FieldSpec::default();
     let load = |given: &Option<PathBuf>, default: &str| {
