@@ -387,9 +387,9 @@ impl Controller {
             self.last_plan = self.plan_of(&state);
             let (shown, block) = match self.bskn_layout {
                 ObservationLayout::Base => (planned_view(&state, self.last_plan.as_ref()), None),
-                ObservationLayout::Planned | ObservationLayout::Commanded => {
-                    (state, self.last_plan.as_ref())
-                }
+                ObservationLayout::Planned => (state, self.last_plan.as_ref()),
+                // The command takes the place of everything outside the robot.
+                ObservationLayout::Commanded => (state, None),
             };
             let commanded = self.bskn_layout == ObservationLayout::Commanded;
             observation::build(

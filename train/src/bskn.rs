@@ -14,9 +14,8 @@ use crate::randomize::Randomizer;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::getup::GetUp;
-use tinker_controller::observation::gravity_in_body;
 use tinker_controller::plan::{PlanConfig, Scene, field_plan};
-use tinker_controller::posture::{FALL_HEIGHT_M, RiseRule, is_fallen_raw};
+use tinker_controller::posture::{RiseRule, is_fallen_raw};
 use tinker_controller::{Policy, TickConfig};
 use tinker_shared::NUM_JOINTS;
 use tinker_sim::soccer::field::ground_distance;
@@ -27,6 +26,7 @@ use crate::env::{Outcome, Task};
 use crate::frn::lying;
 use crate::handover::{HandOver, walking_tick};
 use crate::opponent::Opponent;
+use crate::posture_terms::{height_shortfall, pitch_and_roll};
 use crate::starts::{random_ball, random_robot, robot_by_a_wall, weighted_corner_ball};
 
 /// Reward weights, one per term. The per-step terms (v_fwd, d in m, angles in rad, speeds in
@@ -93,14 +93,6 @@ const SPEED_CAP: f64 = 0.3;
 pub const SHOT_GAIN_M: f64 = 1.0;
 /// How far behind the ball (away from the goal) the seek term aims, m.
 const BEHIND_BALL: f64 = 0.25;
-/// Torso height below which the height term starts to cost, m: the walk's lower tail (in
-/// matches the standing torso is below it 6 % of the ticks).
-const HEIGHT_FLOOR_M: f64 = 0.26;
-
-/// The height term's shortfall: 0 at or above [`HEIGHT_FLOOR_M`], 1 at the posture test's line.
-fn height_shortfall(z: f64) -> f64 {
-    ((HEIGHT_FLOOR_M - z) / (HEIGHT_FLOOR_M - FALL_HEIGHT_M)).clamp(0.0, 1.0)
-}
 
 /// How one episode went, for the curve and the evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
@@ -358,8 +350,7 @@ impl Task for BsknTask {
         let (s, c) = yaw.sin_cos();
         let v = r.truth.base_linear_velocity;
         let v_fwd = c * v[0] + s * v[1];
-        let g = gravity_in_body(q);
-        let (pitch, roll) = (g[0].clamp(-1.0, 1.0).asin(), g[1].clamp(-1.0, 1.0).asin());
+        let (pitch, roll) = pitch_and_roll(q);
         let d_max = self.field.length.hypot(self.field.width);
 
         let seek = ground_distance(me, self.seek_point(b, goal));
@@ -428,15 +419,6 @@ impl Task for BsknTask {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_height_term_costs_only_the_walks_lower_tail_and_all_of_it_at_the_fall_line() {
-        assert_eq!(height_shortfall(0.31), 0.0);
-        assert_eq!(height_shortfall(HEIGHT_FLOOR_M), 0.0);
-        assert!((height_shortfall(0.24) - 0.5).abs() < 1e-9);
-        assert_eq!(height_shortfall(FALL_HEIGHT_M), 1.0);
-        assert_eq!(height_shortfall(0.1), 1.0);
-    }
 
     #[test]
     fn the_seek_point_of_a_corner_ball_by_the_goal_stays_where_a_robot_can_stand() {

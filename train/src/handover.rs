@@ -46,9 +46,9 @@ impl HandOver {
     }
 
     /// After a step, `step` steps into the episode, the torso at orientation `q` and height
-    /// `z`: `Some(outcome)` while the FRN still has the robot (continue, or fail once it has
-    /// taken too long), `None` once the learner has it — `handed` says whether this step is
-    /// the hand-over itself.
+    /// `z`: `Err(outcome)` while the FRN still has the robot (continue, or fail once it has
+    /// taken too long), `Ok(handed)` once the learner has it — `handed` is whether this step
+    /// is the hand-over itself.
     pub fn waiting(
         &mut self,
         rise: &RiseRule,

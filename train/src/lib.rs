@@ -14,6 +14,7 @@ pub mod frozen;
 pub mod handover;
 pub mod net;
 pub mod opponent;
+pub mod posture_terms;
 pub mod ppo;
 pub mod profile;
 pub mod randomize;

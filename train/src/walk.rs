@@ -8,17 +8,17 @@
 //!
 //! The reward follows the legged-locomotion practice (legged_gym, humanoid-gym): a Gaussian of
 //! the speed error and of the turn error, the paper's stability and effort prices, an alive pay
-//! and a price on a fall; the sum clipped at ≥ 0 as the BSKN's (docs/training.md "The walk").
+//! and a price on a fall; the sum clipped at ≥ 0 as the BSKN's (docs/training.md "The commanded walk").
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tinker_controller::getup::GetUp;
-use tinker_controller::observation::gravity_in_body;
 use tinker_controller::plan::{Phase, Plan, PlanConfig, Scene, field_plan};
-use tinker_controller::posture::{FALL_HEIGHT_M, RiseRule, is_fallen_raw};
+use tinker_controller::posture::{RiseRule, is_fallen_raw};
 use tinker_controller::walk_command::{CommandLaw, WalkCommand};
 use tinker_controller::{Policy, TickConfig};
 use tinker_shared::NUM_JOINTS;
+use tinker_sim::soccer::field::ground_distance;
 use tinker_sim::soccer::perception::{heading, to_heading_frame};
 use tinker_sim::{FieldSpec, GoalSide, SimWorld};
 
@@ -27,6 +27,7 @@ use crate::frn::lying;
 use crate::frozen::FrozenPolicy;
 use crate::handover::{HandOver, walking_tick};
 use crate::opponent::{OPPONENT, Opponent};
+use crate::posture_terms::{height_shortfall, pitch_and_roll};
 use crate::randomize::Randomizer;
 use crate::starts::{random_ball, random_robot, robot_by_a_wall};
 
@@ -77,8 +78,6 @@ const TURN_SIGMA: f64 = 0.5;
 /// Time constant of the velocity average the terms judge, s (the stride is 0.6 s: the sway
 /// within it is not an error).
 const AVERAGE_S: f64 = 0.3;
-/// Torso height below which the height term starts to cost, m (as the BSKN's).
-const HEIGHT_FLOOR_M: f64 = 0.26;
 /// How long a drawn command is held, s.
 const HOLD_S: std::ops::Range<f64> = 1.5..4.0;
 
@@ -231,14 +230,8 @@ impl WalkTask {
     }
 
     fn ball_goal_distance(&self, ball: [f64; 2]) -> f64 {
-        let g = self.field.goal_centre(GoalSide::attacked_by(0));
-        (ball[0] - g[0]).hypot(ball[1] - g[1])
+        ground_distance(ball, self.field.goal_centre(GoalSide::attacked_by(0)))
     }
-}
-
-/// The height term's shortfall: 0 at or above [`HEIGHT_FLOOR_M`], 1 at the posture test's line.
-fn height_shortfall(z: f64) -> f64 {
-    ((HEIGHT_FLOOR_M - z) / (HEIGHT_FLOOR_M - FALL_HEIGHT_M)).clamp(0.0, 1.0)
 }
 
 impl Task for WalkTask {
@@ -293,10 +286,11 @@ impl Task for WalkTask {
             r.before_step(world, &mut self.rng);
         }
         // A ball in a goal is put back on the field: the walk goes on.
-        if let Some(ball) = world.ball()
-            && self.field.goal_containing(ball.position).is_some()
+        if let Some(side) = world
+            .ball()
+            .and_then(|ball| self.field.goal_containing(ball.position))
         {
-            if self.field.goal_containing(ball.position) == Some(GoalSide::attacked_by(0)) {
+            if side == GoalSide::attacked_by(0) {
                 self.episode.goals += 1;
             }
             let b = random_ball(&self.field, &mut self.rng, false);
@@ -344,23 +338,22 @@ impl Task for WalkTask {
         let c = self.command;
         let speed_error = (self.average[0] - c.forward).hypot(self.average[1] - c.lateral);
         let turn_error = (self.average[2] - c.turn).abs();
-        let gain = world.ball().map_or(0.0, |ball| {
-            self.ball_start_goal_distance
-                - self.ball_goal_distance([ball.position[0], ball.position[1]])
+        // The ball's progress toward the attacked goal, and its speed along the kick line while
+        // the law kicks.
+        let (gain, kick_speed) = world.ball().map_or((0.0, 0.0), |ball| {
+            let [x, y, _] = ball.position;
+            let gain = self.ball_start_goal_distance - self.ball_goal_distance([x, y]);
+            let along = self
+                .kicking
+                .map_or(0.0, |d| ball.velocity[0] * d[0] + ball.velocity[1] * d[1]);
+            (gain, along.clamp(0.0, 1.5))
         });
         let e = &mut self.episode;
         e.steps += 1;
         e.speed_error += speed_error;
         e.turn_error += turn_error;
         e.shot |= gain >= crate::bskn::SHOT_GAIN_M;
-        let kick_speed = match (self.kicking, world.ball()) {
-            (Some(d), Some(ball)) => {
-                (ball.velocity[0] * d[0] + ball.velocity[1] * d[1]).clamp(0.0, 1.5)
-            }
-            _ => 0.0,
-        };
-        let g = gravity_in_body(q);
-        let (pitch, roll) = (g[0].clamp(-1.0, 1.0).asin(), g[1].clamp(-1.0, 1.0).asin());
+        let (pitch, roll) = pitch_and_roll(q);
         let reward = w.speed * (-(speed_error / SPEED_SIGMA).powi(2)).exp()
             + w.turn * (-(turn_error / TURN_SIGMA).powi(2)).exp()
             - w.stability * (pitch.abs() + roll.abs())
@@ -403,11 +396,5 @@ mod tests {
         }
         assert!((100..=300).contains(&still), "{still}");
         assert!((900..=1300).contains(&turning), "{turning}");
-    }
-
-    #[test]
-    fn the_height_term_costs_only_below_the_walks_lower_tail() {
-        assert_eq!(height_shortfall(0.3), 0.0);
-        assert_eq!(height_shortfall(FALL_HEIGHT_M), 1.0);
     }
 }

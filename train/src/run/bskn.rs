@@ -3,14 +3,14 @@
 
 use std::path::PathBuf;
 
-use crate::frozen::FrozenPolicy;
-use tinker_controller::app::{DEFAULT_BSKN, DEFAULT_FRN, shipped_asset};
-use tinker_sim::{FieldSpec, Placement, Scene};
+use tinker_controller::app::DEFAULT_BSKN;
+use tinker_sim::FieldSpec;
 
 use super::curve::CurveKind;
 use super::{
-    MAX_PRICE, Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ended_episodes, ensure,
-    load_frozen, load_opponents, resuming, reward_weight, train_loop, trainer,
+    MAX_PRICE, Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, check_shares,
+    ended_episodes, ensure, field_scene, load_getup_frn, load_opponents, resuming, reward_weight,
+    train_loop, trainer,
 };
 use crate::bskn::{BsknEpisode, BsknTask, BsknWeights};
 use crate::env::{Env, scene_builder};
@@ -122,32 +122,19 @@ impl Run<BsknTask> for BsknRun {
 /// Largest weight of a per-step price term (at 10 the height term outweighs every other term).
 const MAX_HEIGHT_WEIGHT: f64 = 10.0;
 
-/// The options' shares, each in [0, 1].
-fn check_shares(args: &BsknOptions) -> Result<(), TrainError> {
-    let shares = [
-        ("--corner-share", Some(args.corner_share)),
-        ("--attacked-corner-share", args.attacked_corner_share),
-        ("--wall-start-share", Some(args.wall_start_share)),
-        ("--opponent-share", Some(args.opponent_share)),
-        ("--getup-share", Some(args.getup_share)),
-    ];
-    for (option, share) in shares {
-        if let Some(share) = share {
-            ensure((0.0..=1.0).contains(&share), || {
-                format!("{option} must be in [0, 1], got {share}")
-            })?;
-        }
-    }
-    Ok(())
-}
-
 /// Trains the BSKN as `options` say; returns what the run did.
 pub fn train_bskn(
     options: &BsknOptions,
     progress: &mut dyn Progress,
 ) -> Result<RunSummary, TrainError> {
     let args = options;
-    check_shares(args)?;
+    check_shares(&[
+        ("--corner-share", Some(args.corner_share)),
+        ("--attacked-corner-share", args.attacked_corner_share),
+        ("--wall-start-share", Some(args.wall_start_share)),
+        ("--opponent-share", Some(args.opponent_share)),
+        ("--getup-share", Some(args.getup_share)),
+    ])?;
     let common = &args.common;
     let files = RunFiles::new(common, DEFAULT_BSKN)?;
     let mut weights = BsknWeights::default();
@@ -169,14 +156,7 @@ pub fn train_bskn(
         })?;
     }
     let field = FieldSpec::default();
-    let load = |given: &Option<PathBuf>, default: &str| -> Result<FrozenPolicy, TrainError> {
-        load_frozen(&given.clone().unwrap_or_else(|| shipped_asset(default)))
-    };
-    let getup_frn = if args.getup_share > 0.0 {
-        Some(load(&args.frn, DEFAULT_FRN)?)
-    } else {
-        None
-    };
+    let getup_frn = load_getup_frn(args.getup_share, &args.frn)?;
     let plan = args.plan.then(PlanConfig::default);
     let opponents = load_opponents(
         common,
@@ -201,11 +181,7 @@ pub fn train_bskn(
         |i, sampler| {
             // The first environments have the opponent: robot 1 of a two-robot scene.
             let opponent = opponents.for_env(i);
-            let robots = if opponent.is_some() { 2 } else { 1 };
-            let scene = Scene {
-                robots: vec![Placement::default(); robots],
-                field: Some(field),
-            };
+            let scene = field_scene(field, opponent.is_some());
             let world = scene_builder(&common.model, &common.config, scene);
             let mut task = BsknTask::new(field);
             task.corner_share = args.corner_share;

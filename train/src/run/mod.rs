@@ -26,7 +26,7 @@ use tinker_controller::getup::GetUp;
 use tinker_controller::onnx::{load_mlp, model_doc};
 use tinker_controller::plan::PlanConfig;
 use tinker_controller::posture::RiseRule;
-use tinker_sim::{RobotModel, SimConfig};
+use tinker_sim::{FieldSpec, Placement, RobotModel, Scene, SimConfig};
 
 use crate::checkpoint::{self, CheckpointError};
 use crate::env::{Env, Sampler, Task};
@@ -632,6 +632,39 @@ pub(crate) fn reward_weight(option: &str, value: f64, max: f64) -> Result<f64, T
         format!("{option} must be in [0, {max}], got {value}")
     })?;
     Ok(value)
+}
+
+/// Checks the options' shares, each in [0, 1] where given.
+pub(crate) fn check_shares(shares: &[(&str, Option<f64>)]) -> Result<(), TrainError> {
+    for (option, share) in shares {
+        if let Some(share) = share {
+            ensure((0.0..=1.0).contains(share), || {
+                format!("{option} must be in [0, 1], got {share}")
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// The frozen FRN of a run's get-up starts (`frn`, default the shipped one), if any episode
+/// starts lying (`share` > 0).
+pub(crate) fn load_getup_frn(
+    share: f64,
+    frn: &Option<PathBuf>,
+) -> Result<Option<FrozenPolicy>, TrainError> {
+    if share <= 0.0 {
+        return Ok(None);
+    }
+    let path = frn.clone().unwrap_or_else(|| shipped_asset(DEFAULT_FRN));
+    load_frozen(&path).map(Some)
+}
+
+/// The soccer field's scene for an environment: robot 0, and robot 1 when it has an opponent.
+pub(crate) fn field_scene(field: FieldSpec, opponent: bool) -> Scene {
+    Scene {
+        robots: vec![Placement::default(); if opponent { 2 } else { 1 }],
+        field: Some(field),
+    }
 }
 
 /// The episodes the environments ended since the last call (each task's own record of them,

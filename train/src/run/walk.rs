@@ -3,15 +3,15 @@
 
 use std::path::PathBuf;
 
-use tinker_controller::app::{DEFAULT_FRN, shipped_asset};
 use tinker_controller::observation::ObservationLayout;
 use tinker_controller::plan::PlanConfig;
-use tinker_sim::{FieldSpec, Placement, Scene};
+use tinker_sim::FieldSpec;
 
 use super::curve::CurveKind;
 use super::{
-    MAX_PRICE, Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, ended_episodes, ensure,
-    load_frozen, load_opponents, resuming, reward_weight, train_loop, trainer,
+    MAX_PRICE, Progress, Run, RunFiles, RunOptions, RunSummary, TrainError, check_shares,
+    ended_episodes, ensure, field_scene, load_getup_frn, load_opponents, resuming, reward_weight,
+    train_loop, trainer,
 };
 use crate::env::{Env, scene_builder};
 use crate::ppo::{IterationStats, Trainer};
@@ -119,16 +119,12 @@ pub fn train_walk(
     progress: &mut dyn Progress,
 ) -> Result<RunSummary, TrainError> {
     let args = options;
-    for (option, share) in [
-        ("--law-share", args.law_share),
-        ("--wall-start-share", args.wall_start_share),
-        ("--opponent-share", args.opponent_share),
-        ("--getup-share", args.getup_share),
-    ] {
-        ensure((0.0..=1.0).contains(&share), || {
-            format!("{option} must be in [0, 1], got {share}")
-        })?;
-    }
+    check_shares(&[
+        ("--law-share", Some(args.law_share)),
+        ("--wall-start-share", Some(args.wall_start_share)),
+        ("--opponent-share", Some(args.opponent_share)),
+        ("--getup-share", Some(args.getup_share)),
+    ])?;
     let common = &args.common;
     ensure(!common.mirror, || {
         "--mirror is not available for the commanded walk yet (its command's mirror image is not mapped)".into()
@@ -142,14 +138,7 @@ pub fn train_walk(
         weights.kick = reward_weight("--kick-weight", kick, MAX_KICK_WEIGHT)?;
     }
     let field = FieldSpec::default();
-    let load = |given: &Option<PathBuf>, default: &str| {
-        load_frozen(&given.clone().unwrap_or_else(|| shipped_asset(default)))
-    };
-    let getup_frn = if args.getup_share > 0.0 {
-        Some(load(&args.frn, DEFAULT_FRN)?)
-    } else {
-        None
-    };
+    let getup_frn = load_getup_frn(args.getup_share, &args.frn)?;
     let opponents = load_opponents(
         common,
         args.opponent_share,
@@ -166,11 +155,7 @@ pub fn train_walk(
         progress,
         |i, sampler| {
             let opponent = opponents.for_env(i);
-            let robots = if opponent.is_some() { 2 } else { 1 };
-            let scene = Scene {
-                robots: vec![Placement::default(); robots],
-                field: Some(field),
-            };
+            let scene = field_scene(field, opponent.is_some());
             let world = scene_builder(&common.model, &common.config, scene);
             let mut task = WalkTask::new(field);
             task.weights = weights;
